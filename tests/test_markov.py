@@ -209,3 +209,27 @@ def test_cluster_test_with_random_splits_when_too_many(rng: np.random.Generator)
         a, ids, b, ids + 12, 5, None, max_exact=100, n_random=64, rng=np.random.default_rng(0)
     )
     assert result.n_permutations == 64 and 1 / 65 <= result.p_value <= 1
+
+
+def test_horizon_prediction_ends_are_one_step_and_open_loop(rng: np.random.Generator) -> None:
+    T = markov.normalise_counts(rng.random((6, 6)))
+    edges = np.linspace(0.0, 1.0, 7)
+    r = rng.random(20)
+    one = markov.horizon_prediction(r, T, edges, 1)
+    np.testing.assert_allclose(one, markov.one_step_prediction(r, T, edges), rtol=0, atol=1e-15)
+    ol = markov.open_loop_prediction(float(r[0]), T, edges, r.size - 1)
+    np.testing.assert_allclose(markov.horizon_prediction(r, T, edges, None), ol, atol=1e-15)
+    np.testing.assert_allclose(markov.horizon_prediction(r, T, edges, 50), ol, atol=1e-15)
+
+
+def test_horizon_prediction_reanchors_every_n_steps(rng: np.random.Generator) -> None:
+    T = markov.normalise_counts(rng.random((5, 5)))
+    edges = np.linspace(0.0, 1.0, 6)
+    r = rng.random(11)
+    got = markov.horizon_prediction(r, T, edges, 4)
+    # anchors at 0, 4, 8: each block is an open-loop prediction from its anchor's actual reward
+    for a in (0, 4, 8):
+        block = markov.open_loop_prediction(float(r[a]), T, edges, min(4, 10 - a))
+        np.testing.assert_allclose(got[a : a + block.size], block, atol=1e-15)
+    with pytest.raises(ValueError, match="horizon"):
+        markov.horizon_prediction(r, T, edges, 0)

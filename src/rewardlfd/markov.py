@@ -41,6 +41,7 @@ __all__ = [
     "bin_index",
     "cluster_permutation_test_result",
     "expected_reward",
+    "horizon_prediction",
     "normalise_counts",
     "one_step_prediction",
     "open_loop_prediction",
@@ -367,6 +368,59 @@ def open_loop_prediction(
         p = p @ m
         out[k] = p @ centres
     return out
+
+
+def horizon_prediction(
+    r: ArrayLike, T: ArrayLike, edges: ArrayLike, horizon: int | None
+) -> NDArray[np.float64]:
+    """Prediction of ``r[1:]`` re-anchored at the actual state every ``horizon`` steps (4)-(9).
+
+    The paper's prediction ``P(k + n) = P(k) Tⁿ`` (8)-(9) with a horizon ``n`` that it never
+    gives a value for. Here the distribution is re-anchored at the bin of the actual reward at
+    the anchors ``a = 0, n, 2n, ...``, and between anchors it is propagated open loop:
+    ``r̂[k] = E[onehot(s(r[a])) T^(k + 1 - a)]`` for ``a ≤ k < a + n``, the prediction of
+    ``r[k + 1]``. ``horizon = 1`` is :func:`one_step_prediction`; ``horizon = None`` (or any
+    ``n ≥ len(r) - 1``) is :func:`open_loop_prediction` from ``r[0]``.
+
+    Parameters
+    ----------
+    r : array_like, shape (N,)
+        A reward profile, sampled at the RTPM's step.
+    T : array_like, shape (S, S)
+        RTPM.
+    edges : array_like, shape (S + 1,)
+        Bin edges of ``T``.
+    horizon : int or None
+        Steps between re-anchorings, at least 1; None: never re-anchor (open loop).
+
+    Returns
+    -------
+    ndarray, shape (N - 1,)
+        ``r̂[k]``, the prediction of ``r[k + 1]``, ``k = 0 .. N - 2``.
+    """
+    r_a = np.asarray(r, dtype=float)
+    if r_a.ndim != 1 or r_a.size < 2:
+        raise ValueError(f"r must be a 1-D profile of at least 2 samples, got shape {r_a.shape}")
+    m = _check_stochastic(T)
+    n_pred = r_a.size - 1
+    if horizon is None:
+        n = n_pred
+    elif int(horizon) != horizon or horizon < 1:
+        raise ValueError(f"horizon must be a positive integer or None, got {horizon}")
+    else:
+        n = min(int(horizon), n_pred)
+    centres = bin_centres(edges)
+    # ahead[j] = E[e_s T^(j+1)] for every start state s, j = 0 .. n - 1
+    ahead = np.empty((n, m.shape[0]))
+    v = centres.copy()
+    for j in range(n):
+        v = m @ v
+        ahead[j] = v
+    k = np.arange(n_pred)
+    anchor = (k // n) * n
+    states = bin_index(r_a[anchor], edges)
+    result: NDArray[np.float64] = ahead[k - anchor, states]
+    return result
 
 
 def rtpm_error(T1: ArrayLike, T2: ArrayLike) -> float:

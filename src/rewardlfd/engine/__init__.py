@@ -54,6 +54,7 @@ from rewardlfd.engine._simulate import (
     Simulation,
     evaluate_reference,
     simulate_reference,
+    track_reference,
 )
 from rewardlfd.engine._spline import spline_coefficients, spline_evaluate, spline_reference
 from rewardlfd.engine._study import PAPER_E, PAPER_PE_PERCENT, StudyResult, posture_study
@@ -87,6 +88,7 @@ __all__ = [
     "run_imitation",
     "run_innovation",
     "simulate_reference",
+    "track_reference",
     "spline_coefficients",
     "spline_evaluate",
     "spline_reference",

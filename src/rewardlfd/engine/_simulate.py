@@ -45,6 +45,7 @@ __all__ = [
     "evaluate_reference",
     "score_simulation",
     "simulate_reference",
+    "track_reference",
 ]
 
 Array = NDArray[np.float64]
@@ -199,13 +200,52 @@ def simulate_reference(
         The motion.
     """
     n = settings.n_samples
+    t = np.arange(n, dtype=np.float64) * float(settings.dt_s)
+    qdes, vdes, _ = spline_reference(q0, q_via, q_end, t_via, t[-1], t)
+    return track_reference(chain, limits, settings, qdes, vdes)
+
+
+def track_reference(
+    chain: Chain,
+    limits: RobotLimits,
+    settings: EngineSettings,
+    q_des: ArrayLike,
+    qd_des: ArrayLike,
+) -> Simulation:
+    """Simulate PD tracking of any desired joint trajectory in plain numpy (module docstring).
+
+    The motion starts at rest in ``q_des[0]``; the same control, saturation, integrator and
+    divergence rule as for the spline, so baselines that are not splines run on the same robot.
+
+    Parameters
+    ----------
+    chain : rewardlfd.model.Chain
+        The robot's chain.
+    limits : rewardlfd.model.RobotLimits
+        Torque limits for the saturation.
+    settings : EngineSettings
+        Gains, step, duration, gravity compensation.
+    q_des, qd_des : array-like, shape (settings.n_samples, 3)
+        Desired angles (rad) and speeds (rad/s) at every simulation sample.
+
+    Returns
+    -------
+    Simulation
+        The motion.
+    """
+    n = settings.n_samples
     dt = settings.dt_s
     t = np.arange(n, dtype=np.float64) * float(dt)
-    qdes, vdes, _ = spline_reference(q0, q_via, q_end, t_via, t[-1], t)
+    qdes = np.asarray(q_des, dtype=float)
+    vdes = np.asarray(qd_des, dtype=float)
+    if qdes.shape != (n, 3) or vdes.shape != (n, 3):
+        raise ValueError(
+            f"q_des and qd_des must have shape ({n}, 3), got {qdes.shape} and {vdes.shape}"
+        )
     kp = np.asarray(settings.kp, dtype=float)
     kd = np.asarray(settings.kd, dtype=float)
     lim = np.asarray(limits.torque_nm, dtype=float)
-    q = np.asarray(q0, dtype=float).copy()
+    q = qdes[0].copy()
     v = np.zeros(3)
     out_q = np.zeros((n, 3))
     out_v = np.zeros((n, 3))
