@@ -88,12 +88,12 @@ __all__ = [
     "run_imitation",
     "run_innovation",
     "simulate_reference",
-    "track_reference",
     "spline_coefficients",
     "spline_evaluate",
     "spline_reference",
     "summary",
     "synthetic_template",
+    "track_reference",
     "write_motion",
     "write_study",
 ]
