@@ -59,3 +59,22 @@ def test_a_corrupt_cache_file_is_recomputed(tmp_path: Path) -> None:
     result, hit = cached(tmp_path, "stage", key, lambda: (1, 2))
     assert result == (1, 2) and not hit
     assert load(tmp_path / f"stage-{key}.npz") == (1, 2)
+
+
+def test_write_table_is_read_by_pandas_as_it_is(tmp_path) -> None:
+    import json
+
+    import numpy as np
+    import pytest
+
+    from rewardlfd.io import write_table
+
+    pd = pytest.importorskip("pandas")
+    data = np.arange(6.0).reshape(3, 2) / 7.0
+    csv, meta = write_table(tmp_path / "t.csv", ["t_s", "zmp_m"], data, {"generated": True})
+    frame = pd.read_csv(csv)
+    assert list(frame.columns) == ["t_s", "zmp_m"]
+    np.testing.assert_allclose(frame.to_numpy(), data, rtol=1e-9)  # %.10g keeps 10 digits
+    assert json.loads(meta.read_text())["provenance"] == {"generated": True}
+    with pytest.raises(ValueError, match="shape"):
+        write_table(tmp_path / "u.csv", ["a"], data)

@@ -1,11 +1,11 @@
-"""Atomic writes: a crash or Ctrl-C never leaves a half-written result that looks complete."""
+"""Atomic writes (a crash or Ctrl-C never leaves a half-written result) and the project's tables."""
 
 from __future__ import annotations
 
 import json
 import os
 import tempfile
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
 from pathlib import Path
 from typing import IO, Any
@@ -18,6 +18,7 @@ __all__ = [
     "atomic_write_text",
     "json_ready",
     "save_figure",
+    "write_table",
 ]
 
 
@@ -115,6 +116,57 @@ def json_ready(obj: Any) -> Any:
 def atomic_write_json(path: str | Path, obj: Any) -> Path:
     """Write ``obj`` as indented JSON (keys in insertion order) atomically; return the path."""
     return atomic_write_text(path, json.dumps(obj, indent=2, allow_nan=False) + "\n")
+
+
+def write_table(
+    path: str | Path,
+    columns: Sequence[str],
+    data: Any,
+    provenance: dict[str, Any] | None = None,
+    fmt: str = "%.10g",
+    sidecar: str | Path | None = None,
+) -> list[Path]:
+    """Write a numeric table as a plain CSV that ``pandas.read_csv`` reads as it is.
+
+    The CSV has one header line of column names, which carry their units
+    (``ankle_rad``, ``tau_knee_Nm``, ``zmp_m``), and no comment lines; what the numbers are and
+    where they come from goes into the sidecar ``<stem>.json`` beside it (``columns`` and
+    ``provenance``).
+
+    Parameters
+    ----------
+    path : str or Path
+        The CSV file.
+    columns : sequence of str
+        Column names with units, one per column of ``data``.
+    data : array-like, shape (n_rows, n_columns)
+        The values.
+    provenance : dict, optional
+        Anything that says what the table is (source, generated or recorded, settings).
+    fmt : str, optional
+        ``numpy.savetxt`` format of one value.
+    sidecar : str or Path, optional
+        The JSON beside the CSV; default ``<stem>.json``.
+
+    Returns
+    -------
+    list of Path
+        The CSV and the sidecar JSON.
+    """
+    import numpy as np
+
+    table = np.asarray(data, dtype=float)
+    names = list(columns)
+    if table.ndim != 2 or table.shape[1] != len(names):
+        raise ValueError(f"data must have shape (n_rows, {len(names)}), got {table.shape}")
+    target = Path(path)
+    with atomic_open(target, "w", newline="") as handle:
+        np.savetxt(handle, table, delimiter=",", header=",".join(names), comments="", fmt=fmt)
+    meta = atomic_write_json(
+        target.with_suffix(".json") if sidecar is None else Path(sidecar),
+        json_ready({"file": target.name, "columns": names, "provenance": provenance or {}}),
+    )
+    return [target, meta]
 
 
 def save_figure(fig: Any, out_dir: str | Path, name: str) -> list[Path]:
