@@ -12,6 +12,7 @@ import pytest
 
 from rewardlfd import behaviour
 from rewardlfd.behaviour import RtpmSettings
+from rewardlfd.constants import PAPER_GROUP_E
 from rewardlfd.demos import DemoSet, Participant, Trial
 from rewardlfd.model import human_chain
 from rewardlfd.reward import RewardSpec
@@ -159,7 +160,7 @@ def test_stage_end_to_end() -> None:
     data = behaviour.summary(result)
     text = json.dumps(data, allow_nan=False)
     assert data["data"]["demonstrations"] == "generated"
-    assert data["groups"]["paper_reports"]["e"] == behaviour.PAPER_GROUP_E
+    assert data["groups"]["paper_reports"]["e"] == PAPER_GROUP_E
     assert "T" in data["rtpm"] and len(text) > 1000
 
 

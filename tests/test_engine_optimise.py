@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 
 import numpy as np
+import pandas as pd
 import pytest
 
 from rewardlfd.engine import (
@@ -65,10 +66,16 @@ def test_files_round_trip(tmp_path, template, imitation) -> None:
     human = HumanSource(template, generated=True, source="synthetic", n_trials=60)
     paths = write_motion(imitation, tmp_path, "imitation", {"demonstrations": human.label})
     assert {p.name for p in paths} == {"imitation.csv", "imitation_hoap3.csv", "imitation.json"}
-    table = np.loadtxt(tmp_path / "imitation.csv", delimiter=",", skiprows=1)
-    header = (tmp_path / "imitation.csv").read_text().splitlines()[0].split(",")
-    assert tuple(header) == CSV_COLUMNS and table.shape == (SMALL.n_samples, 15)
+    # pandas reads the file as it is: one header line of unit-named columns, no comments
+    table = pd.read_csv(tmp_path / "imitation.csv")
+    assert tuple(table.columns) == CSV_COLUMNS and table.shape == (SMALL.n_samples, 15)
+    assert {"t_s", "q_knee_rad", "tau_knee_Nm", "zmp_m", "reward"} <= set(table.columns)
+    # %.10g keeps 10 significant digits: a relative error below 1e-9
+    np.testing.assert_allclose(table["q_knee_rad"], imitation.q[:, 1], rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(table["zmp_m"], imitation.zmp, rtol=1e-9, atol=1e-12)
     data = json.loads((tmp_path / "imitation.json").read_text())
+    assert data["file"] == "imitation.csv" and tuple(data["columns"]) == CSV_COLUMNS
+    assert data["provenance"] == {"demonstrations": "generated"}
     for key in (
         "fitness",
         "mean_reward",

@@ -49,17 +49,16 @@ from numpy.typing import NDArray
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
 from rewardlfd import markov
+from rewardlfd.constants import PAPER_GROUP_E, PAPER_GROUP_PE_PERCENT
 from rewardlfd.reward import RewardSpec, total_reward
 
 if TYPE_CHECKING:
     from pathlib import Path
 
+    from rewardlfd.demos import DemoSet, Trial
+
 __all__ = [
     "APPENDIX_A_GROUPS",
-    "PAPER_GROUP_E",
-    "PAPER_GROUP_PE_PERCENT",
-    "PAPER_HUMAN_ROBOT_E",
-    "PAPER_HUMAN_ROBOT_PE_PERCENT",
     "BehaviourResult",
     "GroupComparison",
     "HumanSignals",
@@ -70,6 +69,7 @@ __all__ = [
     "compare_groups",
     "human_behaviour",
     "human_behaviour_from_folder",
+    "human_rtpm",
     "human_signals",
     "reward_profiles",
     "sensitivity",
@@ -79,14 +79,6 @@ __all__ = [
 APPENDIX_A_GROUPS: tuple[tuple[int, ...], tuple[int, ...]] = ((3, 5, 6, 7), (1, 2, 4, 8))
 """Appendix A: the taller and heavier participants vs the shorter and lighter ones."""
 
-PAPER_GROUP_E = 0.0264
-"""The paper reports e = 0.0264 between the two groups of Appendix A (for comparison only)."""
-PAPER_GROUP_PE_PERCENT = 0.0694
-"""The paper reports Pe = 0.0694 % for the groups of Appendix A (note 0.0264 / 35 = 0.0754 %)."""
-PAPER_HUMAN_ROBOT_E = 0.0395
-"""The paper reports e = 0.0395 between the human and the robot RTPM (Sec. 6.4)."""
-PAPER_HUMAN_ROBOT_PE_PERCENT = 0.1128
-"""The paper reports Pe = 0.1128 % between the human and the robot RTPM (Sec. 6.4)."""
 
 
 class RtpmSettings(BaseModel):
@@ -409,7 +401,7 @@ def _hold_final(arrays: Sequence[Array]) -> Array:
 
 
 def human_signals(
-    demos: Any,
+    demos: DemoSet,
     zmp_limits: Literal["participant", "trial"] = "participant",
     torque_limits_from_seat_off: bool = False,
 ) -> HumanSignals:
@@ -435,7 +427,7 @@ def human_signals(
     ValueError
         If no trial is usable, the sampling rates differ, or a participant's torque is zero.
     """
-    kept: list[tuple[Any, Array, Array]] = []
+    kept: list[tuple[Trial, Array, Array]] = []
     excluded: list[tuple[str, int | None, str]] = []
     for trial in demos.trials:
         q = np.asarray(trial.q, dtype=float)
@@ -681,7 +673,37 @@ def sensitivity(
     return tuple(rows)
 
 
-def human_behaviour(demos: Any, settings: RtpmSettings | None = None) -> BehaviourResult:
+def human_rtpm(
+    demos: DemoSet, settings: RtpmSettings | None = None
+) -> tuple[HumanSignals, RtpmModel]:
+    """Signals and the main RTPM of a set of demonstrations (Alg. 2 lines 1-4, Alg. 1).
+
+    The one recipe of the human template: :func:`human_behaviour` (``rewardlfd rtpm`` and
+    ``rewardlfd run``) and :func:`rewardlfd.engine.human_template` (``rewardlfd imitate``)
+    both build their RTPM here, so the same settings give the same RTPM.
+
+    Parameters
+    ----------
+    demos : rewardlfd.demos.DemoSet
+        The demonstrations.
+    settings : RtpmSettings, optional
+        ZMP and torque limits, reward, states and steps; defaults documented there.
+
+    Returns
+    -------
+    signals : HumanSignals
+        Time-normalised ZMP, torques and limits of the usable trials.
+    rtpm : RtpmModel
+        Reward profiles and the RTPM of ``settings.spec``.
+    """
+    settings = RtpmSettings() if settings is None else settings
+    signals = human_signals(demos, settings.zmp_limits, settings.torque_limits_from_seat_off)
+    spec = settings.spec
+    profiles = reward_profiles(signals, spec)
+    return signals, build_rtpm(profiles, spec, settings.n_states, settings.n_steps)
+
+
+def human_behaviour(demos: DemoSet, settings: RtpmSettings | None = None) -> BehaviourResult:
     """Run the human behaviour stage on a set of demonstrations.
 
     Parameters
@@ -698,9 +720,8 @@ def human_behaviour(demos: Any, settings: RtpmSettings | None = None) -> Behavio
     """
     settings = RtpmSettings() if settings is None else settings
     start = time.perf_counter()
-    signals = human_signals(demos, settings.zmp_limits, settings.torque_limits_from_seat_off)
+    signals, main = human_rtpm(demos, settings)
     spec = settings.spec
-    main = build_rtpm(reward_profiles(signals, spec), spec, settings.n_states, settings.n_steps)
     gauss_spec = RewardSpec("gaussian", "constant")
     if gauss_spec == spec:
         gaussian = main
@@ -727,13 +748,9 @@ def human_behaviour(demos: Any, settings: RtpmSettings | None = None) -> Behavio
         )
         rows = sensitivity(main.profiles, signals.participants, settings)
     body = {
-        int(pid): (float(p.weight_kg), float(p.height_m))
-        for pid, p in getattr(demos, "participants", {}).items()
-        if hasattr(p, "weight_kg") and hasattr(p, "height_m")
+        int(pid): (float(p.weight_kg), float(p.height_m)) for pid, p in demos.participants.items()
     }
-    loader_excluded = tuple(
-        (str(x.file), x.participant, str(x.reason)) for x in getattr(demos, "excluded", ())
-    )
+    loader_excluded = tuple((str(x.file), x.participant, str(x.reason)) for x in demos.excluded)
     return BehaviourResult(
         settings=settings,
         generated=bool(demos.generated),

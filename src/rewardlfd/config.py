@@ -87,7 +87,9 @@ class OutputConfig(BaseModel):
     Attributes
     ----------
     figures : bool
-        Write the figures (PNG and SVG) into ``figures/``.
+        Write the figures (PNG) into ``figures/``.
+    svg : bool
+        Also write every figure as SVG (vector graphics for papers; takes longer than the PNG).
     animation : bool
         Write ``animation.gif`` (a human demonstration and the robot standing up).
     report : bool
@@ -97,6 +99,7 @@ class OutputConfig(BaseModel):
     model_config = ConfigDict(frozen=True, extra="forbid")
 
     figures: bool = True
+    svg: bool = True
     animation: bool = True
     report: bool = True
 

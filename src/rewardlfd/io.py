@@ -125,6 +125,7 @@ def write_table(
     provenance: dict[str, Any] | None = None,
     fmt: str = "%.10g",
     sidecar: str | Path | None = None,
+    extra: dict[str, Any] | None = None,
 ) -> list[Path]:
     """Write a numeric table as a plain CSV that ``pandas.read_csv`` reads as it is.
 
@@ -147,6 +148,8 @@ def write_table(
         ``numpy.savetxt`` format of one value.
     sidecar : str or Path, optional
         The JSON beside the CSV; default ``<stem>.json``.
+    extra : dict, optional
+        More top-level keys of the sidecar (e.g. the numbers of the result the table belongs to).
 
     Returns
     -------
@@ -164,13 +167,17 @@ def write_table(
         np.savetxt(handle, table, delimiter=",", header=",".join(names), comments="", fmt=fmt)
     meta = atomic_write_json(
         target.with_suffix(".json") if sidecar is None else Path(sidecar),
-        json_ready({"file": target.name, "columns": names, "provenance": provenance or {}}),
+        json_ready(
+            {"file": target.name, "columns": names, "provenance": provenance or {}, **(extra or {})}
+        ),
     )
     return [target, meta]
 
 
-def save_figure(fig: Any, out_dir: str | Path, name: str) -> list[Path]:
-    """Save a matplotlib figure as ``name.png`` and ``name.svg`` atomically and close it.
+def save_figure(
+    fig: Any, out_dir: str | Path, name: str, formats: Sequence[str] = ("png", "svg")
+) -> list[Path]:
+    """Save a matplotlib figure as ``name.png`` (and ``name.svg``) atomically and close it.
 
     Parameters
     ----------
@@ -180,17 +187,23 @@ def save_figure(fig: Any, out_dir: str | Path, name: str) -> list[Path]:
         The folder (created if missing).
     name : str
         The file stem, e.g. ``"fig05_zmp"``.
+    formats : sequence of {"png", "svg"}, optional
+        The files to write, in this order (PNG at 130 dpi).
 
     Returns
     -------
     list of Path
-        The PNG and SVG paths.
+        The paths written, one per format.
     """
     import matplotlib.pyplot as plt
 
+    unknown = set(formats) - {"png", "svg"}
+    if unknown:
+        raise ValueError(f"save_figure: formats must be 'png' or 'svg', not {sorted(unknown)}")
     out = Path(out_dir)
     written = []
-    for ext, kwargs in (("png", {"dpi": 130}), ("svg", {})):
+    for ext in formats:
+        kwargs = {"dpi": 130} if ext == "png" else {}
         target = out / f"{name}.{ext}"
         with atomic_open(target, "wb") as handle:
             fig.savefig(handle, format=ext, bbox_inches="tight", **kwargs)

@@ -5,7 +5,11 @@ from __future__ import annotations
 import argparse
 import json
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from rewardlfd.config import RunConfig
+    from rewardlfd.engine import EngineSettings, HumanSource
 
 __all__ = ["register"]
 
@@ -25,6 +29,14 @@ def register(subparsers: Any) -> None:
             type=Path,
             default=None,
             help="demonstrations folder (default: the generated default dataset)",
+        )
+        parser.add_argument(
+            "--config",
+            metavar="FILE",
+            type=Path,
+            default=None,
+            help="TOML configuration of 'rewardlfd run': its [data], [demos], [rtpm] and "
+            "[engine] settings (default: the defaults)",
         )
         parser.add_argument("--seed", type=int, default=None, help="seed of differential evolution")
         parser.add_argument("--maxiter", type=int, default=None, help="DE generations")
@@ -47,12 +59,21 @@ def register(subparsers: Any) -> None:
     bench.set_defaults(handler=_bench)
 
 
-def _settings(args: argparse.Namespace) -> Any:
+def _config(args: argparse.Namespace) -> RunConfig | None:
+    from rewardlfd.config import load_config
+
+    return None if args.config is None else load_config(args.config)
+
+
+def _settings(args: argparse.Namespace) -> EngineSettings:
     from rewardlfd.cli import settings_from_options
     from rewardlfd.engine import EngineSettings
 
-    given = {"seed": args.seed, "maxiter": args.maxiter}
-    return settings_from_options(EngineSettings, given)
+    config = _config(args)
+    base = {} if config is None else config.engine.model_dump()
+    given = {**base, "seed": args.seed, "maxiter": args.maxiter}
+    settings: EngineSettings = settings_from_options(EngineSettings, given)
+    return settings
 
 
 def _line(name: str, data: dict[str, Any]) -> str:
@@ -73,10 +94,17 @@ def _print(args: argparse.Namespace, payload: dict[str, Any], lines: list[str]) 
         print("\n".join(lines))
 
 
-def _human(args: argparse.Namespace) -> Any:
+def _human(args: argparse.Namespace) -> HumanSource:
+    from rewardlfd.demos import default_dataset
     from rewardlfd.engine import human_template
 
-    return human_template(args.demos)
+    config = _config(args)
+    if config is None:
+        return human_template(args.demos)
+    folder = args.demos or config.data.folder or None
+    if folder is None:
+        folder = default_dataset(config.data.cache_dir or None, seed=config.data.generator_seed)
+    return human_template(folder, config.rtpm, config.demos)
 
 
 def _imitate(args: argparse.Namespace) -> int:
@@ -100,7 +128,7 @@ def _innovate(args: argparse.Namespace) -> int:
 
     human = _human(args)
     imitation, innovation, reused = run_innovation(args.out, human, _settings(args))
-    save_robot_figures(imitation, innovation, None, human, args.out)
+    save_robot_figures(imitation, innovation, None, human.generated, args.out)
     a, b = summary(imitation), summary(innovation)
     lines = [
         f"Human RTPM from {human.n_trials} {human.label.upper()} demonstrations ({human.source})",

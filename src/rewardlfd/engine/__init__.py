@@ -32,8 +32,10 @@ from rewardlfd.engine._optimise import (
     MotionResult,
     combine,
     default_postures,
+    defaults,
     imitate,
     innovate,
+    motion_result,
     optimise,
     summary,
 )
@@ -42,6 +44,7 @@ from rewardlfd.engine._outputs import (
     HumanSource,
     human_template,
     load_motion,
+    motion_table,
     run_imitation,
     run_innovation,
     write_motion,
@@ -57,12 +60,10 @@ from rewardlfd.engine._simulate import (
     track_reference,
 )
 from rewardlfd.engine._spline import spline_coefficients, spline_evaluate, spline_reference
-from rewardlfd.engine._study import PAPER_E, PAPER_PE_PERCENT, StudyResult, posture_study
+from rewardlfd.engine._study import StudyResult, posture_study
 
 __all__ = [
     "CSV_COLUMNS",
-    "PAPER_E",
-    "PAPER_PE_PERCENT",
     "BenchResult",
     "EngineSettings",
     "Evaluation",
@@ -77,12 +78,15 @@ __all__ = [
     "chain_constants",
     "combine",
     "default_postures",
+    "defaults",
     "evaluate_reference",
     "human_template",
     "imitate",
     "innovate",
     "load_motion",
     "make_problem",
+    "motion_result",
+    "motion_table",
     "optimise",
     "posture_study",
     "run_imitation",

@@ -211,10 +211,10 @@ def bench(
     """
     import numba
 
-    from rewardlfd.engine._optimise import _defaults
+    from rewardlfd.engine._optimise import defaults
 
     base = EngineSettings(duration_s=3.0) if settings is None else settings
-    s, chain, limits, q0, q_end = _defaults(base, None, None, None, None)
+    s, chain, limits, q0, q_end = defaults(base, None, None, None, None)
     tpl = synthetic_template() if template is None else template
     problem = make_problem("imitation", tpl, s, chain, limits, q0, q_end)
     rng = np.random.default_rng(seed)

@@ -28,8 +28,10 @@ __all__ = [
     "MotionResult",
     "combine",
     "default_postures",
+    "defaults",
     "imitate",
     "innovate",
+    "motion_result",
     "optimise",
     "summary",
 ]
@@ -138,13 +140,35 @@ def default_postures() -> tuple[Array, Array]:
     return np.array(SEATED_Q, dtype=float), np.array(STANDING_Q, dtype=float)
 
 
-def _defaults(
+def defaults(
     settings: EngineSettings | None,
     chain: Chain | None,
     limits: RobotLimits | None,
     q0: ArrayLike | None,
     q_end: ArrayLike | None,
 ) -> tuple[EngineSettings, Chain, RobotLimits, Array, Array]:
+    """Fill in the defaults of an optimisation: settings, HOAP-3 chain, limits and postures.
+
+    Parameters
+    ----------
+    settings : EngineSettings or None
+        Engine parameters; None for the defaults.
+    chain : rewardlfd.model.Chain or None
+        The robot's chain; None for :func:`rewardlfd.model.hoap3_table1`.
+    limits : rewardlfd.model.RobotLimits or None
+        None for :func:`rewardlfd.model.hoap3_limits`.
+    q0, q_end : array-like, shape (3,), or None
+        Initial and final posture, rad; None for :func:`default_postures` (both are taken
+        from it when either is missing).
+
+    Returns
+    -------
+    settings : EngineSettings
+    chain : rewardlfd.model.Chain
+    limits : rewardlfd.model.RobotLimits
+    q0, q_end : ndarray, shape (3,)
+        Postures, rad.
+    """
     from rewardlfd.model import hoap3_limits, hoap3_table1
 
     seated, standing = default_postures() if q0 is None or q_end is None else (None, None)
@@ -208,10 +232,12 @@ def optimise(
     engine = float(problem.fitness(best[None])[0])
     ev = evaluate_reference(problem, best)
     seconds = time.perf_counter() - start
-    return _result(problem, best, ev, engine, counter[0], int(res.nit), seconds, str(res.message))
+    return motion_result(
+        problem, best, ev, engine, counter[0], int(res.nit), seconds, str(res.message)
+    )
 
 
-def _result(
+def motion_result(
     problem: FitnessProblem,
     best: Array,
     ev: Evaluation,
@@ -221,6 +247,30 @@ def _result(
     seconds: float,
     message: str,
 ) -> MotionResult:
+    """Assemble a :class:`MotionResult` from a candidate and its reference evaluation.
+
+    Parameters
+    ----------
+    problem : FitnessProblem
+        The fitness the candidate belongs to (mode, postures, chain, limits).
+    best : ndarray, shape (n_params,)
+        The candidate (DE's parameters: via point, optionally its time, or ``Δq``).
+    ev : Evaluation
+        Its evaluation by the reference path (:func:`~rewardlfd.engine.evaluate_reference`).
+    engine : float
+        Its fitness from the compiled kernel.
+    evaluations, generations : int
+        Run statistics of the optimisation.
+    seconds : float
+        Wall time of the optimisation and the check, s.
+    message : str
+        The optimiser's termination message (``"loaded"`` for a stored motion).
+
+    Returns
+    -------
+    MotionResult
+        The motion with the reference path's margins and feasibility.
+    """
     x = problem.candidates(best)[0]
     sim = ev.simulation
     liftoff = float(sim.t[ev.liftoff_index]) if ev.liftoff_index >= 0 else float("nan")
@@ -289,7 +339,7 @@ def imitate(
     MotionResult
         The imitation trajectory, checked by the reference path.
     """
-    s, c, lim, a, b = _defaults(settings, chain, limits, q0, q_end)
+    s, c, lim, a, b = defaults(settings, chain, limits, q0, q_end)
     return optimise(make_problem("imitation", template, s, c, lim, a, b), maxiter)
 
 
@@ -362,7 +412,7 @@ def combine(
     MotionResult
         The trajectory, checked by the reference path.
     """
-    s, c, lim, a, b = _defaults(settings, chain, limits, q0, q_end)
+    s, c, lim, a, b = defaults(settings, chain, limits, q0, q_end)
     return optimise(make_problem("combined", template, s, c, lim, a, b), maxiter)
 
 

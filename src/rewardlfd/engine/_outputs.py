@@ -2,14 +2,18 @@
 
 Written per motion ``NAME`` (``imitation`` or ``innovation``) into a folder:
 
-* ``NAME.csv`` — ``t, q_ankle, q_knee, q_hip, qd_*, qdd_*, tau_*, zmp, reward`` at the simulation
-  step (SI units: s, rad, rad/s, rad/s², N·m, m, reward in [0, 1]);
+* ``NAME.csv`` — one header line and the samples at the simulation step, read as it is by
+  ``pandas.read_csv``; the columns carry their units (:data:`CSV_COLUMNS`: ``t_s``,
+  ``q_ankle_rad`` …, ``qd_*_rad_s``, ``qdd_*_rad_s2``, ``tau_*_Nm``, ``zmp_m``, ``reward``
+  in [0, 1]);
 * ``NAME_hoap3.csv`` — the simulated joint angles as a HOAP-3 joint log at the log's period
   (:func:`rewardlfd.hoap3.write_log`; the other columns held from the bundled recording when it
   is available);
-* ``NAME.json`` — fitness, mean reward, limit margins, feasible flag, chain, limits, lift-off,
-  evaluations, seconds, the via point and the resampled reward profile (so that innovation can
-  start from a stored imitation).
+* ``NAME.json`` — the CSV's sidecar (:func:`rewardlfd.io.write_table`): its ``file`` and
+  ``columns``, the ``provenance`` of the human template (``"generated"`` or ``"recorded"``
+  demonstrations, their folder, trials, states, steps, reward), and the result: fitness, mean
+  reward, limit margins, feasible flag, chain, limits, lift-off, evaluations, seconds, the via
+  point and the resampled reward profile (so that innovation can start from a stored imitation).
 """
 
 from __future__ import annotations
@@ -17,15 +21,20 @@ from __future__ import annotations
 import json
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from rewardlfd.engine._fitness import HumanTemplate, make_problem
-from rewardlfd.engine._optimise import MotionResult, _result, imitate, innovate, summary
+from rewardlfd.engine._optimise import MotionResult, imitate, innovate, motion_result, summary
 from rewardlfd.engine._settings import EngineSettings
 from rewardlfd.engine._simulate import evaluate_reference
 from rewardlfd.errors import InputError
+
+if TYPE_CHECKING:
+    from rewardlfd.behaviour import BehaviourResult, RtpmSettings
+    from rewardlfd.demos import DemoSettings
+    from rewardlfd.engine._study import StudyResult
 
 __all__ = [
     "CSV_COLUMNS",
@@ -41,15 +50,15 @@ __all__ = [
 
 _JOINTS = ("ankle", "knee", "hip")
 CSV_COLUMNS: tuple[str, ...] = (
-    "t",
-    *(f"q_{j}" for j in _JOINTS),
-    *(f"qd_{j}" for j in _JOINTS),
-    *(f"qdd_{j}" for j in _JOINTS),
-    *(f"tau_{j}" for j in _JOINTS),
-    "zmp",
+    "t_s",
+    *(f"q_{j}_rad" for j in _JOINTS),
+    *(f"qd_{j}_rad_s" for j in _JOINTS),
+    *(f"qdd_{j}_rad_s2" for j in _JOINTS),
+    *(f"tau_{j}_Nm" for j in _JOINTS),
+    "zmp_m",
     "reward",
 )
-"""Columns of the trajectory CSV (SI units)."""
+"""Columns of the trajectory CSV, units in the names (s, rad, rad/s, rad/s², N·m, m; reward 0-1)."""
 
 
 @dataclass(frozen=True)
@@ -78,9 +87,56 @@ class HumanSource:
         """``"generated"`` or ``"recorded"``."""
         return "generated" if self.generated else "recorded"
 
+    @classmethod
+    def from_behaviour(cls, result: BehaviourResult) -> HumanSource:
+        """Take the main RTPM of the behaviour stage as the template, with its provenance.
 
-def human_template(folder: str | Path | None = None, rtpm_settings: Any = None) -> HumanSource:
-    """Build the human RTPM from demonstrations (the behaviour stage's rewards and RTPM).
+        Parameters
+        ----------
+        result : rewardlfd.behaviour.BehaviourResult
+            The human behaviour stage (``rewardlfd run`` builds it).
+
+        Returns
+        -------
+        HumanSource
+            ``result.rtpm`` as a template.
+        """
+        return cls(
+            template=HumanTemplate.from_rtpm(result.rtpm),
+            generated=bool(result.generated),
+            source=str(result.source),
+            n_trials=int(result.signals.n_trials),
+        )
+
+    def provenance(self) -> dict[str, Any]:
+        """Where the template came from, for the files the engine writes.
+
+        Returns
+        -------
+        dict
+            ``demonstrations`` (``"generated"`` or ``"recorded"``), ``demonstrations_source``,
+            ``human_trials``, ``rtpm_states``, ``rtpm_steps`` and ``reward``.
+        """
+        return {
+            "demonstrations": self.label,
+            "demonstrations_source": self.source,
+            "human_trials": self.n_trials,
+            "rtpm_states": self.template.n_states,
+            "rtpm_steps": self.template.n_steps,
+            "reward": f"{self.template.kind}, {self.template.weights} weights",
+        }
+
+
+def human_template(
+    folder: str | Path | None = None,
+    rtpm_settings: RtpmSettings | None = None,
+    demo_settings: DemoSettings | None = None,
+) -> HumanSource:
+    """Build the human RTPM from demonstrations, as the behaviour stage does.
+
+    The RTPM is :func:`rewardlfd.behaviour.human_rtpm` of the demonstrations loaded with
+    ``demo_settings``: the same settings give ``rewardlfd imitate`` the RTPM that
+    ``rewardlfd run`` builds.
 
     Parameters
     ----------
@@ -88,27 +144,26 @@ def human_template(folder: str | Path | None = None, rtpm_settings: Any = None) 
         Demonstrations (C3D + participants table); default the generated default dataset
         (:func:`rewardlfd.demos.default_dataset`).
     rtpm_settings : rewardlfd.behaviour.RtpmSettings, optional
-        States, steps and reward definition.
+        Limits, states, steps and reward definition.
+    demo_settings : rewardlfd.demos.DemoSettings, optional
+        C3D ingest and processing (label map, filter, seat-off detection).
 
     Returns
     -------
     HumanSource
         The template and its provenance.
     """
-    from rewardlfd.behaviour import RtpmSettings, build_rtpm, human_signals, reward_profiles
+    from rewardlfd.behaviour import human_rtpm
     from rewardlfd.demos import default_dataset, load_demonstrations
 
-    settings = RtpmSettings() if rtpm_settings is None else rtpm_settings
     path = default_dataset() if folder is None else Path(folder)
-    demos = load_demonstrations(path)
-    signals = human_signals(demos, settings.zmp_limits)
-    spec = settings.spec
-    model = build_rtpm(reward_profiles(signals, spec), spec, settings.n_states, settings.n_steps)
+    demos = load_demonstrations(path, demo_settings)
+    signals, model = human_rtpm(demos, rtpm_settings)
     return HumanSource(
         template=HumanTemplate.from_rtpm(model),
         generated=bool(demos.generated),
         source=str(demos.source),
-        n_trials=int(model.resampled.shape[0]),
+        n_trials=int(signals.n_trials),
     )
 
 
@@ -120,7 +175,10 @@ def motion_table(result: MotionResult) -> np.ndarray:
 
 
 def write_motion(
-    result: MotionResult, out_dir: str | Path, name: str, extra: dict[str, Any] | None = None
+    result: MotionResult,
+    out_dir: str | Path,
+    name: str,
+    provenance: dict[str, Any] | None = None,
 ) -> list[Path]:
     """Write ``NAME.csv``, ``NAME_hoap3.csv`` and ``NAME.json`` (see the module docstring).
 
@@ -132,34 +190,28 @@ def write_motion(
         Destination folder (created).
     name : str
         File stem, e.g. ``"imitation"``.
-    extra : dict, optional
-        More keys for the JSON (e.g. the data provenance).
+    provenance : dict, optional
+        Where the human template came from (:meth:`HumanSource.provenance`), stored in the
+        sidecar's ``provenance``.
 
     Returns
     -------
     list of Path
         The files written.
     """
-    from rewardlfd.io import atomic_open, atomic_write_json, json_ready
+    from rewardlfd.io import write_table
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    csv_path = out / f"{name}.csv"
-    with atomic_open(csv_path, "w", newline="\n") as handle:
-        handle.write(",".join(CSV_COLUMNS) + "\n")
-        np.savetxt(handle, motion_table(result), delimiter=",", fmt="%.10g")
-    written = [csv_path]
     log_path = _write_hoap3(result, out / f"{name}_hoap3.csv")
-    if log_path is not None:
-        written.append(log_path)
     data = summary(result)
     data["hoap3_log"] = None if log_path is None else log_path.name
     data["resampled_reward"] = [float(v) for v in result.resampled]
     data["predicted_reward"] = [float(v) for v in result.predicted]
-    if extra:
-        data.update(extra)
-    written.append(atomic_write_json(out / f"{name}.json", json_ready(data)))
-    return written
+    csv_path, json_path = write_table(
+        out / f"{name}.csv", CSV_COLUMNS, motion_table(result), provenance, extra=data
+    )
+    return [csv_path] + ([] if log_path is None else [log_path]) + [json_path]
 
 
 def _write_hoap3(result: MotionResult, path: Path) -> Path | None:
@@ -181,6 +233,9 @@ def load_motion(
     out_dir: str | Path, name: str, template: HumanTemplate, settings: EngineSettings
 ) -> MotionResult | None:
     """Rebuild a stored motion from ``NAME.json`` by re-simulating its via point (reference path).
+
+    ``NAME.json`` is the sidecar :func:`write_motion` writes beside ``NAME.csv``; the motion is
+    simulated again from the via point, chain, limits and postures it stores.
 
     Parameters
     ----------
@@ -240,7 +295,7 @@ def load_motion(
     problem = make_problem(kind, template, fixed, chain, limits, q0, q_end, base_t_via=t_via)  # type: ignore[arg-type]
     ev = evaluate_reference(problem, via)
     engine = float(problem.fitness(via[None])[0])
-    return _result(problem, via, ev, engine, evaluations, generations, seconds, "loaded")
+    return motion_result(problem, via, ev, engine, evaluations, generations, seconds, "loaded")
 
 
 def run_imitation(
@@ -266,7 +321,7 @@ def run_imitation(
     """
     s = EngineSettings() if settings is None else settings
     result = imitate(human.template, s)
-    write_motion(result, out_dir, "imitation", _provenance(human))
+    write_motion(result, out_dir, "imitation", human.provenance())
     return result
 
 
@@ -300,22 +355,11 @@ def run_innovation(
     if imitation is None:
         imitation = run_imitation(out_dir, human, s)
     innovation = innovate(imitation, human.template, s)
-    write_motion(innovation, out_dir, "innovation", _provenance(human))
+    write_motion(innovation, out_dir, "innovation", human.provenance())
     return imitation, innovation, reused
 
 
-def _provenance(human: HumanSource) -> dict[str, Any]:
-    return {
-        "demonstrations": human.label,
-        "demonstrations_source": human.source,
-        "human_trials": human.n_trials,
-        "rtpm_states": human.template.n_states,
-        "rtpm_steps": human.template.n_steps,
-        "reward": f"{human.template.kind}, {human.template.weights} weights",
-    }
-
-
-def write_study(study: Any, out_dir: str | Path, human: HumanSource) -> dict[str, Any]:
+def write_study(study: StudyResult, out_dir: str | Path, human: HumanSource) -> dict[str, Any]:
     """Write ``study.json`` (numbers, postures, both RTPMs) of the posture study (Sec. 6.4).
 
     Parameters
@@ -335,7 +379,7 @@ def write_study(study: Any, out_dir: str | Path, human: HumanSource) -> dict[str
     from rewardlfd.io import atomic_write_json, json_ready
 
     data = study.summary()
-    data.update(_provenance(human))
+    data.update(human.provenance())
     full = dict(data)
     full["pairs_rad"] = study.pairs.tolist()
     full["feasible"] = study.feasible.tolist()

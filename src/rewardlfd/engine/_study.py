@@ -27,21 +27,17 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import NDArray
 
+from rewardlfd.constants import PAPER_HUMAN_ROBOT_E, PAPER_HUMAN_ROBOT_PE_PERCENT
 from rewardlfd.engine._fitness import HumanTemplate
-from rewardlfd.engine._optimise import MotionResult, _defaults, imitate
+from rewardlfd.engine._optimise import MotionResult, defaults, imitate
 from rewardlfd.engine._settings import EngineSettings
 
 if TYPE_CHECKING:
     from rewardlfd.model import Chain, RobotLimits
 
-__all__ = ["PAPER_E", "PAPER_PE_PERCENT", "StudyResult", "draw_postures", "posture_study"]
+__all__ = ["StudyResult", "draw_postures", "posture_study"]
 
 Array = NDArray[np.float64]
-
-PAPER_E = 0.0395
-"""The paper reports e = 0.0395 between the human and the robot RTPM (35) (comparison only)."""
-PAPER_PE_PERCENT = 0.1128
-"""The paper reports Pe = 0.1128 % (36) (comparison only)."""
 
 
 @dataclass(frozen=True)
@@ -117,8 +113,8 @@ class StudyResult:
             "e_common_states": self.e_common,
             "p_value": self.p_value,
             "n_permutations": self.n_permutations,
-            "paper_e": PAPER_E,
-            "paper_pe_percent": PAPER_PE_PERCENT,
+            "paper_e": PAPER_HUMAN_ROBOT_E,
+            "paper_pe_percent": PAPER_HUMAN_ROBOT_PE_PERCENT,
             "mean_reward": [float(r.mean_reward) for r in self.results],
             "evaluations": self.evaluations,
             "seconds": self.seconds,
@@ -231,7 +227,7 @@ def posture_study(
     from rewardlfd import markov
 
     start = time.perf_counter()
-    s, c, lim, a, b = _defaults(settings, chain, limits, q0, q_end)
+    s, c, lim, a, b = defaults(settings, chain, limits, q0, q_end)
     rng = np.random.default_rng([s.seed, 64])
     pairs, attempts = draw_postures(c, lim, s, a, b, rng)
     done: list[MotionResult] = []

@@ -1,4 +1,9 @@
-"""An animated GIF of a human demonstration and of the robot standing up, side by side."""
+"""An animated GIF of a human demonstration and of the robot standing up, side by side.
+
+Every panel is drawn at one scale, so the human and the robot appear at their true relative size;
+each has the ground, its foot support, a chair whose seat is at the hip height of the initial
+(seated) posture, a scale bar and its own clock.
+"""
 
 from __future__ import annotations
 
@@ -7,6 +12,7 @@ import tempfile
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
@@ -14,7 +20,11 @@ from numpy.typing import NDArray
 from rewardlfd.io import atomic_replace
 from rewardlfd.model import Chain
 
-__all__ = ["Motion", "write_animation"]
+if TYPE_CHECKING:
+    from matplotlib.artist import Artist
+    from matplotlib.axes import Axes
+
+__all__ = ["Motion", "scale_bar_length", "write_animation"]
 
 
 @dataclass(frozen=True)
@@ -42,13 +52,62 @@ class Motion:
     support: tuple[float, float]
 
 
+def scale_bar_length(span_m: float) -> float:
+    """Choose a round scale-bar length near a quarter of ``span_m``: 1, 2 or 5 × 10^k m.
+
+    Parameters
+    ----------
+    span_m : float
+        Width of the drawing, m.
+
+    Returns
+    -------
+    float
+        The bar's length, m.
+
+    Examples
+    --------
+    >>> scale_bar_length(2.0), scale_bar_length(0.9), scale_bar_length(0.3)
+    (0.5, 0.2, 0.05)
+    """
+    if not (np.isfinite(span_m) and span_m > 0):
+        raise ValueError(f"span_m must be positive, got {span_m}")
+    target = span_m / 4.0
+    decade = 10.0 ** np.floor(np.log10(target))
+    best = max(m for m in (1.0, 2.0, 5.0) if m * decade <= target)
+    return float(best * decade)
+
+
+def _draw_scene(ax: Axes, motion: Motion, start: NDArray[np.float64], bar_m: float) -> None:
+    """Ground, foot support, chair (seat at the seated hip height) and a scale bar."""
+    lengths = motion.chain.lengths
+    x0, x1 = ax.get_xlim()
+    ax.axhline(0.0, color="0.35", lw=1.2, zorder=1)
+    ax.fill_between([x0, x1], [0.0, 0.0], [-1.0, -1.0], color="0.92", zorder=0)
+    ax.plot(motion.support, [0.0, 0.0], color="k", lw=5, solid_capstyle="butt", zorder=3)
+    hip_x, hip_z = start[2]
+    rear = hip_x - 0.45 * lengths[1]
+    front = hip_x + 0.4 * lengths[1]
+    chair = {"color": "tab:brown", "lw": 2.5, "solid_capstyle": "round", "zorder": 2}
+    ax.plot([rear, front], [hip_z, hip_z], **chair)
+    ax.plot([rear, rear], [0.0, hip_z + 0.6 * lengths[2]], **chair)
+    ax.plot([front, front], [0.0, hip_z], **chair)
+    y0, y1 = ax.get_ylim()
+    bx, by = x0 + 0.06 * (x1 - x0), y1 - 0.08 * (y1 - y0)
+    ax.plot([bx, bx + bar_m], [by, by], color="k", lw=3, solid_capstyle="butt")
+    label = f"{bar_m:g} m" if bar_m >= 0.1 else f"{100 * bar_m:g} cm"
+    ax.text(bx + bar_m / 2, by - 0.02 * (y1 - y0), label, ha="center", va="top", fontsize=10)
+
+
 def write_animation(
     path: str | Path, motions: Sequence[Motion], n_frames: int = 60, fps: int = 20
 ) -> Path:
     """Write an animated GIF of several motions played together, each in its own panel.
 
     Each motion is sampled at ``n_frames`` instants spread over its own duration, so motions of
-    different lengths start and end together. The file is written atomically.
+    different lengths start and end together; every panel shows its own time. All panels share
+    one scale (true relative size) and carry ground, foot support, chair and a scale bar. The
+    file is written atomically.
 
     Parameters
     ----------
@@ -72,32 +131,35 @@ def write_animation(
     if not motions:
         raise ValueError("write_animation needs at least one motion")
     path = Path(path)
-    fig = Figure(figsize=(3.2 * len(motions), 3.6), dpi=70)
-    axes = fig.subplots(1, len(motions), squeeze=False)[0]
+    reach = max(float(sum(m.chain.lengths)) for m in motions)
+    bar_m = scale_bar_length(1.5 * reach)
+    fig = Figure(figsize=(3.6 * len(motions), 3.5), dpi=90, layout="constrained")
+    axes = fig.subplots(1, len(motions), squeeze=False, sharex=True, sharey=True)[0]
     lines = []
+    clocks = []
     frames = []
     for ax, motion in zip(axes, motions, strict=True):
         idx = np.linspace(0, len(motion.t) - 1, n_frames).round().astype(int)
         pos = motion.chain.joint_positions(motion.q[idx])
-        frames.append(pos)
-        reach = float(sum(motion.chain.lengths))
+        frames.append((pos, motion.t[idx] - motion.t[0]))
         ax.set_xlim(-0.75 * reach, 0.75 * reach)
-        ax.set_ylim(-0.08 * reach, 1.08 * reach)
+        ax.set_ylim(-0.06 * reach, 1.1 * reach)
         ax.set_aspect("equal")
-        ax.set_title(motion.title, fontsize=9)
-        ax.plot(motion.support, [0, 0], color="k", lw=4, solid_capstyle="butt")
-        ax.axhline(0, color="0.7", lw=0.8)
+        ax.set_title(motion.title, fontsize=11)
         ax.set_xticks([])
         ax.set_yticks([])
-        (line,) = ax.plot([], [], "-o", color="tab:blue", lw=2.5, ms=4)
+        _draw_scene(ax, motion, pos[0], bar_m)
+        (line,) = ax.plot([], [], "-o", color="tab:blue", lw=3, ms=5, zorder=4)
         lines.append(line)
-    time_text = fig.text(0.5, 0.02, "", ha="center", fontsize=8)
+        clocks.append(ax.text(0.97, 0.96, "", transform=ax.transAxes, ha="right", va="top",
+                              fontsize=10))  # fmt: skip
+    fig.suptitle("one scale for every panel (true relative size)", fontsize=10)
 
-    def draw(k: int) -> list:
-        for line, pos in zip(lines, frames, strict=True):
+    def draw(k: int) -> list[Artist]:
+        for line, clock, (pos, t) in zip(lines, clocks, frames, strict=True):
             line.set_data(pos[k, :, 0], pos[k, :, 1])
-        time_text.set_text(f"{100 * k / (n_frames - 1):.0f} % of the motion")
-        return [*lines, time_text]
+            clock.set_text(f"t = {t[k]:.2f} s")
+        return [*lines, *clocks]
 
     anim = FuncAnimation(fig, draw, frames=n_frames, blit=False)
     path.parent.mkdir(parents=True, exist_ok=True)

@@ -261,7 +261,10 @@ def fig_rtpm_pair(
 
 
 def save_human_figures(
-    result: BehaviourResult, out_dir: str | Path, participant: int | None = None
+    result: BehaviourResult,
+    out_dir: str | Path,
+    participant: int | None = None,
+    formats: Sequence[str] = ("png", "svg"),
 ) -> list[Path]:
     """Render Figs. 5, 6, 7, 8, 11 and 17 of a behaviour result as PNG and SVG.
 
@@ -273,14 +276,19 @@ def save_human_figures(
         Folder for the figures.
     participant : int, optional
         Participant of Figs. 5-6; default participant 1 (the paper's) if present, else the first.
+    formats : sequence of str, optional
+        File formats (:func:`rewardlfd.io.save_figure`).
 
     Returns
     -------
     list of Path
         The files written.
     """
-    from rewardlfd.io import save_figure
+    from functools import partial
 
+    from rewardlfd.io import save_figure as save_all
+
+    save_figure = partial(save_all, formats=formats)
     s = result.signals
     ids = s.participant_ids()
     pid = participant if participant is not None else (1 if 1 in ids else ids[0])

@@ -82,7 +82,9 @@ def fig_zmp_identification(
     return fig
 
 
-def save_identification_figure(result: Identification, out_dir: str | Path) -> list[Path]:
+def save_identification_figure(
+    result: Identification, out_dir: str | Path, formats: Sequence[str] = ("png", "svg")
+) -> list[Path]:
     """Render Fig. 4 of an identification into ``out_dir`` (PNG and SVG).
 
     Parameters
@@ -91,6 +93,8 @@ def save_identification_figure(result: Identification, out_dir: str | Path) -> l
         The identification.
     out_dir : str or Path
         Destination folder.
+    formats : sequence of str, optional
+        File formats (:func:`rewardlfd.io.save_figure`).
 
     Returns
     -------
@@ -108,4 +112,4 @@ def save_identification_figure(result: Identification, out_dir: str | Path) -> l
         liftoff_s=result.liftoff_s,
         rmse_m=(result.zmp_rmse_m, result.table1_zmp_rmse_m),
     )
-    return save_figure(fig, out_dir, FIGURE_NAME)
+    return save_figure(fig, out_dir, FIGURE_NAME, formats)

@@ -7,10 +7,18 @@ Every function takes results of :mod:`rewardlfd.engine` and returns a
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING
 
 import numpy as np
+from numpy.typing import ArrayLike
+
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+    from matplotlib.figure import Figure
+
+    from rewardlfd.engine import MotionResult, StudyResult
 
 __all__ = [
     "fig12_zmp_robot",
@@ -26,19 +34,19 @@ _JOINTS = ("ankle", "knee", "hip")
 _MOTIONS = (("imitation", "tab:blue"), ("innovation", "tab:green"))
 
 
-def _figure(width: float, height: float) -> Any:
+def _figure(width: float, height: float) -> Figure:
     from matplotlib.figure import Figure
 
     return Figure(figsize=(width, height), layout="constrained")
 
 
-def _liftoff(ax: Any, result: Any) -> None:
+def _liftoff(ax: Axes, result: MotionResult) -> None:
     if np.isfinite(result.liftoff_s):
         ax.axvspan(result.t[0], result.liftoff_s, color="0.9", zorder=0)
         ax.axvline(result.liftoff_s, color="0.5", lw=0.8, ls="--")
 
 
-def fig12_zmp_robot(imitation: Any, innovation: Any) -> Any:
+def fig12_zmp_robot(imitation: MotionResult, innovation: MotionResult) -> Figure:
     """Fig. 12: ZMP (16) of the imitation (a) and the innovation (b) with the support limits.
 
     Parameters
@@ -70,7 +78,7 @@ def fig12_zmp_robot(imitation: Any, innovation: Any) -> Any:
     return fig
 
 
-def fig13_torque_robot(imitation: Any, innovation: Any) -> Any:
+def fig13_torque_robot(imitation: MotionResult, innovation: MotionResult) -> Figure:
     """Fig. 13: joint torques (21) of both motions with the torque limits.
 
     Parameters
@@ -100,7 +108,7 @@ def fig13_torque_robot(imitation: Any, innovation: Any) -> Any:
     return fig
 
 
-def fig14_reward_robot(imitation: Any, innovation: Any) -> Any:
+def fig14_reward_robot(imitation: MotionResult, innovation: MotionResult) -> Figure:
     """Fig. 14: imitation reward, the human RTPM's prediction of it, and the innovation reward.
 
     Parameters
@@ -132,7 +140,9 @@ def fig14_reward_robot(imitation: Any, innovation: Any) -> Any:
     return fig
 
 
-def fig15_snapshots(imitation: Any, innovation: Any, n_snapshots: int = 8) -> Any:
+def fig15_snapshots(
+    imitation: MotionResult, innovation: MotionResult, n_snapshots: int = 8
+) -> Figure:
     """Fig. 15: stick-figure snapshots of the 3-link chain standing up, both motions.
 
     Parameters
@@ -168,15 +178,25 @@ def fig15_snapshots(imitation: Any, innovation: Any, n_snapshots: int = 8) -> An
     return fig
 
 
-def fig16_rtpm_human_robot(T_human: Any, T_robot: Any, edges: Any, e: float, pe: float,
-                           p_value: float | None, generated: bool) -> Any:  # fmt: skip
+def fig16_rtpm_human_robot(
+    T_human: ArrayLike,
+    T_robot: ArrayLike,
+    edges: ArrayLike,
+    e: float,
+    pe: float,
+    p_value: float | None,
+    generated: bool,
+) -> Figure:
     """Fig. 16: the human RTPM (a) and the robot RTPM of the posture study (b).
+
+    Drawn like Figs. 11 and 17 (:func:`rewardlfd.report.fig_human.fig_rtpm_pair`): reward at
+    ``k`` upwards, at ``k + 1`` to the right.
 
     Parameters
     ----------
-    T_human, T_robot : ndarray, shape (S, S)
+    T_human, T_robot : array_like, shape (S, S)
         RTPMs with common bins.
-    edges : ndarray, shape (S + 1,)
+    edges : array_like, shape (S + 1,)
         Bin edges (reward).
     e, pe : float
         (35) and (36) (``pe`` as a fraction).
@@ -190,27 +210,27 @@ def fig16_rtpm_human_robot(T_human: Any, T_robot: Any, edges: Any, e: float, pe:
     matplotlib.figure.Figure
         Two heat maps.
     """
-    fig = _figure(9.5, 4.2)
-    axes = fig.subplots(1, 2)
-    extent = (edges[0], edges[-1], edges[-1], edges[0])
+    from rewardlfd.report.fig_human import fig_rtpm_pair
+
     label = "generated" if generated else "recorded"
-    for ax, T, title in zip(
-        axes, (T_human, T_robot), (f"(a) human ({label})", "(b) robot"), strict=True
-    ):
-        im = ax.imshow(T, extent=extent, vmin=0.0, vmax=1.0, cmap="viridis")
-        ax.set_title(title)
-        ax.set_xlabel("reward at k + 1")
-        ax.set_ylabel("reward at k")
-    fig.colorbar(im, ax=axes, shrink=0.8, label="transition probability")
     p = "n/a" if p_value is None else f"{p_value:.3g}"
-    fig.suptitle(f"e = {e:.4f}, Pe = {100 * pe:.4f} %, permutation p = {p}")
-    return fig
+    return fig_rtpm_pair(
+        [T_human, T_robot],
+        [edges, edges],
+        [f"(a) human ({label} demonstrations)", "(b) robot (posture study)"],
+        f"Human vs robot RTPM: e = {e:.4f}, Pe = {100 * pe:.4f} %, permutation p = {p}",
+    )
 
 
 def save_robot_figures(
-    imitation: Any, innovation: Any, study: Any, human: Any, out_dir: str | Path
+    imitation: MotionResult,
+    innovation: MotionResult,
+    study: StudyResult | None,
+    generated: bool,
+    out_dir: str | Path,
+    formats: Sequence[str] = ("png", "svg"),
 ) -> list[Path]:
-    """Write Figs. 12-15 and, with a posture study, Fig. 16 (PNG and SVG) into ``out_dir``.
+    """Write Figs. 12-15 and, with a posture study, Fig. 16 into ``out_dir``.
 
     Parameters
     ----------
@@ -218,11 +238,12 @@ def save_robot_figures(
         The two motions.
     study : rewardlfd.engine.StudyResult or None
         The posture study (Fig. 16); None to skip it.
-    human : object with a ``generated`` attribute, or None
-        The human behaviour (:class:`rewardlfd.behaviour.BehaviourResult` or
-        :class:`rewardlfd.engine.HumanSource`), for the "generated" label of Fig. 16.
+    generated : bool
+        The human demonstrations are generated (the label of Fig. 16).
     out_dir : str or Path
         Folder.
+    formats : sequence of str, optional
+        File formats of each figure (:func:`rewardlfd.io.save_figure`).
 
     Returns
     -------
@@ -241,13 +262,18 @@ def save_robot_figures(
         ("fig14_reward_robot", fig14_reward_robot),
         ("fig15_snapshots", fig15_snapshots),
     ):
-        written += save_figure(make(imitation, innovation), out_dir, name)
+        written += save_figure(make(imitation, innovation), out_dir, name, formats)
     if study is not None:
-        written += save_study_figure(study, out_dir, bool(getattr(human, "generated", True)))
+        written += save_study_figure(study, out_dir, generated, formats)
     return written
 
 
-def save_study_figure(study: Any, out_dir: str | Path, generated: bool) -> list[Path]:
+def save_study_figure(
+    study: StudyResult,
+    out_dir: str | Path,
+    generated: bool,
+    formats: Sequence[str] = ("png", "svg"),
+) -> list[Path]:
     """Write Fig. 16 of a :class:`rewardlfd.engine.StudyResult` into ``out_dir``.
 
     Parameters
@@ -258,6 +284,8 @@ def save_study_figure(study: Any, out_dir: str | Path, generated: bool) -> list[
         Folder.
     generated : bool
         The human demonstrations are generated.
+    formats : sequence of str, optional
+        File formats (:func:`rewardlfd.io.save_figure`).
 
     Returns
     -------
@@ -272,4 +300,4 @@ def save_study_figure(study: Any, out_dir: str | Path, generated: bool) -> list[
     fig = fig16_rtpm_human_robot(
         study.T_human, study.T_robot, study.edges, study.e, study.pe, study.p_value, generated
     )
-    return save_figure(fig, out_dir, "fig16_rtpm_human_robot")
+    return save_figure(fig, out_dir, "fig16_rtpm_human_robot", formats)

@@ -54,6 +54,9 @@ figure { margin: 1.2rem 0; } figure img { max-width: 100%; border: 1px solid #ee
 figcaption { font-size: .9rem; color: #555; } pre { background: #f7f7f9; padding: .8rem;
      overflow-x: auto; font-size: .82rem; border: 1px solid #eee; }
 .ok { color: #17722e; font-weight: 600; } .fail { color: #b3261e; font-weight: 600; }
+nav#contents { background: #f7f7f9; border: 1px solid #eee; border-radius: 6px;
+     padding: .2rem 1rem .6rem; } nav#contents h2 { border: 0; margin-top: .6rem; }
+nav#contents ol { columns: 2; margin: 0; } details summary { cursor: pointer; color: #0b57d0; }
 """
 
 
@@ -70,6 +73,47 @@ def _img(path: Path) -> str:
     return f'<img src="data:{mime};base64,{data}" alt="{_e(path.stem)}">'
 
 
+def _table(
+    columns: Sequence[str], rows: Sequence[Sequence[Any]], numeric: Sequence[bool] | None = None
+) -> str:
+    """Render a table of escaped cells; ``numeric`` columns use tabular figures (default all)."""
+    kinds = ['<td class="num">' if n else "<td>" for n in numeric or [True] * len(columns)]
+    head = "".join(f"<th>{_e(c)}</th>" for c in columns)
+    body = "".join(
+        "<tr>" + "".join(f"{k}{_e(c)}</td>" for c, k in zip(row, kinds, strict=True)) + "</tr>"
+        for row in rows
+    )
+    return f"<table><tr>{head}</tr>{body}</table>"
+
+
+def _slug(text: str, taken: set[str]) -> str:
+    """Return a unique HTML id for a heading."""
+    base = "".join(c if c.isalnum() else "-" for c in text.lower()).strip("-") or "section"
+    slug, n = base, 2
+    while slug in taken:
+        slug, n = f"{base}-{n}", n + 1
+    taken.add(slug)
+    return slug
+
+
+def _banner(generated: bool) -> str:
+    if generated:
+        return (
+            '<div class="banner generated" id="data-banner"><strong>Generated demonstrations.'
+            "</strong> The human motion-capture trials in this report were produced by the "
+            "project's deterministic generator, not recorded from people. Numbers about humans "
+            "describe the generated data.</div>"
+        )
+    return (
+        '<div class="banner recorded" id="data-banner"><strong>Recorded demonstrations.'
+        "</strong> The human trials were read from the user's C3D files.</div>"
+    )
+
+
+def _collapsed(summary_text: str, body: str) -> str:
+    return f"<details><summary>{_e(summary_text)}</summary>{body}</details>"
+
+
 def render_report(
     *,
     title: str,
@@ -84,6 +128,9 @@ def render_report(
     summary: Mapping[str, Any],
 ) -> str:
     """Render the report as one HTML document with every figure embedded.
+
+    The page opens with the data banner (generated or recorded) and a table of contents; the
+    configuration and the raw ``summary.json`` are collapsed (``<details>``) at the end.
 
     Parameters
     ----------
@@ -113,74 +160,80 @@ def render_report(
     str
         The HTML document.
     """
+    blocks: list[tuple[str, str]] = [
+        (
+            "Headline numbers",
+            _table(
+                ["quantity", "this run", "paper", "note"],
+                [(h.name, h.value, h.paper, h.note) for h in headlines],
+                numeric=(False, True, True, False),
+            ),
+        )
+    ]
+    for heading, text in sections:
+        paragraphs = "".join(f"<p>{_e(p)}</p>" for p in text.split("\n\n") if p.strip())
+        blocks.append((heading, paragraphs))
+    blocks += [(heading, _table(columns, rows)) for heading, columns, rows in tables]
+    blocks.append(
+        (
+            "Figures",
+            "".join(
+                f"<figure>{_img(path)}<figcaption>{_e(caption)}</figcaption></figure>"
+                for path, caption in figures
+            ),
+        )
+    )
+    blocks.append(
+        (
+            "Data provenance",
+            "<table>"
+            + "".join(f"<tr><th>{_e(k)}</th><td>{_e(v)}</td></tr>" for k, v in provenance.items())
+            + "</table>",
+        )
+    )
+    rows = [(x.get("file"), x.get("participant"), x.get("reason")) for x in excluded]
+    blocks.append(
+        (
+            f"Excluded trials ({len(excluded)})",
+            _table(["file", "participant", "reason"], rows, numeric=(False, True, False))
+            if rows
+            else "<p>None: every trial was used.</p>",
+        )
+    )
+    blocks.append(
+        (
+            "Configuration",
+            _collapsed("the effective configuration (TOML)", f"<pre>{_e(config_toml)}</pre>"),
+        )
+    )
+    raw = json.dumps(summary, indent=2, allow_nan=False)
+    blocks.append(("summary.json", _collapsed("the raw summary.json", f"<pre>{_e(raw)}</pre>")))
+
+    taken: set[str] = set()
+    ids = [_slug(heading, taken) for heading, _ in blocks]
+    toc = "".join(
+        f'<li><a href="#{i}">{_e(heading)}</a></li>'
+        for i, (heading, _) in zip(ids, blocks, strict=True)
+    )
     parts = [
         "<!DOCTYPE html>",
         '<html lang="en"><head><meta charset="utf-8">',
         '<meta name="viewport" content="width=device-width, initial-scale=1">',
         f"<title>{_e(title)}</title><style>{_CSS}</style></head><body>",
         f"<h1>{_e(title)}</h1>",
-    ]
-    if generated:
-        parts.append(
-            '<div class="banner generated" id="data-banner"><strong>Generated demonstrations.'
-            "</strong> The human motion-capture trials in this report were produced by the "
-            "project's deterministic generator, not recorded from people. Numbers about humans "
-            "describe the generated data.</div>"
-        )
-    else:
-        parts.append(
-            '<div class="banner recorded" id="data-banner"><strong>Recorded demonstrations.'
-            "</strong> The human trials were read from the user's C3D files.</div>"
-        )
-    parts.append("<h2>Headline numbers</h2><table><tr><th>quantity</th><th>this run</th>")
-    parts.append("<th>paper</th><th>note</th></tr>")
-    for h in headlines:
-        parts.append(
-            f'<tr><td>{_e(h.name)}</td><td class="num">{_e(h.value)}</td>'
-            f'<td class="num">{_e(h.paper)}</td><td>{_e(h.note)}</td></tr>'
-        )
-    parts.append("</table>")
-    for heading, text in sections:
-        parts.append(f"<h2>{_e(heading)}</h2>")
-        parts.extend(f"<p>{_e(p)}</p>" for p in text.split("\n\n") if p.strip())
-    for heading, columns, rows in tables:
-        parts.append(f"<h2>{_e(heading)}</h2><table><tr>")
-        parts.extend(f"<th>{_e(c)}</th>" for c in columns)
-        parts.append("</tr>")
-        for cells_row in rows:
-            cells = "".join(f'<td class="num">{_e(c)}</td>' for c in cells_row)
-            parts.append(f"<tr>{cells}</tr>")
-        parts.append("</table>")
-    parts.append("<h2>Figures</h2>")
-    for path, caption in figures:
-        parts.append(f"<figure>{_img(path)}<figcaption>{_e(caption)}</figcaption></figure>")
-    parts.append("<h2>Data provenance</h2><table>")
-    for key, value in provenance.items():
-        parts.append(f"<tr><th>{_e(key)}</th><td>{_e(value)}</td></tr>")
-    parts.append("</table>")
-    parts.append(f"<h2>Excluded trials ({len(excluded)})</h2>")
-    if excluded:
-        parts.append("<table><tr><th>file</th><th>participant</th><th>reason</th></tr>")
-        for row in excluded:
-            parts.append(
-                f"<tr><td>{_e(row.get('file'))}</td><td>{_e(row.get('participant'))}</td>"
-                f"<td>{_e(row.get('reason'))}</td></tr>"
-            )
-        parts.append("</table>")
-    else:
-        parts.append("<p>None: every trial was used.</p>")
-    parts.append(f"<h2>Configuration</h2><pre>{_e(config_toml)}</pre>")
-    parts.append(
-        f"<h2>summary.json</h2><pre>{_e(json.dumps(summary, indent=2, allow_nan=False))}</pre>"
-    )
-    # Marks the page once every image has decoded, so a headless browser can check the figures.
-    parts.append(
+        _banner(generated),
+        f'<nav id="contents"><h2>Contents</h2><ol>{toc}</ol></nav>',
+        *(
+            f'<section id="{i}"><h2>{_e(heading)}</h2>{body}</section>'
+            for i, (heading, body) in zip(ids, blocks, strict=True)
+        ),
+        # Marks the page once every image has decoded, so a headless browser can check them.
         "<script>window.addEventListener('load', function () {"
         "var imgs = Array.from(document.images);"
         "document.body.dataset.images = imgs.length;"
         "document.body.dataset.imagesRendered = "
         "imgs.filter(function (i) { return i.complete && i.naturalWidth > 0; }).length;"
-        "});</script>"
-    )
-    parts.append("</body></html>")
+        "});</script>",
+        "</body></html>",
+    ]
     return "\n".join(parts)

@@ -5,10 +5,12 @@ Layout of the output folder::
     summary.json            every headline number; timings only under "timings_s"
     config.toml             the effective configuration
     report.html             self-contained report (figures embedded)
-    animation.gif           a human demonstration and the robot standing up
-    figures/                fig04 … fig17 as PNG and SVG
-    trajectories/           imitation.csv, innovation.csv (SI units), *_hoap3.csv (the robot's
-                            joint-log format), imitation.json, innovation.json
+    animation.gif           a human demonstration and the robot standing up (``[output]
+                            animation``)
+    figures/                fig04 … fig17 as PNG, and SVG with ``[output] svg``
+    trajectories/           imitation.csv, innovation.csv (units in the column names),
+                            *_hoap3.csv (the robot's joint-log format), and their sidecars
+                            imitation.json, innovation.json (columns, provenance, results)
 """
 
 from __future__ import annotations
@@ -17,9 +19,17 @@ import hashlib
 import json
 from collections.abc import Mapping
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from rewardlfd.io import atomic_write_json, atomic_write_text, json_ready
+
+if TYPE_CHECKING:
+    from rewardlfd.behaviour import BehaviourResult
+    from rewardlfd.config import RunConfig
+    from rewardlfd.demos import DemoSet
+    from rewardlfd.engine import MotionResult, StudyResult
+    from rewardlfd.hoap3 import Identification
+    from rewardlfd.report.html import Headline
 
 __all__ = ["finish_summary", "write_all"]
 
@@ -35,7 +45,7 @@ def _strip_timings(obj: Any) -> Any:
     return obj
 
 
-def _identification_summary(ident: Any) -> dict[str, Any]:
+def _identification_summary(ident: Identification | None) -> dict[str, Any]:
     if ident is None:
         return {"available": False}
     return {
@@ -56,8 +66,8 @@ def _identification_summary(ident: Any) -> dict[str, Any]:
     }
 
 
-def _headline_rows(summary: Mapping[str, Any]) -> list[Any]:
-    from rewardlfd.behaviour import (
+def _headline_rows(summary: Mapping[str, Any]) -> list[Headline]:
+    from rewardlfd.constants import (
         PAPER_GROUP_E,
         PAPER_GROUP_PE_PERCENT,
         PAPER_HUMAN_ROBOT_E,
@@ -179,16 +189,16 @@ def _headline_rows(summary: Mapping[str, Any]) -> list[Any]:
 def write_all(
     out: Path,
     *,
-    config: Any,
+    config: RunConfig,
     config_text: str,
     summary: dict[str, Any],
-    demo_set: Any,
-    human: Any,
-    identification: Any,
+    demo_set: DemoSet,
+    human: BehaviourResult,
+    identification: Identification | None,
     chain_name: str,
-    imitation: Any,
-    innovation: Any,
-    study: Any,
+    imitation: MotionResult,
+    innovation: MotionResult,
+    study: StudyResult,
     timings: Mapping[str, float],
     cache_hits: Mapping[str, bool],
     versions: Mapping[str, str],
@@ -265,14 +275,18 @@ def write_all(
     summary["cache"] = dict(cache_hits)
 
     traj = out / "trajectories"
-    written += engine.write_motion(imitation, traj, "imitation")
-    written += engine.write_motion(innovation, traj, "innovation")
+    provenance = engine.HumanSource.from_behaviour(human).provenance()
+    written += engine.write_motion(imitation, traj, "imitation", provenance)
+    written += engine.write_motion(innovation, traj, "innovation", provenance)
 
     figures: list[tuple[Path, str]] = []
     if config.output.figures:
-        figures += _figures(out / "figures", human, identification, imitation, innovation, study)
-        written += [p for p, _ in figures]
-        written += [p.with_suffix(".svg") for p, _ in figures]
+        formats = ("png", "svg") if config.output.svg else ("png",)
+        paths = _figures(
+            out / "figures", formats, human, identification, imitation, innovation, study
+        )
+        written += paths
+        figures += [(p, _CAPTIONS.get(p.stem, p.stem)) for p in paths if p.suffix == ".png"]
     if config.output.animation:
         written.append(_animation(out / "animation.gif", demo_set, imitation, innovation))
         figures.append(
@@ -280,7 +294,9 @@ def write_all(
                 out / "animation.gif",
                 "Animation: a human demonstration"
                 + (" (generated)" if demo_set.generated else "")
-                + ", the robot's imitation and its innovation, each over its own duration.",
+                + ", the robot's imitation and its innovation, each over its own duration, "
+                "drawn at one scale (true relative size), with the chair at the seated hip "
+                "height and a scale bar.",
             )
         )
     atomic_write_json(out / "summary.json", summary)
@@ -310,22 +326,30 @@ _CAPTIONS = {
 
 
 def _figures(
-    folder: Path, human: Any, identification: Any, imitation: Any, innovation: Any, study: Any
-) -> list[tuple[Path, str]]:
+    folder: Path,
+    formats: tuple[str, ...],
+    human: BehaviourResult,
+    identification: Identification | None,
+    imitation: MotionResult,
+    innovation: MotionResult,
+    study: StudyResult,
+) -> list[Path]:
+    """Write every figure of the run; return the files, sorted."""
     from rewardlfd.report.fig_human import save_human_figures
     from rewardlfd.report.fig_identify import save_identification_figure
     from rewardlfd.report.fig_robot import save_robot_figures
 
     paths: list[Path] = []
     if identification is not None:
-        paths += save_identification_figure(identification, folder)
-    paths += save_human_figures(human, folder)
-    paths += save_robot_figures(imitation, innovation, study, human, folder)
-    pngs = sorted({p for p in paths if p.suffix == ".png"})
-    return [(p, _CAPTIONS.get(p.stem, p.stem)) for p in pngs]
+        paths += save_identification_figure(identification, folder, formats)
+    paths += save_human_figures(human, folder, formats=formats)
+    paths += save_robot_figures(imitation, innovation, study, human.generated, folder, formats)
+    return sorted(set(paths))
 
 
-def _animation(path: Path, demo_set: Any, imitation: Any, innovation: Any) -> Path:
+def _animation(
+    path: Path, demo_set: DemoSet, imitation: MotionResult, innovation: MotionResult
+) -> Path:
     from rewardlfd.report.animation import Motion, write_animation
 
     trial = demo_set.trials[0]
@@ -349,7 +373,7 @@ def _animation(path: Path, demo_set: Any, imitation: Any, innovation: Any) -> Pa
 def _report(
     out: Path,
     summary: Mapping[str, Any],
-    demo_set: Any,
+    demo_set: DemoSet,
     figures: list[tuple[Path, str]],
     config_text: str,
 ) -> Path:
@@ -396,11 +420,12 @@ def _report(
         )
     timings = summary.get("timings_s", {})
     if timings:
+        cache = summary.get("cache", {})
         tables.append(
             (
                 "Seconds per stage (before the outputs were written)",
                 list(timings),
-                [[f"{v:.1f}" for v in timings.values()]],
+                [["cached" if cache.get(k) else f"{v:.1f}" for k, v in timings.items()]],
             )
         )
     html_text = render_report(
