@@ -70,8 +70,9 @@ def _settings(args: argparse.Namespace) -> EngineSettings:
     from rewardlfd.engine import EngineSettings
 
     config = _config(args)
-    base = {} if config is None else config.engine.model_dump()
-    given = {**base, "seed": args.seed, "maxiter": args.maxiter}
+    given = {"seed": args.seed, "maxiter": args.maxiter}
+    if config is not None:  # the options given override the file
+        given = {**config.engine.model_dump(), **{k: v for k, v in given.items() if v is not None}}
     settings: EngineSettings = settings_from_options(EngineSettings, given)
     return settings
 

@@ -88,10 +88,11 @@ def _draw_scene(ax: Axes, motion: Motion, start: NDArray[np.float64], bar_m: flo
     hip_x, hip_z = start[2]
     rear = hip_x - 0.45 * lengths[1]
     front = hip_x + 0.4 * lengths[1]
-    chair = {"color": "tab:brown", "lw": 2.5, "solid_capstyle": "round", "zorder": 2}
-    ax.plot([rear, front], [hip_z, hip_z], **chair)
-    ax.plot([rear, rear], [0.0, hip_z + 0.6 * lengths[2]], **chair)
-    ax.plot([front, front], [0.0, hip_z], **chair)
+    back = hip_z + 0.6 * lengths[2]
+    # seat, back rest with rear leg, front leg
+    for xs, zs in (([rear, front], [hip_z, hip_z]), ([rear, rear], [0.0, back]),
+                   ([front, front], [0.0, hip_z])):  # fmt: skip
+        ax.plot(xs, zs, color="tab:brown", lw=2.5, solid_capstyle="round", zorder=2)
     y0, y1 = ax.get_ylim()
     bx, by = x0 + 0.06 * (x1 - x0), y1 - 0.08 * (y1 - y0)
     ax.plot([bx, bx + bar_m], [by, by], color="k", lw=3, solid_capstyle="butt")

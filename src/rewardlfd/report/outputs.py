@@ -360,7 +360,7 @@ def _animation(
             trial.chain,
             trial.t,
             trial.q,
-            tuple(trial.foot_m),
+            (float(trial.foot_m[0]), float(trial.foot_m[1])),
         ),
         *(
             Motion(f"robot: {m.kind}", m.chain, m.t, m.q, m.limits.zmp_m)
