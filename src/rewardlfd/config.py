@@ -169,7 +169,7 @@ def with_seed(config: RunConfig, seed: int | None = None) -> RunConfig:
 
 
 def load_config(path: str | Path | None = None, seed: int | None = None) -> RunConfig:
-    """Read and validate a TOML configuration (missing keys take their defaults).
+    r"""Read and validate a TOML configuration (missing keys take their defaults).
 
     Parameters
     ----------
@@ -187,6 +187,25 @@ def load_config(path: str | Path | None = None, seed: int | None = None) -> RunC
     ------
     InputError
         When the file cannot be read or parsed, or a value is not allowed (naming the key).
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> from rewardlfd.config import load_config
+    >>> load_config().rtpm.n_states  # no file: the defaults
+    35
+    >>> folder = tempfile.TemporaryDirectory()
+    >>> path = pathlib.Path(folder.name, "run.toml")
+    >>> _ = path.write_text("seed = 7\n[rtpm]\nn_states = 20\n")
+    >>> config = load_config(path)
+    >>> config.seed, config.rtpm.n_states, config.rtpm.n_steps  # n_steps: the default
+    (7, 20, 100)
+    >>> _ = path.write_text("[rtpm]\nstates = 20\n")
+    >>> load_config(path)
+    Traceback (most recent call last):
+    ...
+    rewardlfd.errors.InputError: ...rtpm.states...an unknown key...
+    >>> folder.cleanup()
     """
     raw: dict[str, Any] = {}
     if path is not None:

@@ -237,6 +237,21 @@ def transition_matrix(
         Row-stochastic RTPM; unvisited rows are a self-loop.
     edges : ndarray, shape (S + 1,)
         Bin edges.
+
+    Examples
+    --------
+    Two trials of four steps in two states (below and above 0.5): from the low state the
+    trials go up twice and stay once; from the high state they stay twice and drop once.
+
+    >>> import numpy as np
+    >>> from rewardlfd.markov import transition_matrix
+    >>> profiles = np.array([[0.1, 0.2, 0.9, 0.9], [0.1, 0.9, 0.9, 0.2]])
+    >>> T, edges = transition_matrix(profiles, n_states=2)
+    >>> print(T.round(3))
+    [[0.333 0.667]
+     [0.333 0.667]]
+    >>> print(edges)
+    [0.1 0.5 0.9]
     """
     edges = bin_edges(profiles, n_states, bounds)
     return normalise_counts(transition_counts(profiles, edges)), edges

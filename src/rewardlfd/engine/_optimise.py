@@ -338,6 +338,20 @@ def imitate(
     -------
     MotionResult
         The imitation trajectory, checked by the reference path.
+
+    Examples
+    --------
+    A tiny run (4 × 4 candidates, 2 generations) on a synthetic human template; a real one
+    uses ``HumanTemplate.from_rtpm(behaviour.rtpm)`` and the default settings:
+
+    >>> from rewardlfd.engine import EngineSettings, imitate, synthetic_template
+    >>> result = imitate(synthetic_template(), EngineSettings(popsize=4, maxiter=2, seed=0))
+    >>> result.kind, result.q.shape == (result.t.size, 3), result.generations
+    ('imitation', True, 2)
+    >>> result.evaluations  # 4 x 3 parameters per generation, initial population + 2
+    36
+    >>> 0.0 <= result.mean_reward <= 1.0, type(result.feasible)
+    (True, <class 'bool'>)
     """
     s, c, lim, a, b = defaults(settings, chain, limits, q0, q_end)
     return optimise(make_problem("imitation", template, s, c, lim, a, b), maxiter)

@@ -392,6 +392,21 @@ class Chain:
         -------
         ndarray, shape (...)
             ZMP x coordinate (m), positive in front of the ankle.
+
+        Examples
+        --------
+        At rest the ZMP is the projection of the whole-body centre of mass; rotating the trunk
+        forward (hip acceleration > 0) pushes the ZMP backwards:
+
+        >>> import numpy as np
+        >>> from rewardlfd.model import Chain
+        >>> chain = Chain(masses=(1.0, 1.0, 2.0), lengths=(0.4, 0.4, 0.5))
+        >>> q, rest = np.array([0.1, 0.0, 0.0]), np.zeros(3)
+        >>> x = chain.zmp(q, rest, rest)
+        >>> round(float(x), 4), bool(np.isclose(x, chain.whole_body_com(q)[0]))
+        (0.0948, True)
+        >>> round(float(chain.zmp(q, rest, [0.0, 0.0, 2.0])), 4)
+        0.0287
         """
         m = np.asarray(self.masses)
         pos = self.com_positions(q)

@@ -1,0 +1,49 @@
+"""Every ``Examples`` section of the package's docstrings runs (doctest), like pyomeca's."""
+
+from __future__ import annotations
+
+import doctest
+import importlib
+import pkgutil
+
+import pytest
+
+import rewardlfd
+
+MODULES = sorted(
+    [rewardlfd.__name__]
+    + [m.name for m in pkgutil.walk_packages(rewardlfd.__path__, f"{rewardlfd.__name__}.")]
+)
+FLAGS = doctest.ELLIPSIS | doctest.NORMALIZE_WHITESPACE
+
+
+@pytest.mark.parametrize("name", MODULES)
+def test_docstring_examples_run(name: str) -> None:
+    module = importlib.import_module(name)
+    runner = doctest.DocTestRunner(optionflags=FLAGS)
+    failures: list[str] = []
+    for test in doctest.DocTestFinder(exclude_empty=True).find(module, name):
+        if test.filename and not test.filename.endswith(".py"):
+            continue
+        result = runner.run(test, out=failures.append)
+        assert result.failed == 0, "".join(failures)
+
+
+@pytest.mark.parametrize(
+    "name",
+    [
+        "rewardlfd.model.Chain.zmp",
+        "rewardlfd.markov.transition_matrix",
+        "rewardlfd.engine.imitate",
+        "rewardlfd.config.load_config",
+    ],
+)
+def test_main_entry_points_have_examples(name: str) -> None:
+    module_name, _, attr = name.rpartition(".")
+    try:
+        obj = getattr(importlib.import_module(module_name), attr)
+    except ModuleNotFoundError:
+        owner_module, _, owner = module_name.rpartition(".")
+        obj = getattr(getattr(importlib.import_module(owner_module), owner), attr)
+    examples = doctest.DocTestParser().get_examples(obj.__doc__ or "")
+    assert len(examples) >= 2, f"{name} has no runnable Examples section"
