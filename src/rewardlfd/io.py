@@ -8,7 +8,10 @@ import tempfile
 from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
 from pathlib import Path
-from typing import IO, Any
+from typing import IO, TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
 
 __all__ = [
     "atomic_open",
@@ -175,7 +178,7 @@ def write_table(
 
 
 def save_figure(
-    fig: Any, out_dir: str | Path, name: str, formats: Sequence[str] = ("png", "svg")
+    fig: Figure, out_dir: str | Path, name: str, formats: Sequence[str] = ("png", "svg")
 ) -> list[Path]:
     """Save a matplotlib figure as ``name.png`` (and ``name.svg``) atomically and close it.
 
@@ -203,10 +206,10 @@ def save_figure(
     out = Path(out_dir)
     written = []
     for ext in formats:
-        kwargs = {"dpi": 130} if ext == "png" else {}
+        dpi: float | str = 130 if ext == "png" else "figure"  # "figure": matplotlib's default
         target = out / f"{name}.{ext}"
         with atomic_open(target, "wb") as handle:
-            fig.savefig(handle, format=ext, bbox_inches="tight", **kwargs)
+            fig.savefig(handle, format=ext, bbox_inches="tight", dpi=dpi)
         written.append(target)
     plt.close(fig)
     return written

@@ -27,7 +27,6 @@ the Christoffel-consistent choice: ``Ḣ − 2C`` is skew-symmetric.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -43,7 +42,7 @@ Array = NDArray[np.float64]
 _S = np.tril(np.ones((3, 3)))
 
 
-def _triple(name: str, value: Any) -> tuple[float, float, float]:
+def _triple(name: str, value: ArrayLike) -> tuple[float, float, float]:
     arr = np.asarray(value, dtype=float)
     if arr.shape != (3,):
         raise ValueError(f"Chain.{name} must have 3 values (one per link), got shape {arr.shape}")

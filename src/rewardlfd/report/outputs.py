@@ -80,7 +80,7 @@ def _headline_rows(summary: Mapping[str, Any]) -> list[Headline]:
     table1 = hoap3_table1()
     paper_trials = len(TABLE2_PARTICIPANTS) * N_TRIALS
 
-    def f(v: Any, fmt: str) -> str:
+    def f(v: float | None, fmt: str) -> str:
         return "—" if v is None else format(v, fmt)
 
     rows = []
