@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from rewardlfd.constants import DIVERGED_VIOLATION
 from rewardlfd.engine import (
     EngineSettings,
     default_postures,
@@ -45,9 +46,9 @@ def _problem(mode, template, setup, settings=None, **kw):
     return make_problem(mode, template, settings or EngineSettings(), chain, limits, q0, q1, **kw)
 
 
-@pytest.mark.parametrize("prediction", ["one_step", "open_loop"])
-def test_fast_equals_reference_imitation(template, setup, prediction) -> None:
-    problem = _problem("imitation", template, setup, EngineSettings(prediction=prediction))
+@pytest.mark.parametrize("horizon", [1, 5, 17, "open_loop"])
+def test_fast_equals_reference_imitation(template, setup, horizon) -> None:
+    problem = _problem("imitation", template, setup, EngineSettings(horizon=horizon))
     vias = np.array([FEASIBLE_VIA, INFEASIBLE_VIA, (0.55, -1.3, 1.1)])
     out = problem.evaluate(vias)
     for via, row in zip(vias, out, strict=True):
@@ -85,7 +86,7 @@ def test_known_feasible_and_infeasible(template, setup) -> None:
     assert good.margins.zmp_m > 0 and good.margins.torque_nm > 0 and good.margins.joint_rad > 0
     assert good.violation == 0.0 and good.fitness == good.objective
     assert not bad.margins.feasible
-    assert bad.violation > 0 and bad.fitness > problem.kernel_args[-1]
+    assert bad.violation > 0 and bad.fitness > problem.bound
     out = problem.evaluate(np.array([FEASIBLE_VIA, INFEASIBLE_VIA]))
     assert out[0, OUT_COLUMNS.index("violation")] == 0.0
     assert out[1, OUT_COLUMNS.index("violation")] > 0.0
@@ -120,3 +121,93 @@ def test_innovation_needs_the_imitation(template, setup) -> None:
 def test_steps_must_match_the_human_rtpm(template, setup) -> None:
     with pytest.raises(ValueError, match="n_steps"):
         _problem("imitation", template, setup, EngineSettings(n_steps=50))
+
+
+def test_kernel_inputs_are_the_kernels_parameters(template, setup) -> None:
+    import inspect
+
+    from rewardlfd.engine._fast import evaluate_population
+    from rewardlfd.engine._fitness import KernelInputs
+
+    params = list(inspect.signature(evaluate_population.py_func).parameters)
+    assert params[:2] == ["x", "n_threads"] and params[-1] == "out"
+    assert list(KernelInputs._fields) == params[2:-1]
+    problem = _problem("imitation", template, setup)
+    assert isinstance(problem.inputs, KernelInputs)
+    assert problem.bound == problem.inputs.bound > 0
+
+
+def test_penalty_puts_infeasible_above_the_bound() -> None:
+    from rewardlfd.constants import PENALTY_OFFSET
+    from rewardlfd.engine._fitness import penalised_fitness
+
+    assert penalised_fitness(0.25, 0.0, 10.0) == 0.25
+    assert penalised_fitness(np.nan, 2.0, 10.0) == 10.0 + PENALTY_OFFSET + 2.0
+    np.testing.assert_array_equal(
+        penalised_fitness(np.array([0.1, 0.2]), np.array([0.0, 0.5]), 3.0),
+        [0.1, 3.0 + PENALTY_OFFSET + 0.5],
+    )
+
+
+@pytest.mark.parametrize("horizon", [1, 3, "open_loop"])
+def test_horizon_table_is_the_markov_prediction(template, setup, horizon) -> None:
+    from rewardlfd import markov
+
+    problem = _problem("imitation", template, setup, EngineSettings(horizon=horizon))
+    n_pred = template.n_steps - 1
+    assert problem.horizon == (n_pred if horizon == "open_loop" else horizon)
+    # the kernel's table reproduces horizon_prediction on any profile (here a human one)
+    r = template.profiles[0]
+    ahead = problem.inputs.ahead
+    k = np.arange(n_pred)
+    anchor = (k // problem.horizon) * problem.horizon
+    states = markov.bin_index(r[anchor], template.edges)
+    expected = markov.horizon_prediction(
+        r, template.T, template.edges, None if horizon == "open_loop" else horizon
+    )
+    np.testing.assert_array_equal(ahead[k - anchor, states], expected)
+
+
+@pytest.mark.parametrize("bad", [0, -2, "one_step", "5", 1.5, True])
+def test_horizon_must_be_positive_or_open_loop(bad) -> None:
+    with pytest.raises(ValueError, match="horizon must be a positive integer"):
+        EngineSettings(horizon=bad)
+
+
+@pytest.mark.parametrize("n_cand", [1, 3, 17, 45, 64])
+def test_every_candidate_is_evaluated_once_whatever_the_blocks(template, setup, rng, n_cand):
+    # a candidate's row does not depend on the population it is evaluated in (blocks, lanes)
+    problem = _problem("imitation", template, setup)
+    lo, hi = np.array(problem.bounds).T
+    vias = lo + (hi - lo) * rng.random((n_cand, 3))
+    out = problem.evaluate(vias)
+    single = np.concatenate([problem.evaluate(v[None]) for v in vias[:: max(1, n_cand // 4)]])
+    np.testing.assert_array_equal(out[:: max(1, n_cand // 4)], single)
+
+
+@pytest.mark.slow
+def test_kernel_equals_the_previous_kernel_bit_for_bit(template, setup, rng) -> None:
+    # Without fastmath both kernels evaluate the same expressions in the same order, the new one
+    # with selects instead of branches, so every output is bit-identical. Both are compiled
+    # serially here (bit-identity needs neither the cache nor the parallel build).
+    from numba import njit
+
+    from rewardlfd.engine import _fast, _fast_previous
+
+    new = njit(fastmath=False)(_fast.evaluate_population.py_func)
+    old = njit(fastmath=False)(_fast_previous.evaluate_population.py_func)
+    lo, hi = np.array(_problem("imitation", template, setup).bounds).T
+    vias = lo + (hi - lo) * rng.random((21, 3))
+    # infeasible (knee torque), far outside (no lift-off, saturation), and a fall (diverges)
+    vias[:3] = [INFEASIBLE_VIA, (1.5, -2.5, 2.5), (-1.5, 0.5, -2.5)]
+    vias[3] = FEASIBLE_VIA
+    for horizon in (1, "open_loop"):
+        problem = _problem("imitation", template, setup, EngineSettings(horizon=horizon))
+        x = problem.candidates(vias)
+        out_new = np.empty((x.shape[0], 8))
+        out_old = np.empty((x.shape[0], 8))
+        new(x, 2, *problem.inputs, out_new)
+        old(x, *_fast_previous.previous_arguments(problem.inputs), out_old)
+        violation = out_new[:, OUT_COLUMNS.index("violation")]
+        assert (violation == 0).any() and (violation >= DIVERGED_VIOLATION).any()
+        np.testing.assert_array_equal(out_new, out_old)

@@ -7,3 +7,36 @@ is derived from others (a total mass, a bound) is computed from them, not typed 
 from __future__ import annotations
 
 __all__: list[str] = []
+
+# ---------------------------------------------------------------- the engine (simulation, penalty)
+# Shared by the compiled kernel (rewardlfd.engine._fast) and the numpy reference
+# (rewardlfd.engine._simulate), so that the two cannot drift apart.
+
+__all__ += [
+    "DIVERGED_VIOLATION",
+    "GAUSSIAN_WIDTH",
+    "NO_SUPPORT_VIOLATION",
+    "PENALTY_OFFSET",
+    "SMALL_ANGLE_RAD",
+]
+
+SMALL_ANGLE_RAD = 0.05
+"""Largest turn of a link in one simulation step (rad) before the motion counts as diverged.
+
+Below it the kernel's rotation of the links' sines and cosines by a short Taylor series is exact
+to rounding; a faster link means the PD loop has gone unstable."""
+
+DIVERGED_VIOLATION = 1.0e3
+"""Violation of a diverged simulation (added to the limit violation of (11), (13), (15))."""
+
+NO_SUPPORT_VIOLATION = 1.0e3
+"""Cap of one sample's ZMP violation, and the violation of a sample after lift-off whose
+vertical ground force is not positive (the ZMP (16) does not exist there)."""
+
+PENALTY_OFFSET = 1.0
+"""An infeasible candidate's fitness is ``bound + PENALTY_OFFSET + violation``, with ``bound``
+an upper bound of the objective over feasible candidates, so that every feasible candidate beats
+every infeasible one (:func:`rewardlfd.engine.penalised_fitness`)."""
+
+GAUSSIAN_WIDTH = 36.0
+"""The constant of the Gaussian-like reward (30): ``exp(-36 (x - med)² / (2 (hi - lo)²))``."""

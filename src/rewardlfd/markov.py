@@ -41,6 +41,7 @@ __all__ = [
     "bin_index",
     "cluster_permutation_test_result",
     "expected_reward",
+    "expected_rewards_ahead",
     "horizon_prediction",
     "normalise_counts",
     "one_step_prediction",
@@ -370,6 +371,34 @@ def open_loop_prediction(
     return out
 
 
+def expected_rewards_ahead(T: ArrayLike, edges: ArrayLike, n: int) -> NDArray[np.float64]:
+    """Tabulate the expected reward 1 .. n steps after each state, ``E[e_s T^(j+1)]`` (8)-(9).
+
+    Parameters
+    ----------
+    T : array_like, shape (S, S)
+        RTPM.
+    edges : array_like, shape (S + 1,)
+        Bin edges of ``T``.
+    n : int
+        Steps ahead, at least 1.
+
+    Returns
+    -------
+    ndarray, shape (n, S)
+        ``ahead[j] = T^(j+1) c`` with ``c`` the bin centres.
+    """
+    m = _check_stochastic(T)
+    if int(n) != n or n < 1:
+        raise ValueError(f"n must be a positive integer, got {n}")
+    ahead = np.empty((int(n), m.shape[0]))
+    v = bin_centres(edges)
+    for j in range(int(n)):
+        v = m @ v
+        ahead[j] = v
+    return ahead
+
+
 def horizon_prediction(
     r: ArrayLike, T: ArrayLike, edges: ArrayLike, horizon: int | None
 ) -> NDArray[np.float64]:
@@ -409,13 +438,7 @@ def horizon_prediction(
         raise ValueError(f"horizon must be a positive integer or None, got {horizon}")
     else:
         n = min(int(horizon), n_pred)
-    centres = bin_centres(edges)
-    # ahead[j] = E[e_s T^(j+1)] for every start state s, j = 0 .. n - 1
-    ahead = np.empty((n, m.shape[0]))
-    v = centres.copy()
-    for j in range(n):
-        v = m @ v
-        ahead[j] = v
+    ahead = expected_rewards_ahead(m, edges, n)
     k = np.arange(n_pred)
     anchor = (k // n) * n
     states = bin_index(r_a[anchor], edges)

@@ -44,6 +44,8 @@ from typing import Literal
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from rewardlfd.constants import GAUSSIAN_WIDTH
+
 __all__ = [
     "QUARTIC_HALFWAY_REWARD",
     "RewardSpec",
@@ -60,7 +62,6 @@ __all__ = [
 QUARTIC_HALFWAY_REWARD = 0.8
 """Value of the quartic halfway between ``med`` and each limit (the 0.8 of eq. 29)."""
 
-_GAUSS_WIDTH = 36.0  # the constant of eq. (30)
 
 
 def _check_limits(
@@ -218,7 +219,7 @@ def gaussian_reward(
     """
     lo_a, med_a, hi_a = _conditions(lo, med, hi)
     x_a = np.asarray(x, dtype=float)
-    f = np.exp(-_GAUSS_WIDTH * (x_a - med_a) ** 2 / (2.0 * (hi_a - lo_a) ** 2))
+    f = np.exp(-GAUSSIAN_WIDTH * (x_a - med_a) ** 2 / (2.0 * (hi_a - lo_a) ** 2))
     inside = (x_a >= lo_a) & (x_a <= hi_a)
     out = np.where(inside, f, 0.0)
     return np.where(np.isnan(x_a), np.nan, out)

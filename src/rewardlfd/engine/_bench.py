@@ -23,7 +23,13 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from rewardlfd.engine._fitness import FitnessProblem, HumanTemplate, make_problem
+from rewardlfd.constants import DIVERGED_VIOLATION, SMALL_ANGLE_RAD
+from rewardlfd.engine._fitness import (
+    FitnessProblem,
+    HumanTemplate,
+    make_problem,
+    penalised_fitness,
+)
 from rewardlfd.engine._settings import EngineSettings
 from rewardlfd.engine._simulate import Simulation, score_simulation
 from rewardlfd.engine._spline import spline_reference
@@ -155,11 +161,11 @@ def reference_ivp_fitness(problem: FitnessProblem, params: Array) -> float:
     y0 = np.concatenate([problem.q0, np.zeros(3)])
     sol = solve_ivp(rhs, (0.0, duration), y0, t_eval=t, rtol=1e-6, atol=1e-8)
     if sol.status != 0 or sol.y.shape[1] != n:
-        return float(problem.kernel_args[-1]) + 1.0 + 1.0e3
+        return float(penalised_fitness(np.nan, DIVERGED_VIOLATION, problem.bound))
     q = sol.y[:3].T
     v = sol.y[3:].T
     # the engine's divergence rule: a link turning more than 0.05 rad in one output step
-    diverged = not bool(np.all(np.abs(np.cumsum(v, axis=1)) * s.dt_s < 0.05))
+    diverged = not bool(np.all(np.abs(np.cumsum(v, axis=1)) * s.dt_s < SMALL_ANGLE_RAD))
     u = command(t, q, v)
     a = chain.forward_dynamics(q, v, np.clip(u, -lim, lim))
     qdes, vdes, _ = spline_reference(*knots, t)

@@ -1,22 +1,33 @@
 """The compiled inner loop: a whole DE population evaluated in one call (numba).
 
-One kernel, :func:`evaluate_population`, runs for every candidate via point (in parallel over the
-candidates with ``prange``): spline (Sec. 5.4) → PD tracking with saturated torques, semi-implicit
-Euler at ``dt`` → ZMP (16) and joint torques (21) → reward (28)-(34) → resampling to the RTPM's
-steps → prediction (9) → fitness (10), (12) or (14) plus the limit penalty (11), (13), (15).
+One kernel, :func:`evaluate_population`, runs every candidate via point through Alg. 2
+lines 7-13: spline (Sec. 5.4) → PD command, saturated at the torque limits → forward dynamics
+(21), semi-implicit Euler at ``dt`` → ZMP (16) and the limits (11), (13), (15) → reward
+(28)-(34) at the samples the resampling reads → resampling to the RTPM's steps → prediction
+(4)-(9) with horizon ``n`` → fitness (10), (12) or (14) plus the limit penalty.
 
-Speed comes from the structure of the chain rather than from generic linear algebra:
+Each step of the pipeline is a small helper inlined into the kernel (``inline="always"``); the
+spline helpers are the very functions of :mod:`rewardlfd.engine._spline`.
 
-* with absolute link angles ``phi = cumsum(q)`` the inertia matrix is
-  ``H_ik = M_ik cos(phi_i - phi_k) + delta_ik I_i`` with constant ``M`` (see
-  :func:`rewardlfd.engine._fitness.chain_constants`), Coriolis and gravity terms likewise, so one
-  step needs the sines and cosines of the three link angles only;
-* those are advanced by a rotation through the step's angle increment (a short Taylor series,
-  exact to rounding for increments below 0.05 rad) instead of calling ``sin``/``cos``;
-* the 3x3 system is solved by its adjugate (one division), nothing is allocated inside the loop.
+Speed comes from the structure of the chain and from the machine's vector width:
+
+* with absolute link angles ``φ = cumsum(q)`` the inertia matrix is
+  ``H_ik = M_ik cos(φ_i - φ_k) + δ_ik I_i`` with constant ``M``
+  (:attr:`rewardlfd.model.Chain.mass_moments`), Coriolis and gravity terms likewise, so one step
+  needs the sines and cosines of the three link angles only;
+* those are advanced by a rotation through the step's angle increment (:func:`_rotate`, a short
+  Taylor series, exact to rounding below :data:`rewardlfd.constants.SMALL_ANGLE_RAD`) instead of
+  calling ``sin``/``cos``; the 3x3 system is solved by its adjugate (one division);
+* candidates run in blocks of :data:`LANES` lanes whose body is branch-free (selects instead of
+  ``continue`` and conditional stores; the reward in its own loop), so that the compiler turns
+  the loop over lanes into SIMD code of whatever width the CPU has (numba compiles for the host
+  and caches per target; nothing here asks for a particular instruction set);
+* the population is cut into a multiple of the thread count of equally full blocks (45
+  candidates on 2 threads: 4 blocks of 11-12), handed out one at a time across the threads.
 
 The plain numpy reference of the same computation is :mod:`rewardlfd.engine._simulate`; the tests
-keep the two equal.
+keep the two equal, and equal bit for bit to the previous kernel
+(:mod:`rewardlfd.engine._fast_previous`) when both are compiled without fastmath.
 
 Columns of ``out`` (see :data:`OUT_COLUMNS`): fitness with penalty, objective without penalty,
 violation (0 when every limit holds), mean reward of the resampled profile, ZMP margin (m, after
@@ -29,7 +40,16 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-__all__ = ["OUT_COLUMNS", "evaluate_population"]
+from rewardlfd.constants import (
+    DIVERGED_VIOLATION,
+    GAUSSIAN_WIDTH,
+    NO_SUPPORT_VIOLATION,
+    PENALTY_OFFSET,
+    SMALL_ANGLE_RAD,
+)
+from rewardlfd.engine._spline import cubic_at, via_spline
+
+__all__ = ["LANES", "OUT_COLUMNS", "evaluate_population"]
 
 OUT_COLUMNS = (
     "fitness",
@@ -42,33 +62,101 @@ OUT_COLUMNS = (
     "liftoff_index",
 )
 
+LANES = 16
+"""Candidates per block: the trip count of the vectorised loop over lanes."""
+
 # Reassociation and contraction only: keep NaN/inf semantics so that divergence is detected.
 _FASTMATH = {"nsz", "arcp", "contract", "reassoc"}
 
-_SMALL_ANGLE = 0.05
-_DIVERGED = 1.0e3
-_LANES = 8
+_GAUSS_EXPONENT = -0.5 * GAUSSIAN_WIDTH
 # Taylor coefficients of sin and cos
 _I6, _I12, _I20, _I30, _I42, _I56 = 1 / 6, 1 / 12, 1 / 20, 1 / 30, 1 / 42, 1 / 56
-# rows of the per-block state
+# rows of the per-block lane state: joint angles and speeds, sin/cos of the link angles, ...
 (_Q1, _Q2, _Q3, _V1, _V2, _V3, _S1, _C1, _S2, _C2, _S3, _C3) = range(12)
-(_HIP0, _LIFT, _VSUM, _VMAX, _ZMARG, _TMARG, _JMARG, _FAST, _TVIA) = range(12, 21)
-_N_STATE = 21
+# ... initial hip height, lift-off sample, violation sum and max, margins, fastest turn, via time
+(_HIP0, _LIFT, _VSUM, _VMAX, _ZMARG, _TMARG, _JMARG, _TURN, _TVIA) = range(12, 21)
+# ... and what the reward of the step reads: applied torques and vertical ground force
+(_TAU1, _TAU2, _TAU3, _FZ) = range(21, 25)
+_N_STATE = 25
+# rows of the per-block spline coefficients: (segment * 4 + power) * 3 + joint
+_N_COEF = 24
+
+_via_spline = njit(inline="always")(via_spline)
+_cubic_at = njit(inline="always")(cubic_at)
 
 
-@njit(cache=True, fastmath=_FASTMATH, inline="always")
+@njit(inline="always")
+def _rotate(sin_a, cos_a, turn):  # pragma: no cover - compiled
+    # sin and cos of (a + turn) from those of a: rotation by the Taylor series of the turn
+    z = turn * turn
+    sin_t = turn * (1.0 - z * _I6 * (1.0 - z * _I20 * (1.0 - z * _I42)))
+    cos_t = 1.0 - z * 0.5 * (1.0 - z * _I12 * (1.0 - z * _I30 * (1.0 - z * _I56)))
+    return sin_a * cos_t + cos_a * sin_t, cos_a * cos_t - sin_a * sin_t
+
+
+@njit(inline="always")
+def _cos_sin_difference(sin_a, cos_a, sin_b, cos_b):  # pragma: no cover - compiled
+    # cos(a - b) and sin(a - b)
+    return cos_a * cos_b + sin_a * sin_b, sin_a * cos_b - cos_a * sin_b
+
+
+@njit(inline="always")
+def _pd(kp, kd, q_des, qd_des, q, qd):  # pragma: no cover - compiled
+    # PD command of one joint, N·m
+    return kp * (q_des - q) + kd * (qd_des - qd)
+
+
+@njit(inline="always")
+def _desired(coef, lane, late, s, joint):  # pragma: no cover - compiled
+    # desired angle and speed of a joint on the segment the lane is in (a select, no branch)
+    first = (coef[joint, lane], coef[3 + joint, lane], coef[6 + joint, lane], coef[9 + joint, lane])
+    second = (
+        coef[12 + joint, lane],
+        coef[15 + joint, lane],
+        coef[18 + joint, lane],
+        coef[21 + joint, lane],
+    )
+    c0 = second[0] if late else first[0]
+    c1 = second[1] if late else first[1]
+    c2 = second[2] if late else first[2]
+    c3 = second[3] if late else first[3]
+    value, rate, _ = _cubic_at(c0, c1, c2, c3, s)
+    return value, rate
+
+
+@njit(inline="always")
+def _link_accelerations(
+    inertia, cos12, cos13, cos23, rhs1, rhs2, rhs3
+):  # pragma: no cover - compiled
+    # solve H_abs φ̈ = rhs by the adjugate; H_abs = M cos(φ_i - φ_k) + δ_ik I_i (21)
+    h00, h11, h22, m01, m02, m12 = inertia
+    h01 = m01 * cos12
+    h02 = m02 * cos13
+    h12 = m12 * cos23
+    k00 = h11 * h22 - h12 * h12
+    k01 = h02 * h12 - h01 * h22
+    k02 = h01 * h12 - h02 * h11
+    k11 = h00 * h22 - h02 * h02
+    k12 = h01 * h02 - h00 * h12
+    k22 = h00 * h11 - h01 * h01
+    inv_det = 1.0 / (h00 * k00 + h01 * k01 + h02 * k02)
+    return (
+        (k00 * rhs1 + k01 * rhs2 + k02 * rhs3) * inv_det,
+        (k01 * rhs1 + k11 * rhs2 + k12 * rhs3) * inv_det,
+        (k02 * rhs1 + k12 * rhs2 + k22 * rhs3) * inv_det,
+    )
+
+
+@njit(inline="always")
 def _reward(x, kind, coef, lo, med, hi):  # pragma: no cover - compiled
-    # (28) as a quartic in u = (x - med) / (hi - lo), clipped to [0, 1], or (30)
-    if x < lo or x > hi:
-        return 0.0
+    # (28) as a quartic in u = (x - med) / (hi - lo), clipped to [0, 1], or (30); 0 outside
     u = (x - med) / (hi - lo)
-    if kind == 0:
-        v = (((coef[0] * u + coef[1]) * u + coef[2]) * u + coef[3]) * u + coef[4]
-        return min(1.0, max(0.0, v))
-    return np.exp(-18.0 * u * u)
+    quartic = (((coef[0] * u + coef[1]) * u + coef[2]) * u + coef[3]) * u + coef[4]
+    value = min(1.0, max(0.0, quartic)) if kind == 0 else np.exp(_GAUSS_EXPONENT * u * u)
+    return 0.0 if (x < lo) | (x > hi) else value
 
 
-@njit(cache=True, fastmath=_FASTMATH, inline="always")
+@njit(inline="always")
 def _bin(r, edges):  # pragma: no cover - compiled
     # searchsorted(edges, r, side="right") - 1, clipped to [0, S - 1]
     lo = 0
@@ -79,409 +167,462 @@ def _bin(r, edges):  # pragma: no cover - compiled
             lo = mid + 1
         else:
             hi = mid
-    b = lo - 1
-    s = edges.shape[0] - 2
-    if b < 0:
-        return 0
-    if b > s:
-        return s
-    return b
+    return min(max(lo - 1, 0), edges.shape[0] - 2)
 
 
-@njit(cache=True, parallel=True, fastmath=_FASTMATH)
-def evaluate_population(
-    x,
-    q0,
-    q_end,
-    duration,
-    dt,
-    n,
-    mass_m,
-    inertia,
-    mu_g,
-    hip_len,
-    total_mass,
-    g,
-    kp,
-    kd,
-    gravity_comp,
-    tau_lim,
-    zmp_lo,
-    zmp_hi,
-    q_min,
-    q_max,
-    liftoff_rise,
-    rew_kind,
-    rew_coef,
-    rew_lo,
-    rew_med,
-    rew_hi,
-    w_zmp,
-    w_tau,
-    slot,
-    res_a,
-    res_b,
-    res_w,
-    pred_kind,
-    e1,
-    ol,
+@njit(inline="always")
+def _block_count(n_cand, n_threads):  # pragma: no cover - compiled
+    # a multiple of the threads, each block at most LANES full, never an empty block
+    per_thread = (n_cand + n_threads * LANES - 1) // (n_threads * LANES)
+    return min(n_cand, n_threads * per_thread)
+
+
+@njit(inline="always")
+def _start_lane(x_p, q_start, q_end, duration, hip_lengths, state, coef, lane):
+    # pragma: no cover - compiled
+    t_via = x_p[3]
+    h0 = t_via
+    h1 = duration - t_via
+    for joint in range(3):
+        c2a, c3a, v_via, c2b, c3b = _via_spline(q_start[joint], x_p[joint], q_end[joint], h0, h1)
+        coef[joint, lane] = q_start[joint]
+        coef[3 + joint, lane] = 0.0
+        coef[6 + joint, lane] = c2a
+        coef[9 + joint, lane] = c3a
+        coef[12 + joint, lane] = x_p[joint]
+        coef[15 + joint, lane] = v_via
+        coef[18 + joint, lane] = c2b
+        coef[21 + joint, lane] = c3b
+    phi1 = q_start[0]
+    phi2 = phi1 + q_start[1]
+    phi3 = phi2 + q_start[2]
+    state[_Q1, lane] = q_start[0]
+    state[_Q2, lane] = q_start[1]
+    state[_Q3, lane] = q_start[2]
+    state[_V1, lane] = 0.0
+    state[_V2, lane] = 0.0
+    state[_V3, lane] = 0.0
+    state[_S1, lane] = np.sin(phi1)
+    state[_C1, lane] = np.cos(phi1)
+    state[_S2, lane] = np.sin(phi2)
+    state[_C2, lane] = np.cos(phi2)
+    state[_S3, lane] = np.sin(phi3)
+    state[_C3, lane] = np.cos(phi3)
+    state[_HIP0, lane] = hip_lengths[0] * np.cos(phi1) + hip_lengths[1] * np.cos(phi2)
+    state[_LIFT, lane] = -1.0
+    state[_VSUM, lane] = 0.0
+    state[_VMAX, lane] = 0.0
+    state[_ZMARG, lane] = np.inf
+    state[_TMARG, lane] = np.inf
+    state[_JMARG, lane] = np.inf
+    state[_TURN, lane] = 0.0
+    state[_TVIA, lane] = t_via
+
+
+@njit(inline="always")
+def _step_reward(state, lane, weight_zmp, torque_weight, kind, coef, lo, med, hi):
+    # pragma: no cover - compiled
+    # total reward (31) of the lane's last step: ZMP reward from lift-off on, mean torque reward
+    tau1 = state[_TAU1, lane]
+    fz = state[_FZ, lane]
+    counted = (state[_LIFT, lane] >= 0.0) & (fz > 0.0)
+    r_zmp = _reward(-tau1 / fz, kind, coef[0], lo[0], med[0], hi[0])
+    r_zmp = r_zmp if counted else 0.0
+    r_tau = _reward(tau1, kind, coef[1], lo[1], med[1], hi[1])
+    r_tau += _reward(state[_TAU2, lane], kind, coef[2], lo[2], med[2], hi[2])
+    r_tau += _reward(state[_TAU3, lane], kind, coef[3], lo[3], med[3], hi[3])
+    return 0.5 * (weight_zmp * r_zmp + torque_weight * r_tau / 3.0)
+
+
+@njit(inline="always")
+def _score_lane(
+    state,
+    rewards,
+    lane,
+    n_samples,
+    resample_left,
+    resample_right,
+    resample_weight,
+    ahead,
     edges,
     mode,
     r_ref,
     mu,
     rho,
-    floor,
+    reward_floor,
+    bound,
+    row,
+):  # pragma: no cover - compiled
+    # resample the reward profile, predict it (4)-(9), fitness (10)/(12)/(14) and the penalty
+    violation = state[_VSUM, lane] / n_samples + state[_VMAX, lane]
+    if state[_LIFT, lane] < 0.0:
+        violation += 1.0
+    diverged = not (state[_TURN, lane] < SMALL_ANGLE_RAD)
+    if diverged:
+        violation += DIVERGED_VIOLATION
+    row[2] = violation
+    row[4] = state[_ZMARG, lane]
+    row[5] = state[_TMARG, lane]
+    row[6] = state[_JMARG, lane]
+    row[7] = state[_LIFT, lane]
+    if diverged:
+        row[0] = bound + PENALTY_OFFSET + violation
+        row[1] = np.nan
+        row[3] = np.nan
+        return
+    horizon = ahead.shape[0]
+    total = 0.0
+    imitation = 0.0
+    innovation = 0.0
+    inverse = 0.0
+    anchor_bin = 0
+    for i in range(resample_left.shape[0]):
+        w = resample_weight[i]
+        r_i = (1.0 - w) * rewards[resample_left[i], lane] + w * rewards[resample_right[i], lane]
+        total += r_i
+        if i > 0:
+            # prediction of r[i] from the anchor a = ((i - 1) // n) n, (i - 1 - a) + 1 steps ahead
+            predicted = ahead[(i - 1) % horizon, anchor_bin]
+            imitation += (predicted - r_i) * (predicted - r_i)
+        if i % horizon == 0:
+            anchor_bin = _bin(r_i, edges)
+        if mode == 1:
+            innovation += np.exp(-mu * (r_i - r_ref[i]))
+        elif mode == 2:
+            inverse += 1.0 / max(r_i, reward_floor)
+    if mode == 0:
+        objective = imitation
+    elif mode == 1:
+        objective = innovation
+    else:
+        objective = (1.0 - rho) * imitation + rho * inverse
+    row[1] = objective
+    row[3] = total / resample_left.shape[0]
+    row[0] = objective if violation <= 0.0 else bound + PENALTY_OFFSET + violation
+
+
+@njit(cache=True, parallel=True, fastmath=_FASTMATH)
+def evaluate_population(
+    x,
+    n_threads,
+    q_start,
+    q_end,
+    duration,
+    dt,
+    n_samples,
+    mass_moments,
+    link_inertias,
+    gravity_levers,
+    hip_lengths,
+    total_mass,
+    gravity,
+    kp,
+    kd,
+    gravity_compensation,
+    torque_limits,
+    zmp_lo,
+    zmp_hi,
+    joint_min,
+    joint_max,
+    liftoff_rise,
+    reward_kind,
+    reward_coef,
+    reward_lo,
+    reward_med,
+    reward_hi,
+    zmp_weight,
+    torque_weight,
+    slot,
+    resample_left,
+    resample_right,
+    resample_weight,
+    ahead,
+    edges,
+    mode,
+    r_ref,
+    mu,
+    rho,
+    reward_floor,
     bound,
     out,
 ):  # pragma: no cover - compiled
     """Evaluate every candidate of a population (compiled; see the module docstring).
 
+    The inputs between ``n_threads`` and ``out`` are the fields of
+    :class:`rewardlfd.engine._fitness.KernelInputs`, in that order.
+
     Parameters
     ----------
     x : ndarray, shape (P, 4)
         Via point (rad, 3) and via time (s) of each candidate.
-    q0, q_end : ndarray, shape (3,)
+    n_threads : int
+        Threads the call runs on (``numba.get_num_threads()``): the population is cut into a
+        multiple of it of equally full blocks.
+    q_start, q_end : ndarray, shape (3,)
         Initial and final posture, rad.
     duration, dt : float
         Motion duration and step, s.
-    n : int
-        Number of samples, ``round(duration / dt) + 1``.
-    mass_m : ndarray, shape (3, 3)
+    n_samples : int
+        Number of samples ``n = round(duration / dt) + 1``.
+    mass_moments : ndarray, shape (3, 3)
         Constant part ``M`` of the inertia matrix in absolute angles, kg·m².
-    inertia : ndarray, shape (3,)
+    link_inertias : ndarray, shape (3,)
         Link inertias about their centres of mass, kg·m².
-    mu_g : ndarray, shape (3,)
-        ``sum_j m_j a_ji``, kg·m (gravity and vertical force).
-    hip_len : ndarray, shape (2,)
+    gravity_levers : ndarray, shape (3,)
+        ``μ_i = Σ_j m_j a_ji``, kg·m (gravity and vertical force).
+    hip_lengths : ndarray, shape (2,)
         Lengths of links 1 and 2, m (hip height for lift-off).
-    total_mass, g : float
+    total_mass, gravity : float
         kg, m/s².
     kp, kd : ndarray, shape (3,)
         PD gains, N·m/rad and N·m·s/rad.
-    gravity_comp : bool
+    gravity_compensation : bool
         Add the gravity torque of the current posture to the PD command.
-    tau_lim : ndarray, shape (3,)
+    torque_limits : ndarray, shape (3,)
         Torque limits (positive), N·m; the command is saturated at them.
     zmp_lo, zmp_hi : float
-        ZMP limits, m.
-    q_min, q_max : ndarray, shape (3,)
+        ZMP limits (with the safety distance), m.
+    joint_min, joint_max : ndarray, shape (3,)
         Joint ranges, rad.
     liftoff_rise : float
         Rise of the hip above its initial height that defines lift-off, m.
-    rew_kind : int
+    reward_kind : int
         0 polynomial (28), 1 Gaussian-like (30).
-    rew_coef : ndarray, shape (4, 5)
+    reward_coef : ndarray, shape (4, 5)
         Quartic coefficients in ``u = (x - med) / (hi - lo)`` for [ZMP, tau1, tau2, tau3].
-    rew_lo, rew_med, rew_hi : ndarray, shape (4,)
+    reward_lo, reward_med, reward_hi : ndarray, shape (4,)
         Reward bounds for [ZMP, tau1, tau2, tau3].
-    w_zmp : ndarray, shape (n,)
+    zmp_weight : ndarray, shape (n,)
         ZMP weight (32)-(33) at each sample.
-    w_tau : float
+    torque_weight : float
         Torque weight (34).
-    res_w : ndarray, shape (N,)
-        Interpolation weight of the right sample.
     slot : ndarray of int, shape (n,)
         Where the reward of each sample is stored for the resampling, -1 where it is not read
         (the reward is computed at those samples only).
-    res_a, res_b : ndarray of int, shape (N,)
+    resample_left, resample_right : ndarray of int, shape (N,)
         Slots of the left and right sample of each resampled step.
-    pred_kind : int
-        0 one-step prediction (10), 1 open loop from the initial state.
-    e1 : ndarray, shape (S,)
-        Expected reward one step after each state, ``T @ centres``.
-    ol : ndarray, shape (S, N)
-        Open-loop expected reward at each step from each initial state.
+    resample_weight : ndarray, shape (N,)
+        Interpolation weight of the right sample.
+    ahead : ndarray, shape (n_h, S)
+        ``ahead[j, s]``: expected reward ``j + 1`` RTPM steps after state ``s`` (9); ``n_h`` is
+        the prediction horizon (1: one step, ``N - 1``: open loop).
     edges : ndarray, shape (S + 1,)
         Bin edges of the RTPM.
     mode : int
         0 imitation (10), 1 innovation (12), 2 combined (14).
     r_ref : ndarray, shape (N,)
         Reward profile of the imitation (innovation mode).
-    mu, rho, floor : float
-        Parameters of (12) and (14); ``floor`` guards ``1 / r``.
+    mu, rho, reward_floor : float
+        Parameters of (12) and (14); ``reward_floor`` guards ``1 / r``.
     bound : float
-        Upper bound of the objective; infeasible candidates get ``bound + 1 + violation``.
+        Upper bound of the objective; infeasible candidates get
+        ``bound + PENALTY_OFFSET + violation``.
     out : ndarray, shape (P, 8)
         Filled with the columns of :data:`OUT_COLUMNS`.
     """
     n_cand = x.shape[0]
-    n_res = res_a.shape[0]
     n_slots = 0
-    for k in range(n):
+    for k in range(n_samples):
         n_slots = max(n_slots, slot[k] + 1)
-    m00 = mass_m[0, 0] + inertia[0]
-    m11 = mass_m[1, 1] + inertia[1]
-    m22 = mass_m[2, 2] + inertia[2]
-    m01 = mass_m[0, 1]
-    m02 = mass_m[0, 2]
-    m12 = mass_m[1, 2]
-    inv_width = 1.0 / (zmp_hi - zmp_lo)
-    il1 = 1.0 / tau_lim[0]
-    il2 = 1.0 / tau_lim[1]
-    il3 = 1.0 / tau_lim[2]
+    inertia = (
+        mass_moments[0, 0] + link_inertias[0],
+        mass_moments[1, 1] + link_inertias[1],
+        mass_moments[2, 2] + link_inertias[2],
+        mass_moments[0, 1],
+        mass_moments[0, 2],
+        mass_moments[1, 2],
+    )
+    m01, m02, m12 = inertia[3], inertia[4], inertia[5]
+    inv_support = 1.0 / (zmp_hi - zmp_lo)
     # loop invariants as scalars: the compiler cannot prove the arrays are not written
-    kp0, kp1, kp2 = kp[0], kp[1], kp[2]
-    kd0, kd1, kd2 = kd[0], kd[1], kd[2]
-    lim0, lim1, lim2 = tau_lim[0], tau_lim[1], tau_lim[2]
-    mug0, mug1, mug2 = mu_g[0], mu_g[1], mu_g[2]
-    qmn0, qmn1, qmn2 = q_min[0], q_min[1], q_min[2]
-    qmx0, qmx1, qmx2 = q_max[0], q_max[1], q_max[2]
-    hl0, hl1 = hip_len[0], hip_len[1]
-    mg = total_mass * g
-    gm0, gm1, gm2 = -g * mug0, -g * mug1, -g * mug2
-    n_blocks = (n_cand + _LANES - 1) // _LANES
-    for blk in prange(n_blocks):
-        first = blk * _LANES
-        st = np.empty((_N_STATE, _LANES))
-        cf = np.empty((24, _LANES))
-        rb = np.empty((n_slots, _LANES))
-        for b in range(_LANES):
-            p = min(first + b, n_cand - 1)  # idle lanes repeat the last candidate
-            t_via = x[p, 3]
-            h0 = t_via
-            h1 = duration - t_via
-            # spline coefficients (closed form, see _spline.py): row (seg * 4 + power) * 3 + joint
-            for j in range(3):
-                ya = q0[j]
-                yv = x[p, j]
-                yb = q_end[j]
-                d0 = (yv - ya) / h0
-                d1 = (yb - yv) / h1
-                v = 3.0 * (h1 * d0 + h0 * d1) / (2.0 * (h0 + h1))
-                cf[j, b] = ya
-                cf[3 + j, b] = 0.0
-                cf[6 + j, b] = (3.0 * d0 - v) / h0
-                cf[9 + j, b] = (v - 2.0 * d0) / (h0 * h0)
-                cf[12 + j, b] = yv
-                cf[15 + j, b] = v
-                cf[18 + j, b] = (3.0 * d1 - 2.0 * v) / h1
-                cf[21 + j, b] = (v - 2.0 * d1) / (h1 * h1)
-            a1 = q0[0]
-            a2 = a1 + q0[1]
-            a3 = a2 + q0[2]
-            st[_Q1, b] = q0[0]
-            st[_Q2, b] = q0[1]
-            st[_Q3, b] = q0[2]
-            st[_V1, b] = 0.0
-            st[_V2, b] = 0.0
-            st[_V3, b] = 0.0
-            st[_S1, b] = np.sin(a1)
-            st[_C1, b] = np.cos(a1)
-            st[_S2, b] = np.sin(a2)
-            st[_C2, b] = np.cos(a2)
-            st[_S3, b] = np.sin(a3)
-            st[_C3, b] = np.cos(a3)
-            st[_HIP0, b] = hip_len[0] * np.cos(a1) + hip_len[1] * np.cos(a2)
-            st[_LIFT, b] = -1.0
-            st[_VSUM, b] = 0.0
-            st[_VMAX, b] = 0.0
-            st[_ZMARG, b] = np.inf
-            st[_TMARG, b] = np.inf
-            st[_JMARG, b] = np.inf
-            st[_FAST, b] = 0.0
-            st[_TVIA, b] = t_via
-        for k in range(n):
+    kp1, kp2, kp3 = kp[0], kp[1], kp[2]
+    kd1, kd2, kd3 = kd[0], kd[1], kd[2]
+    lim1, lim2, lim3 = torque_limits[0], torque_limits[1], torque_limits[2]
+    inv_lim1, inv_lim2, inv_lim3 = 1.0 / lim1, 1.0 / lim2, 1.0 / lim3
+    mu1, mu2, mu3 = gravity_levers[0], gravity_levers[1], gravity_levers[2]
+    q_min1, q_min2, q_min3 = joint_min[0], joint_min[1], joint_min[2]
+    q_max1, q_max2, q_max3 = joint_max[0], joint_max[1], joint_max[2]
+    hip_len1, hip_len2 = hip_lengths[0], hip_lengths[1]
+    weight = total_mass * gravity
+    grav1, grav2, grav3 = -gravity * mu1, -gravity * mu2, -gravity * mu3
+    n_blocks = _block_count(n_cand, n_threads)
+    for block in prange(n_blocks):
+        first = (block * n_cand) // n_blocks
+        count = ((block + 1) * n_cand) // n_blocks - first
+        state = np.empty((_N_STATE, LANES))
+        coef = np.empty((_N_COEF, LANES))
+        rewards = np.empty((n_slots, LANES))
+        for lane in range(LANES):
+            # idle lanes repeat the block's last candidate
+            p = first + min(lane, count - 1)
+            _start_lane(x[p], q_start, q_end, duration, hip_lengths, state, coef, lane)
+        for k in range(n_samples):
             t = k * dt
-            sl = slot[k]
-            wz = w_zmp[k]
-            for b in range(_LANES):
-                q1 = st[_Q1, b]
-                q2 = st[_Q2, b]
-                q3 = st[_Q3, b]
-                v1 = st[_V1, b]
-                v2 = st[_V2, b]
-                v3 = st[_V3, b]
-                s1 = st[_S1, b]
-                c1 = st[_C1, b]
-                s2 = st[_S2, b]
-                c2 = st[_C2, b]
-                s3 = st[_S3, b]
-                c3 = st[_C3, b]
-                # desired posture and velocity of the spline
-                late = t >= st[_TVIA, b]
-                s = t - st[_TVIA, b] if late else t
-                o = 12 if late else 0
-                qd1 = cf[o, b] + s * (cf[o + 3, b] + s * (cf[o + 6, b] + s * cf[o + 9, b]))
-                qd2 = cf[o + 1, b] + s * (cf[o + 4, b] + s * (cf[o + 7, b] + s * cf[o + 10, b]))
-                qd3 = cf[o + 2, b] + s * (cf[o + 5, b] + s * (cf[o + 8, b] + s * cf[o + 11, b]))
-                vd1 = cf[o + 3, b] + s * (2.0 * cf[o + 6, b] + 3.0 * s * cf[o + 9, b])
-                vd2 = cf[o + 4, b] + s * (2.0 * cf[o + 7, b] + 3.0 * s * cf[o + 10, b])
-                vd3 = cf[o + 5, b] + s * (2.0 * cf[o + 8, b] + 3.0 * s * cf[o + 11, b])
-                # absolute angular velocities and differences of link angles
+            for lane in range(LANES):
+                q1 = state[_Q1, lane]
+                q2 = state[_Q2, lane]
+                q3 = state[_Q3, lane]
+                v1 = state[_V1, lane]
+                v2 = state[_V2, lane]
+                v3 = state[_V3, lane]
+                sin1 = state[_S1, lane]
+                cos1 = state[_C1, lane]
+                sin2 = state[_S2, lane]
+                cos2 = state[_C2, lane]
+                sin3 = state[_S3, lane]
+                cos3 = state[_C3, lane]
+                t_via = state[_TVIA, lane]
+                # desired posture and speed of the spline (Sec. 5.4)
+                late = t >= t_via
+                s = t - t_via if late else t
+                q_des1, qd_des1 = _desired(coef, lane, late, s, 0)
+                q_des2, qd_des2 = _desired(coef, lane, late, s, 1)
+                q_des3, qd_des3 = _desired(coef, lane, late, s, 2)
+                # absolute angular speeds and differences of link angles
                 w1 = v1
                 w2 = v1 + v2
                 w3 = w2 + v3
-                c12 = c1 * c2 + s1 * s2
-                c13 = c1 * c3 + s1 * s3
-                c23 = c2 * c3 + s2 * s3
-                s12 = s1 * c2 - c1 * s2
-                s13 = s1 * c3 - c1 * s3
-                s23 = s2 * c3 - c2 * s3
-                # Coriolis/centrifugal and gravity terms in absolute coordinates
-                cc1 = m01 * s12 * w2 * w2 + m02 * s13 * w3 * w3
-                cc2 = -m01 * s12 * w1 * w1 + m12 * s23 * w3 * w3
-                cc3 = -m02 * s13 * w1 * w1 - m12 * s23 * w2 * w2
-                g1 = gm0 * s1
-                g2 = gm1 * s2
-                g3 = gm2 * s3
-                # PD command (+ gravity compensation) in joint coordinates, then saturation
-                u1 = kp0 * (qd1 - q1) + kd0 * (vd1 - v1)
-                u2 = kp1 * (qd2 - q2) + kd1 * (vd2 - v2)
-                u3 = kp2 * (qd3 - q3) + kd2 * (vd3 - v3)
-                if gravity_comp:
-                    u3 += g3
-                    u2 += g2 + g3
-                    u1 += g1 + g2 + g3
-                x1 = abs(u1) - lim0
-                x2 = abs(u2) - lim1
-                x3 = abs(u3) - lim2
-                xm = max(x1, max(x2, x3))
-                st[_TMARG, b] = min(st[_TMARG, b], -xm)
-                vk = 0.0
-                if xm > 0.0:
-                    vk = max(0.0, x1) * il1 + max(0.0, x2) * il2 + max(0.0, x3) * il3
-                t1 = min(lim0, max(-lim0, u1))
-                t2 = min(lim1, max(-lim1, u2))
-                t3 = min(lim2, max(-lim2, u3))
-                # forward dynamics: H phidd = S^-T tau - c - G, by the adjugate
-                r1 = t1 - t2 - cc1 - g1
-                r2 = t2 - t3 - cc2 - g2
-                r3 = t3 - cc3 - g3
-                hb = m01 * c12
-                hc = m02 * c13
-                he = m12 * c23
-                k00 = m11 * m22 - he * he
-                k01 = hc * he - hb * m22
-                k02 = hb * he - hc * m11
-                k11 = m00 * m22 - hc * hc
-                k12 = hb * hc - m00 * he
-                k22 = m00 * m11 - hb * hb
-                inv = 1.0 / (m00 * k00 + hb * k01 + hc * k02)
-                p1 = (k00 * r1 + k01 * r2 + k02 * r3) * inv
-                p2 = (k01 * r1 + k11 * r2 + k12 * r3) * inv
-                p3 = (k02 * r1 + k12 * r2 + k22 * r3) * inv
-                # ZMP (16) = -tau_ankle / sum m (zdd + g)
-                fz = mg - (
-                    mug0 * (s1 * p1 + c1 * w1 * w1)
-                    + mug1 * (s2 * p2 + c2 * w2 * w2)
-                    + mug2 * (s3 * p3 + c3 * w3 * w3)
+                cos12, sin12 = _cos_sin_difference(sin1, cos1, sin2, cos2)
+                cos13, sin13 = _cos_sin_difference(sin1, cos1, sin3, cos3)
+                cos23, sin23 = _cos_sin_difference(sin2, cos2, sin3, cos3)
+                # Coriolis/centrifugal and gravity terms in absolute angles (21)
+                coriolis1 = m01 * sin12 * w2 * w2 + m02 * sin13 * w3 * w3
+                coriolis2 = -m01 * sin12 * w1 * w1 + m12 * sin23 * w3 * w3
+                coriolis3 = -m02 * sin13 * w1 * w1 - m12 * sin23 * w2 * w2
+                g_abs1 = grav1 * sin1
+                g_abs2 = grav2 * sin2
+                g_abs3 = grav3 * sin3
+                # PD command (+ gravity compensation G = Sᵀ G_abs) in joint angles
+                u1 = _pd(kp1, kd1, q_des1, qd_des1, q1, v1)
+                u2 = _pd(kp2, kd2, q_des2, qd_des2, q2, v2)
+                u3 = _pd(kp3, kd3, q_des3, qd_des3, q3, v3)
+                u3 = u3 + g_abs3 if gravity_compensation else u3
+                u2 = u2 + (g_abs2 + g_abs3) if gravity_compensation else u2
+                u1 = u1 + (g_abs1 + g_abs2 + g_abs3) if gravity_compensation else u1
+                # torque limit: margin and violation of the demanded command, then saturation
+                excess1 = abs(u1) - lim1
+                excess2 = abs(u2) - lim2
+                excess3 = abs(u3) - lim3
+                excess = max(excess1, max(excess2, excess3))
+                state[_TMARG, lane] = min(state[_TMARG, lane], -excess)
+                torque_violation = (
+                    max(0.0, excess1) * inv_lim1
+                    + max(0.0, excess2) * inv_lim2
+                    + max(0.0, excess3) * inv_lim3
                 )
-                lifted = st[_LIFT, b] >= 0.0
-                if not lifted and hl0 * c1 + hl1 * c2 - st[_HIP0, b] >= liftoff_rise:
-                    st[_LIFT, b] = k
-                    lifted = True
-                if lifted:
-                    # ZMP margin without a division per step: (zmp - lo) fz and (hi - zmp) fz
-                    if fz > 0.0:
-                        zf = min(-t1 - zmp_lo * fz, zmp_hi * fz + t1)
-                        if zf < st[_ZMARG, b] * fz:
-                            st[_ZMARG, b] = zf / fz
-                        if zf < 0.0:
-                            vk += min(1.0e3, -zf / fz * inv_width)
-                    else:
-                        st[_ZMARG, b] = -np.inf
-                        vk += 1.0e3
+                violation = torque_violation if excess > 0.0 else 0.0
+                tau1 = min(lim1, max(-lim1, u1))
+                tau2 = min(lim2, max(-lim2, u2))
+                tau3 = min(lim3, max(-lim3, u3))
+                # forward dynamics: H_abs φ̈ = S^-T τ - c - G_abs
+                acc1, acc2, acc3 = _link_accelerations(
+                    inertia,
+                    cos12,
+                    cos13,
+                    cos23,
+                    tau1 - tau2 - coriolis1 - g_abs1,
+                    tau2 - tau3 - coriolis2 - g_abs2,
+                    tau3 - coriolis3 - g_abs3,
+                )
+                # vertical ground force Σ m (z̈ + g), the denominator of the ZMP (16)
+                fz = weight - (
+                    mu1 * (sin1 * acc1 + cos1 * w1 * w1)
+                    + mu2 * (sin2 * acc2 + cos2 * w2 * w2)
+                    + mu3 * (sin3 * acc3 + cos3 * w3 * w3)
+                )
+                # lift-off: the first sample at which the hip has risen liftoff_rise
+                liftoff = state[_LIFT, lane]
+                was_lifted = liftoff >= 0.0
+                hip_rise = hip_len1 * cos1 + hip_len2 * cos2 - state[_HIP0, lane]
+                rises = (not was_lifted) & (hip_rise >= liftoff_rise)
+                state[_LIFT, lane] = float(k) if rises else liftoff
+                lifted = was_lifted | rises
+                # ZMP limit after lift-off, without dividing by fz for the comparison:
+                # (zmp - lo) fz and (hi - zmp) fz with zmp = -τ_ankle / fz
+                inside = min(-tau1 - zmp_lo * fz, zmp_hi * fz + tau1)
+                margin = inside / fz
+                zmp_margin = state[_ZMARG, lane]
+                supported = lifted & (fz > 0.0)
+                unsupported = lifted & (fz <= 0.0)
+                zmp_margin = margin if supported & (inside < zmp_margin * fz) else zmp_margin
+                state[_ZMARG, lane] = -np.inf if unsupported else zmp_margin
+                outside = min(NO_SUPPORT_VIOLATION, -margin * inv_support)
+                violation += outside if supported & (inside < 0.0) else 0.0
+                violation += NO_SUPPORT_VIOLATION if unsupported else 0.0
                 # joint ranges
-                y1 = max(qmn0 - q1, q1 - qmx0)
-                y2 = max(qmn1 - q2, q2 - qmx1)
-                y3 = max(qmn2 - q3, q3 - qmx2)
-                ym = max(y1, max(y2, y3))
-                st[_JMARG, b] = min(st[_JMARG, b], -ym)
-                if ym > 0.0:
-                    vk += max(0.0, y1) + max(0.0, y2) + max(0.0, y3)
-                if vk > 0.0:
-                    st[_VSUM, b] += vk
-                    st[_VMAX, b] = max(st[_VMAX, b], vk)
-                if sl >= 0:
-                    # reward (31), only at the samples the resampling reads
-                    rz = 0.0
-                    if lifted and fz > 0.0:
-                        rz = _reward(
-                            -t1 / fz, rew_kind, rew_coef[0], rew_lo[0], rew_med[0], rew_hi[0]
-                        )
-                    rt = _reward(t1, rew_kind, rew_coef[1], rew_lo[1], rew_med[1], rew_hi[1])
-                    rt += _reward(t2, rew_kind, rew_coef[2], rew_lo[2], rew_med[2], rew_hi[2])
-                    rt += _reward(t3, rew_kind, rew_coef[3], rew_lo[3], rew_med[3], rew_hi[3])
-                    rb[sl, b] = 0.5 * (wz * rz + w_tau * rt / 3.0)
-                # semi-implicit Euler
-                v1 += p1 * dt
-                v2 += (p2 - p1) * dt
-                v3 += (p3 - p2) * dt
-                e1_ = v1 * dt
-                e2_ = e1_ + v2 * dt
-                e3_ = e2_ + v3 * dt
-                big = max(abs(e1_), max(abs(e2_), abs(e3_)))
-                if not big < _SMALL_ANGLE:
-                    # diverged: freeze the lane (no overflow, no slow non-finite arithmetic)
-                    st[_FAST, b] = max(st[_FAST, b], _SMALL_ANGLE)
-                    continue
-                st[_Q1, b] = q1 + v1 * dt
-                st[_Q2, b] = q2 + v2 * dt
-                st[_Q3, b] = q3 + v3 * dt
-                st[_V1, b] = v1
-                st[_V2, b] = v2
-                st[_V3, b] = v3
-                # rotate sin/cos of the link angles by their increments (Taylor series)
-                z = e1_ * e1_
-                sn = e1_ * (1.0 - z * _I6 * (1.0 - z * _I20 * (1.0 - z * _I42)))
-                cs = 1.0 - z * 0.5 * (1.0 - z * _I12 * (1.0 - z * _I30 * (1.0 - z * _I56)))
-                st[_S1, b] = s1 * cs + c1 * sn
-                st[_C1, b] = c1 * cs - s1 * sn
-                z = e2_ * e2_
-                sn = e2_ * (1.0 - z * _I6 * (1.0 - z * _I20 * (1.0 - z * _I42)))
-                cs = 1.0 - z * 0.5 * (1.0 - z * _I12 * (1.0 - z * _I30 * (1.0 - z * _I56)))
-                st[_S2, b] = s2 * cs + c2 * sn
-                st[_C2, b] = c2 * cs - s2 * sn
-                z = e3_ * e3_
-                sn = e3_ * (1.0 - z * _I6 * (1.0 - z * _I20 * (1.0 - z * _I42)))
-                cs = 1.0 - z * 0.5 * (1.0 - z * _I12 * (1.0 - z * _I30 * (1.0 - z * _I56)))
-                st[_S3, b] = s3 * cs + c3 * sn
-                st[_C3, b] = c3 * cs - s3 * sn
-        # resample, predict, fitness
-        for b in range(min(_LANES, n_cand - first)):
-            p = first + b
-            violation = st[_VSUM, b] / n + st[_VMAX, b]
-            if st[_LIFT, b] < 0.0:
-                violation += 1.0
-            fast = not (st[_FAST, b] < _SMALL_ANGLE)
-            if fast:
-                violation += _DIVERGED
-            out[p, 2] = violation
-            out[p, 4] = st[_ZMARG, b]
-            out[p, 5] = st[_TMARG, b]
-            out[p, 6] = st[_JMARG, b]
-            out[p, 7] = st[_LIFT, b]
-            if fast:
-                out[p, 0] = bound + 1.0 + violation
-                out[p, 1] = np.nan
-                out[p, 3] = np.nan
-                continue
-            total = 0.0
-            imit = 0.0
-            inno = 0.0
-            inv_r = 0.0
-            b0 = 0
-            prev_bin = 0
-            for i in range(n_res):
-                ww = res_w[i]
-                ri = (1.0 - ww) * rb[res_a[i], b] + ww * rb[res_b[i], b]
-                total += ri
-                if i == 0:
-                    b0 = _bin(ri, edges)
-                else:
-                    rh = e1[prev_bin] if pred_kind == 0 else ol[b0, i]
-                    imit += (rh - ri) * (rh - ri)
-                prev_bin = _bin(ri, edges)
-                if mode == 1:
-                    inno += np.exp(-mu * (ri - r_ref[i]))
-                elif mode == 2:
-                    inv_r += 1.0 / max(ri, floor)
-            if mode == 0:
-                obj = imit
-            elif mode == 1:
-                obj = inno
-            else:
-                obj = (1.0 - rho) * imit + rho * inv_r
-            out[p, 1] = obj
-            out[p, 3] = total / n_res
-            out[p, 0] = obj if violation <= 0.0 else bound + 1.0 + violation
+                beyond1 = max(q_min1 - q1, q1 - q_max1)
+                beyond2 = max(q_min2 - q2, q2 - q_max2)
+                beyond3 = max(q_min3 - q3, q3 - q_max3)
+                beyond = max(beyond1, max(beyond2, beyond3))
+                state[_JMARG, lane] = min(state[_JMARG, lane], -beyond)
+                joint_violation = max(0.0, beyond1) + max(0.0, beyond2) + max(0.0, beyond3)
+                violation += joint_violation if beyond > 0.0 else 0.0
+                state[_VSUM, lane] += violation
+                state[_VMAX, lane] = max(state[_VMAX, lane], violation)
+                # what the reward of this step reads (computed below, at the resampled samples)
+                state[_TAU1, lane] = tau1
+                state[_TAU2, lane] = tau2
+                state[_TAU3, lane] = tau3
+                state[_FZ, lane] = fz
+                # semi-implicit Euler; a lane whose link turns too far in one step is frozen
+                # (diverged: no overflow, no slow non-finite arithmetic)
+                v1_next = v1 + acc1 * dt
+                v2_next = v2 + (acc2 - acc1) * dt
+                v3_next = v3 + (acc3 - acc2) * dt
+                turn1 = v1_next * dt
+                turn2 = turn1 + v2_next * dt
+                turn3 = turn2 + v3_next * dt
+                fastest = max(abs(turn1), max(abs(turn2), abs(turn3)))
+                ok = fastest < SMALL_ANGLE_RAD
+                turn = state[_TURN, lane]
+                state[_TURN, lane] = turn if ok else max(turn, SMALL_ANGLE_RAD)
+                sin1_next, cos1_next = _rotate(sin1, cos1, turn1)
+                sin2_next, cos2_next = _rotate(sin2, cos2, turn2)
+                sin3_next, cos3_next = _rotate(sin3, cos3, turn3)
+                state[_Q1, lane] = q1 + v1_next * dt if ok else q1
+                state[_Q2, lane] = q2 + v2_next * dt if ok else q2
+                state[_Q3, lane] = q3 + v3_next * dt if ok else q3
+                state[_V1, lane] = v1_next if ok else v1
+                state[_V2, lane] = v2_next if ok else v2
+                state[_V3, lane] = v3_next if ok else v3
+                state[_S1, lane] = sin1_next if ok else sin1
+                state[_C1, lane] = cos1_next if ok else cos1
+                state[_S2, lane] = sin2_next if ok else sin2
+                state[_C2, lane] = cos2_next if ok else cos2
+                state[_S3, lane] = sin3_next if ok else sin3
+                state[_C3, lane] = cos3_next if ok else cos3
+            slot_k = slot[k]
+            if slot_k >= 0:
+                # reward (31), only at the samples the resampling reads
+                weight_zmp = zmp_weight[k]
+                for lane in range(LANES):
+                    rewards[slot_k, lane] = _step_reward(
+                        state,
+                        lane,
+                        weight_zmp,
+                        torque_weight,
+                        reward_kind,
+                        reward_coef,
+                        reward_lo,
+                        reward_med,
+                        reward_hi,
+                    )
+        for lane in range(count):
+            _score_lane(
+                state,
+                rewards,
+                lane,
+                n_samples,
+                resample_left,
+                resample_right,
+                resample_weight,
+                ahead,
+                edges,
+                mode,
+                r_ref,
+                mu,
+                rho,
+                reward_floor,
+                bound,
+                out[first + lane],
+            )

@@ -8,9 +8,12 @@ call.
 
 Fitness of a candidate (``N`` = steps of the resampled reward profile ``r``)
 -----------------------------------------------------------------------------
-* imitation (10): ``Σ_{k=1}^{N-1} (r̂(k) - r(k))²`` with ``r̂(k)`` the expected reward one RTPM
-  step after the robot's own state at ``k - 1`` (``prediction="one_step"``) or ``k`` steps after
-  its initial state (``"open_loop"``);
+* imitation (10): ``Σ_{k=0}^{N-2} (r̂(k+1) - r(k+1))²`` with ``r̂`` the human RTPM's prediction
+  (4)-(9) of horizon ``n`` (``EngineSettings.horizon``): the state distribution is re-anchored
+  at the robot's own bin ``s(r(a))`` at ``a = 0, n, 2n, ...`` and propagated open loop between,
+  ``P(k+1) = e_s(r(a)) T^(k+1-a)`` (8), ``r̂(k+1) = Σ_s P_s(k+1) c_s`` (9) over the bin centres
+  ``c``; ``n = 1`` is the one-step prediction from the robot's state at ``k``, ``"open_loop"``
+  predicts every step from the initial state (:func:`rewardlfd.markov.horizon_prediction`);
 * innovation (12): ``Σ_{k=0}^{N-1} exp(-μ (r'(k) - r(k)))`` with ``r`` the imitation's profile;
 * combined (14): ``(1 - ρ) · (10) + ρ Σ_k 1 / max(r(k), floor)``.
 
@@ -19,10 +22,11 @@ Limits as a penalty
 Every sample contributes a normalised violation: ZMP outside the support after lift-off, shrunk
 by ``zmp_safety_m`` on both sides (in support lengths), demanded PD torque beyond the limit (in
 units of the limit), joint outside its range (rad). ``violation = mean + max`` of these over the
-motion (+1 if the hip never rises, +1000 if the simulation diverges: a link turning more than
-0.05 rad in one step). A candidate
-with ``violation > 0`` gets ``bound + 1 + violation`` where ``bound`` is an upper bound of the
-objective over feasible candidates, so every feasible candidate beats every infeasible one and
+motion (+1 if the hip never rises, + :data:`~rewardlfd.constants.DIVERGED_VIOLATION` if the
+simulation diverges: a link turning more than :data:`~rewardlfd.constants.SMALL_ANGLE_RAD` in
+one step). A candidate with ``violation > 0`` gets :func:`penalised_fitness`,
+``bound + PENALTY_OFFSET + violation``, where ``bound`` is an upper bound of the objective over
+feasible candidates, so every feasible candidate beats every infeasible one and
 among infeasible ones the less violating wins — DE is steered to feasibility, and the returned
 solution is feasible whenever DE found any feasible candidate.
 """
@@ -30,10 +34,12 @@ solution is feasible whenever DE found any feasible candidate.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any, Literal
+from typing import TYPE_CHECKING, Any, Literal, NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
+
+from rewardlfd.constants import PENALTY_OFFSET
 
 if TYPE_CHECKING:
     from rewardlfd.engine._settings import EngineSettings
@@ -43,10 +49,12 @@ __all__ = [
     "MODES",
     "FitnessProblem",
     "HumanTemplate",
+    "KernelInputs",
     "chain_constants",
     "check_gains",
     "make_problem",
     "objective_bound",
+    "penalised_fitness",
     "resampling_weights",
 ]
 
@@ -140,8 +148,9 @@ def chain_constants(chain: Chain) -> dict[str, Any]:
     """Constant parts of the chain's dynamics in absolute link angles.
 
     With levers ``a_ji`` (:attr:`rewardlfd.model.Chain.lever_matrix`) the inertia matrix in
-    absolute angles is ``H_ik = M_ik cos(φ_i - φ_k) + δ_ik I_i`` with ``M_ik = Σ_j m_j a_ji a_jk``,
-    gravity ``G_i = -g μ_i sin φ_i`` with ``μ_i = Σ_j m_j a_ji``, and the vertical force
+    absolute angles is ``H_ik = M_ik cos(φ_i - φ_k) + δ_ik I_i`` with ``M_ik = Σ_j m_j a_ji a_jk``
+    (:attr:`~rewardlfd.model.Chain.mass_moments`), gravity ``G_i = -g μ_i sin φ_i`` with
+    ``μ_i = Σ_j m_j a_ji`` (:attr:`~rewardlfd.model.Chain.gravity_levers`), and the vertical force
     ``Σ_j m_j (z̈_j + g) = M g - Σ_i μ_i (sin φ_i φ̈_i + cos φ_i φ̇_i²)``.
 
     Parameters
@@ -155,14 +164,12 @@ def chain_constants(chain: Chain) -> dict[str, Any]:
         ``mass_m`` (3, 3) kg·m², ``inertia`` (3,) kg·m², ``mu_g`` (3,) kg·m, ``hip_len`` (2,) m,
         ``total_mass`` kg, ``g`` m/s².
     """
-    m = np.asarray(chain.masses, dtype=float)
-    a = np.asarray(chain.lever_matrix, dtype=float)
     return {
-        "mass_m": np.einsum("j,ji,jk->ik", m, a, a),
+        "mass_m": np.array(chain.mass_moments, dtype=float),
         "inertia": np.asarray(chain.inertias, dtype=float),
-        "mu_g": m @ a,
+        "mu_g": np.array(chain.gravity_levers, dtype=float),
         "hip_len": np.asarray(chain.lengths[:2], dtype=float),
-        "total_mass": float(m.sum()),
+        "total_mass": chain.total_mass,
         "g": float(chain.gravity),
     }
 
@@ -236,6 +243,80 @@ def _reward_tables(
     return coef, lo, med, hi
 
 
+def penalised_fitness(objective: Any, violation: Any, bound: float) -> Any:
+    """Return what DE minimises: the objective when every limit holds, else the penalty.
+
+    An infeasible candidate gets ``bound + PENALTY_OFFSET + violation``
+    (:data:`rewardlfd.constants.PENALTY_OFFSET`), above every feasible objective, and the less
+    violating of two infeasible candidates wins. The kernel computes the same expression.
+
+    Parameters
+    ----------
+    objective : float or ndarray
+        Fitness without penalty (anything where the candidate is infeasible, e.g. NaN).
+    violation : float or ndarray
+        Limit violation (0 when every limit holds).
+    bound : float
+        Upper bound of the objective over feasible candidates (:func:`objective_bound`).
+
+    Returns
+    -------
+    float or ndarray
+        The penalised fitness.
+    """
+    penalty = bound + PENALTY_OFFSET + np.asarray(violation, dtype=float)
+    result = np.where(np.asarray(violation) <= 0.0, objective, penalty)
+    return float(result) if result.ndim == 0 else result
+
+
+class KernelInputs(NamedTuple):
+    """Inputs of the compiled kernel by name, in the order of its parameters.
+
+    The parameters of :func:`rewardlfd.engine._fast.evaluate_population` between ``n_threads``
+    and ``out``; units and shapes are documented there.
+    """
+
+    q_start: Array
+    q_end: Array
+    duration: float
+    dt: float
+    n_samples: int
+    mass_moments: Array
+    link_inertias: Array
+    gravity_levers: Array
+    hip_lengths: Array
+    total_mass: float
+    gravity: float
+    kp: Array
+    kd: Array
+    gravity_compensation: bool
+    torque_limits: Array
+    zmp_lo: float
+    zmp_hi: float
+    joint_min: Array
+    joint_max: Array
+    liftoff_rise: float
+    reward_kind: int
+    reward_coef: Array
+    reward_lo: Array
+    reward_med: Array
+    reward_hi: Array
+    zmp_weight: Array
+    torque_weight: float
+    slot: NDArray[np.int64]
+    resample_left: NDArray[np.int64]
+    resample_right: NDArray[np.int64]
+    resample_weight: Array
+    ahead: Array
+    edges: Array
+    mode: int
+    r_ref: Array
+    mu: float
+    rho: float
+    reward_floor: float
+    bound: float
+
+
 @dataclass(frozen=True)
 class FitnessProblem:
     """Everything one optimisation needs, prepared for :func:`rewardlfd.engine._fast` (frozen).
@@ -256,7 +337,17 @@ class FitnessProblem:
     base_t_via: float
     r_ref: Array
     bounds: tuple[tuple[float, float], ...]
-    kernel_args: tuple[Any, ...]
+    inputs: KernelInputs
+
+    @property
+    def bound(self) -> float:
+        """Upper bound of the objective over feasible candidates (the penalty's base)."""
+        return self.inputs.bound
+
+    @property
+    def horizon(self) -> int:
+        """Prediction horizon ``n`` in RTPM steps (``N - 1`` for open loop)."""
+        return int(self.inputs.ahead.shape[0])
 
     @property
     def n_params(self) -> int:
@@ -304,11 +395,10 @@ class FitnessProblem:
 
         x = np.ascontiguousarray(self.candidates(params))
         out = np.empty((x.shape[0], 8))
-        # blocks of 8 candidates handed out one at a time: a core slowed by other work does not
-        # hold up the call
+        # blocks handed out one at a time: a core slowed by other work does not hold up the call
         old = numba.set_parallel_chunksize(1)
         try:
-            evaluate_population(x, *self.kernel_args, out)  # type: ignore[call-arg]
+            evaluate_population(x, numba.get_num_threads(), *self.inputs, out)
         finally:
             numba.set_parallel_chunksize(old)
         return out
@@ -426,7 +516,7 @@ def make_problem(
         raise ValueError(f"mode must be one of {tuple(MODES)}, got {mode!r}")
     if 2.0 * settings.zmp_safety_m >= limits.zmp_m[1] - limits.zmp_m[0]:
         raise ValueError("zmp_safety_m leaves no support: it must be below half the support")
-    from rewardlfd.markov import bin_centres
+    from rewardlfd.markov import expected_rewards_ahead
     from rewardlfd.reward import zmp_weight
 
     n_steps = template.n_steps
@@ -469,60 +559,51 @@ def make_problem(
     slot = np.full(n, -1, dtype=np.int64)
     idx = np.flatnonzero(need)
     slot[idx] = np.arange(idx.size)
-    centres = bin_centres(template.edges)
-    e1 = template.T @ centres
-    ol = np.empty((template.n_states, n_steps))
-    power = np.eye(template.n_states)
-    for k in range(n_steps):
-        ol[:, k] = power @ centres
-        power = power @ template.T
-    kind_code = 0 if template.kind == "polynomial" else 1
-    pred_code = 0 if settings.prediction == "one_step" else 1
+    n_pred = n_steps - 1
+    horizon = n_pred if settings.horizon == "open_loop" else min(int(settings.horizon), n_pred)
     bound = objective_bound(
         mode, n_steps, template.edges, settings.mu, settings.rho, settings.reward_floor
     )
-    args = (
-        q0_a,
-        q_end_a,
-        float(duration),
-        float(dt),
-        int(n),
-        cc["mass_m"],
-        cc["inertia"],
-        cc["mu_g"],
-        cc["hip_len"],
-        cc["total_mass"],
-        cc["g"],
-        np.asarray(settings.kp, dtype=float),
-        np.asarray(settings.kd, dtype=float),
-        bool(settings.gravity_compensation),
-        np.asarray(limits.torque_nm, dtype=float),
-        float(limits.zmp_m[0]) + settings.zmp_safety_m,
-        float(limits.zmp_m[1]) - settings.zmp_safety_m,
-        np.asarray(limits.joint_min_rad, dtype=float),
-        np.asarray(limits.joint_max_rad, dtype=float),
-        float(settings.liftoff_rise_m),
-        kind_code,
-        coef,
-        lo,
-        med,
-        hi,
-        w_zmp,
-        1.0,
-        slot,
-        slot[j],
-        slot[j + 1],
-        w,
-        pred_code,
-        e1,
-        ol,
-        template.edges,
-        MODES[mode],
-        ref,
-        float(settings.mu),
-        float(settings.rho),
-        float(settings.reward_floor),
-        float(bound),
+    inputs = KernelInputs(
+        q_start=q0_a,
+        q_end=q_end_a,
+        duration=float(duration),
+        dt=float(dt),
+        n_samples=int(n),
+        mass_moments=cc["mass_m"],
+        link_inertias=cc["inertia"],
+        gravity_levers=cc["mu_g"],
+        hip_lengths=cc["hip_len"],
+        total_mass=cc["total_mass"],
+        gravity=cc["g"],
+        kp=np.asarray(settings.kp, dtype=float),
+        kd=np.asarray(settings.kd, dtype=float),
+        gravity_compensation=bool(settings.gravity_compensation),
+        torque_limits=np.asarray(limits.torque_nm, dtype=float),
+        zmp_lo=float(limits.zmp_m[0]) + settings.zmp_safety_m,
+        zmp_hi=float(limits.zmp_m[1]) - settings.zmp_safety_m,
+        joint_min=np.asarray(limits.joint_min_rad, dtype=float),
+        joint_max=np.asarray(limits.joint_max_rad, dtype=float),
+        liftoff_rise=float(settings.liftoff_rise_m),
+        reward_kind=0 if template.kind == "polynomial" else 1,
+        reward_coef=coef,
+        reward_lo=lo,
+        reward_med=med,
+        reward_hi=hi,
+        zmp_weight=w_zmp,
+        torque_weight=1.0,
+        slot=slot,
+        resample_left=slot[j],
+        resample_right=slot[j + 1],
+        resample_weight=w,
+        ahead=expected_rewards_ahead(template.T, template.edges, horizon),
+        edges=template.edges,
+        mode=MODES[mode],
+        r_ref=ref,
+        mu=float(settings.mu),
+        rho=float(settings.rho),
+        reward_floor=float(settings.reward_floor),
+        bound=float(bound),
     )
     return FitnessProblem(
         mode=mode,
@@ -536,5 +617,5 @@ def make_problem(
         base_t_via=t_via,
         r_ref=ref,
         bounds=tuple(bounds),
-        kernel_args=args,
+        inputs=inputs,
     )

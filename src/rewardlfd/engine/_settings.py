@@ -1,4 +1,21 @@
-"""Parameters of the imitation and innovation engine (one frozen pydantic model)."""
+"""Parameters of the imitation and innovation engine (one frozen pydantic model).
+
+The prediction horizon
+----------------------
+The imitation fitness (10) compares the robot's resampled reward profile ``r(k)`` with the human
+RTPM's prediction of it. The paper predicts the distribution over the RTPM's states ``n`` steps
+ahead, ``P(k + n) = P(k) Tⁿ`` (4)-(8), and its expected value over the bin centres ``c``,
+``r̂(k + n) = Σ_s P_s(k + n) c_s`` (9), but never gives ``n``. Here ``horizon = n`` re-anchors the
+distribution at the robot's actual bin ``s(r(a))`` at ``a = 0, n, 2n, ...`` and propagates it
+open loop between anchors:
+
+``r̂(k + 1) = e_{s(r(a))} T^(k + 1 - a) c``  for ``a ≤ k < a + n``,
+
+and the fitness is ``Σ_{k=0}^{N-2} (r̂(k + 1) - r(k + 1))²`` (10). ``horizon = 1`` is the one-step
+prediction from the robot's own state at every step; ``horizon = "open_loop"`` (or any
+``n ≥ N - 1``) predicts the whole profile from the robot's initial state
+(:func:`rewardlfd.markov.horizon_prediction`).
+"""
 
 from __future__ import annotations
 
@@ -48,9 +65,11 @@ class EngineSettings(BaseModel):
         ``ρ`` of the combined fitness (14), in (0, 1).
     reward_floor : float
         Guard of ``1 / r`` in (14): ``1 / max(r, reward_floor)``.
-    prediction : {"one_step", "open_loop"}
-        Imitation (10) with the one-step prediction from the robot's own state at each step,
-        or open-loop from its initial state.
+    horizon : int or "open_loop"
+        Prediction horizon ``n`` of (8)-(9) in the imitation fitness (10), in RTPM steps (see
+        the module docstring): a positive integer (1 = one-step prediction from the robot's own
+        state at each step; the distribution is re-anchored at the robot's state every ``n``
+        steps) or ``"open_loop"`` (from the initial state only).
     zmp_safety_m : float
         The optimiser keeps the ZMP this far inside the support after lift-off (m), so that a
         returned trajectory has at least this ZMP margin; the reported margins are measured
@@ -102,7 +121,7 @@ class EngineSettings(BaseModel):
     mu: float = Field(default=10.0, gt=0.0, le=1000.0)
     rho: float = Field(default=0.5, gt=0.0, lt=1.0)
     reward_floor: float = Field(default=1e-3, gt=0.0, lt=1.0)
-    prediction: Literal["one_step", "open_loop"] = "one_step"
+    horizon: int | Literal["open_loop"] = 1
     zmp_safety_m: float = Field(default=0.002, ge=0.0, le=0.05)
     liftoff_rise_m: float = Field(default=0.005, gt=0.0, le=0.5)
     n_steps: int | None = Field(default=None, ge=2, le=100_000)
@@ -124,6 +143,18 @@ class EngineSettings(BaseModel):
         if min(v) < 0.0:
             raise ValueError(f"gains must be non-negative, got {v}")
         return v
+
+    @field_validator("horizon", mode="before")
+    @classmethod
+    def _horizon(cls, v: object) -> int | str:
+        if v == "open_loop":
+            return "open_loop"
+        if isinstance(v, int) and not isinstance(v, bool) and v >= 1:
+            return v
+        raise ValueError(
+            f'horizon must be a positive integer (RTPM steps; 1 = one-step) or "open_loop", '
+            f"got {v!r}"
+        )
 
     @field_validator("via_time_bounds")
     @classmethod

@@ -31,6 +31,12 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from rewardlfd.constants import (
+    DIVERGED_VIOLATION,
+    NO_SUPPORT_VIOLATION,
+    PENALTY_OFFSET,
+    SMALL_ANGLE_RAD,
+)
 from rewardlfd.engine._spline import spline_reference
 
 if TYPE_CHECKING:
@@ -49,9 +55,6 @@ __all__ = [
 ]
 
 Array = NDArray[np.float64]
-
-_SMALL_ANGLE = 0.05  # rad per step: beyond it the kernel's rotation update is not exact
-_DIVERGED = 1.0e3
 
 
 @dataclass(frozen=True)
@@ -261,7 +264,7 @@ def track_reference(
         out_q[k], out_v[k], out_a[k], out_u[k] = q, v, a, u
         v = v + a * dt
         q = q + v * dt
-        if not np.all(np.abs(np.cumsum(v) * dt) < _SMALL_ANGLE):
+        if not np.all(np.abs(np.cumsum(v) * dt) < SMALL_ANGLE_RAD):
             diverged = True
             out_q[k + 1 :] = np.nan
             out_v[k + 1 :] = np.nan
@@ -309,6 +312,7 @@ def score_simulation(problem: FitnessProblem, sim: Simulation) -> Evaluation:
         Motion, ZMP, torques, rewards, fitness and margins.
     """
     from rewardlfd import markov
+    from rewardlfd.engine._fitness import penalised_fitness
     from rewardlfd.reward import total_reward
 
     settings = problem.settings
@@ -322,7 +326,8 @@ def score_simulation(problem: FitnessProblem, sim: Simulation) -> Evaluation:
         return Evaluation(
             sim, np.full((n, 3), np.nan), nan, np.zeros(n, bool), -1, nan,
             np.full(template.n_steps, np.nan), np.full(template.n_steps - 1, np.nan),
-            np.nan, _DIVERGED, float(problem.kernel_args[-1]) + 1.0 + _DIVERGED, margins,
+            np.nan, DIVERGED_VIOLATION, problem.bound + PENALTY_OFFSET + DIVERGED_VIOLATION,
+            margins,
         )  # fmt: skip
     q, qd, qdd = sim.q, sim.qd, sim.qdd
     tau = chain.inverse_dynamics(q, qd, qdd)
@@ -345,7 +350,10 @@ def score_simulation(problem: FitnessProblem, sim: Simulation) -> Evaluation:
     excess = np.abs(sim.tau_command) - lim
     y = np.maximum(qmin - q, q - qmax)
     v = (
-        np.minimum(1.0e3, np.maximum(0.0, -zm_safe) / (hi - lo - 2.0 * settings.zmp_safety_m))
+        np.minimum(
+            NO_SUPPORT_VIOLATION,
+            np.maximum(0.0, -zm_safe) / (hi - lo - 2.0 * settings.zmp_safety_m),
+        )
         + (np.maximum(0.0, excess) / lim).sum(axis=1)
         + np.maximum(0.0, y).sum(axis=1)
     )
@@ -363,12 +371,8 @@ def score_simulation(problem: FitnessProblem, sim: Simulation) -> Evaluation:
         zmp_finite, tau, sim.t, limits.zmp_m, limits.torque_nm, template.spec, zmp_mask=lifted
     )
     rs = markov.resample_profiles([reward], template.n_steps)[0]
-    if settings.prediction == "one_step":
-        predicted = markov.one_step_prediction(rs, template.T, template.edges)
-    else:
-        predicted = markov.open_loop_prediction(
-            float(rs[0]), template.T, template.edges, template.n_steps - 1
-        )
+    horizon = None if settings.horizon == "open_loop" else int(settings.horizon)
+    predicted = markov.horizon_prediction(rs, template.T, template.edges, horizon)
     imitation = float(np.sum((predicted - rs[1:]) ** 2))
     if problem.mode == "imitation":
         objective = imitation
@@ -377,8 +381,7 @@ def score_simulation(problem: FitnessProblem, sim: Simulation) -> Evaluation:
     else:
         inv_r = float(np.sum(1.0 / np.maximum(rs, settings.reward_floor)))
         objective = (1.0 - settings.rho) * imitation + settings.rho * inv_r
-    bound = float(problem.kernel_args[-1])
-    fitness = objective if violation <= 0.0 else bound + 1.0 + violation
+    fitness = float(penalised_fitness(objective, violation, problem.bound))
     return Evaluation(
         simulation=sim,
         tau=tau,

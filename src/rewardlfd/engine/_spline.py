@@ -8,16 +8,87 @@ derivative gives in closed form:
 ``v = 3 (h1 d0 + h0 d1) / (2 (h0 + h1))``,  ``h0 = t_via``, ``h1 = T - t_via``,
 ``d0 = (q_via - q_0) / h0``, ``d1 = (q_T - q_via) / h1``.
 
-Each segment is then a cubic Hermite polynomial. :func:`spline_reference` builds the same curve
-with :class:`scipy.interpolate.CubicSpline` (``bc_type="clamped"``); the tests keep both equal.
+Each segment is then a cubic Hermite polynomial. :func:`via_spline` and :func:`cubic_at` are
+plain arithmetic on scalars or arrays, so that the compiled kernel (:mod:`rewardlfd.engine._fast`)
+inlines the very same functions; :func:`spline_reference` builds the curve independently with
+:class:`scipy.interpolate.CubicSpline` (``bc_type="clamped"``); the tests keep both equal.
 """
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-__all__ = ["spline_coefficients", "spline_evaluate", "spline_reference"]
+__all__ = [
+    "cubic_at",
+    "spline_coefficients",
+    "spline_evaluate",
+    "spline_reference",
+    "via_spline",
+]
+
+
+def via_spline(
+    y_start: Any, y_via: Any, y_end: Any, h0: Any, h1: Any
+) -> tuple[Any, Any, Any, Any, Any]:
+    """Compute the free coefficients of the clamped spline through three knots (closed form).
+
+    Plain arithmetic (scalars or arrays that broadcast), shared by :func:`spline_coefficients`
+    and the compiled kernel.
+
+    Parameters
+    ----------
+    y_start, y_via, y_end : float or ndarray
+        Posture at ``t = 0``, ``t_via`` and ``T`` (rad).
+    h0, h1 : float or ndarray
+        Lengths of the two segments, ``t_via`` and ``T - t_via`` (s).
+
+    Returns
+    -------
+    c2_first, c3_first : float or ndarray
+        Quadratic and cubic coefficient of the first segment (its constant is ``y_start``, its
+        linear coefficient 0: at rest), rad/s² and rad/s³.
+    v_via : float or ndarray
+        Velocity at the via point, the linear coefficient of the second segment (rad/s).
+    c2_second, c3_second : float or ndarray
+        Quadratic and cubic coefficient of the second segment (its constant is ``y_via``).
+    """
+    d0 = (y_via - y_start) / h0
+    d1 = (y_end - y_via) / h1
+    v = 3.0 * (h1 * d0 + h0 * d1) / (2.0 * (h0 + h1))
+    return (
+        (3.0 * d0 - v) / h0,
+        (v - 2.0 * d0) / (h0 * h0),
+        v,
+        (3.0 * d1 - 2.0 * v) / h1,
+        (v - 2.0 * d1) / (h1 * h1),
+    )
+
+
+def cubic_at(c0: Any, c1: Any, c2: Any, c3: Any, s: Any) -> tuple[Any, Any, Any]:
+    """Value and first two derivatives of ``c0 + c1 s + c2 s² + c3 s³`` (Horner form).
+
+    Plain arithmetic (scalars or arrays that broadcast), shared by :func:`spline_evaluate` and the
+    compiled kernel.
+
+    Parameters
+    ----------
+    c0, c1, c2, c3 : float or ndarray
+        Coefficients.
+    s : float or ndarray
+        Time since the start of the segment, s.
+
+    Returns
+    -------
+    value, rate, second : float or ndarray
+        ``q``, ``q̇`` and ``q̈`` (rad, rad/s, rad/s²).
+    """
+    value = c0 + s * (c1 + s * (c2 + s * c3))
+    rate = c1 + s * (2.0 * c2 + 3.0 * s * c3)
+    second = 2.0 * c2 + 6.0 * s * c3
+    return value, rate, second
 
 
 def spline_coefficients(
@@ -47,15 +118,10 @@ def spline_coefficients(
     h1 = float(duration) - h0
     if not (h0 > 0.0 and h1 > 0.0):
         raise ValueError(f"t_via must lie inside (0, {duration}), got {t_via}")
-    d0 = (y1 - y0) / h0
-    d1 = (y2 - y1) / h1
-    v = 3.0 * (h1 * d0 + h0 * d1) / (2.0 * (h0 + h1))
+    c2a, c3a, v, c2b, c3b = via_spline(y0, y1, y2, h0, h1)
     coef = np.empty((2, 4, 3))
-    for seg, (ya, ma, mb, d, h) in enumerate(((y0, 0.0, v, d0, h0), (y1, v, 0.0, d1, h1))):
-        coef[seg, 0] = ya
-        coef[seg, 1] = ma
-        coef[seg, 2] = (3.0 * d - 2.0 * ma - mb) / h
-        coef[seg, 3] = (ma + mb - 2.0 * d) / h**2
+    coef[0] = y0, 0.0, c2a, c3a
+    coef[1] = y1, v, c2b, c3b
     return coef
 
 
@@ -82,9 +148,7 @@ def spline_evaluate(
     second = t >= t_via
     s = np.where(second, t - t_via, t)[:, None]
     c = coef[second.astype(int)]  # (n, 4, 3)
-    q = c[:, 0] + s * (c[:, 1] + s * (c[:, 2] + s * c[:, 3]))
-    qd = c[:, 1] + s * (2.0 * c[:, 2] + 3.0 * s * c[:, 3])
-    qdd = 2.0 * c[:, 2] + 6.0 * s * c[:, 3]
+    q, qd, qdd = cubic_at(c[:, 0], c[:, 1], c[:, 2], c[:, 3], s)
     return q, qd, qdd
 
 

@@ -138,6 +138,20 @@ class Chain:
         """The levers ``a_ji`` (m), shape (3, 3): row j gives the COM of link j in link terms."""
         return self._a
 
+    @property
+    def mass_moments(self) -> Array:
+        """``M_ik = Σ_j m_j a_ji a_jk`` (kg·m²), shape (3, 3), read-only.
+
+        The constant part of the inertia matrix in absolute angles,
+        ``H_abs[i, k] = M_ik cos(φ_i − φ_k) + δ_ik I_i``.
+        """
+        return self._M
+
+    @property
+    def gravity_levers(self) -> Array:
+        """``μ_i = Σ_j m_j a_ji`` (kg·m), shape (3,): ``G_abs[i] = −g μ_i sin φ_i`` (read-only)."""
+        return self._mu
+
     # ------------------------------------------------------------------ kinematics
     @staticmethod
     def link_angles(q: ArrayLike) -> Array:
