@@ -34,9 +34,9 @@ def register(subparsers: Any) -> None:
         "bench",
         help="fitness evaluations per second: compiled engine vs a solve_ivp reference",
         description=(
-            "Measure, in one run, the fitness evaluations per second of the compiled engine and of "
-            "a straightforward per-candidate scipy.integrate.solve_ivp reference (3 s motion, "
-            "1 kHz output)."
+            "Measure, in one run, the fitness evaluations per second of the compiled engine, of "
+            "the previous kernel (on one thread and on all threads) and of a straightforward "
+            "per-candidate scipy.integrate.solve_ivp reference (3 s motion, 1 kHz output)."
         ),
     )
     bench.add_argument("--json", action="store_true", help="print the numbers as JSON")
@@ -145,13 +145,27 @@ def _bench(args: argparse.Namespace) -> int:
     d = result.as_dict()
     lines = [
         f"3 s motion at 1 kHz ({d['duration_s']:.3f} s, dt {1000 * d['dt_s']:.1f} ms), "
-        "same fitness, same run:",
-        f"  engine:    {d['engine_evals_per_s']:.0f} evaluations/s on {d['threads']} threads "
-        f"({d['engine_evals_per_s_per_core']:.0f} per core; "
-        f"{d['engine_evals_per_s_one_thread']:.0f} on one thread)",
+        f"{d['population']} candidates per call, same fitness, same run:",
+        f"  {'kernel':<10} {'threads':>7} {'evals/s':>10} {'per core':>10} {'ns/step':>8}"
+        "   (evals/s: wall clock; per core: per CPU second)",
+    ]
+    for name in ("engine", "previous"):
+        lines.append(
+            f"  {name:<10} {1:>7} {d[f'{name}_evals_per_s_one_thread']:>10.0f} "
+            f"{d[f'{name}_evals_per_s_per_core_one_thread']:>10.0f} "
+            f"{d[f'{name}_ns_per_step']:>8.1f}"
+        )
+        lines.append(
+            f"  {name:<10} {d['threads']:>7} {d[f'{name}_evals_per_s']:>10.0f} "
+            f"{d[f'{name}_evals_per_s_per_core']:>10.0f}"
+        )
+    lines += [
+        f"  engine / previous kernel per core: {d['speedup_one_thread']:.2f}x on one thread, "
+        f"{d['speedup_all_threads']:.2f}x on {d['threads']} threads "
+        f"(largest fitness difference {d['max_previous_difference']:.3g})",
         f"  reference: {d['reference_evals_per_s']:.4f} evaluations/s "
         f"(solve_ivp per candidate, {d['reference_evaluations']} candidates)",
-        f"  ratio:     {d['ratio']:.0f}x",
+        f"  ratio engine / reference: {d['ratio']:.0f}x",
         f"  largest fitness difference engine vs reference: {d['max_fitness_difference']:.3g}",
     ]
     _print(args, d, lines)

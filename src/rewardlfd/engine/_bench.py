@@ -5,18 +5,24 @@ a motion of ``duration_s`` (default 3 s) with output at ``dt_s`` (1 kHz):
 
 * **engine** — the compiled kernel on a whole population per call (:mod:`._fast`), timed after
   a warm-up call (so compilation is excluded; with ``cache=True`` it is a one-off per machine);
+* **previous kernel** — the kernel before the branch-free 16-lane blocks
+  (:mod:`._fast_previous`, kept for this comparison only), on the same candidates, timed in
+  alternating rounds with the engine so that both see the same load of a shared machine;
 * **reference** — the straightforward implementation: per candidate,
   :func:`scipy.integrate.solve_ivp` (RK45, ``rtol=1e-6``, ``atol=1e-8``) of the same PD closed
   loop on :class:`rewardlfd.model.Chain`, sampled at 1 kHz, then ZMP, inverse dynamics, reward,
   resampling, prediction and fitness with the numpy reference (:func:`._simulate.score_simulation`).
 
-Both are measured in the same run; the ratio is engine / reference. The fitness values differ
-slightly (a different integrator), and the report states by how much.
+All are measured in the same run, on all threads and on one thread; the ratio is engine /
+reference, the speed-up engine / previous kernel, and ``ns_per_step`` the time of one simulation
+step of one candidate on one thread. The reference's fitness values differ slightly (a different
+integrator), and the report states by how much; the previous kernel's agree to rounding.
 """
 
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
@@ -46,14 +52,28 @@ class BenchResult:
     Attributes
     ----------
     engine_evals_per_s : float
-        Fitness evaluations per second of the compiled engine (all threads).
+        Fitness evaluations per second (wall clock) of the compiled engine on all threads.
     engine_evals_per_s_per_core : float
-        The same divided by the number of threads.
+        Its evaluations per second of CPU time on all threads: per core, without the time the
+        threads spend descheduled by other work on a shared machine.
     engine_evals_per_s_one_thread : float
-        The engine restricted to one thread (per-core speed without competing for the other
-        core; on a shared machine the all-thread figure depends on the other load).
+        The engine restricted to one thread, per second of wall clock.
+    engine_evals_per_s_per_core_one_thread : float
+        The engine on one thread, per second of CPU time (the per-core speed).
     threads : int
         Threads of the engine (numba).
+    engine_ns_per_step : float
+        CPU time of one simulation step of one candidate on one thread, ns.
+    previous_evals_per_s, previous_evals_per_s_per_core : float
+        The same for the previous kernel (:mod:`._fast_previous`) on all threads.
+    previous_evals_per_s_one_thread, previous_evals_per_s_per_core_one_thread : float
+        The previous kernel on one thread.
+    previous_ns_per_step : float
+        Its CPU time per step and candidate on one thread, ns.
+    speedup_one_thread, speedup_all_threads : float
+        Engine over previous kernel per core (CPU time), on one thread and on all threads.
+    population : int
+        Candidates per kernel call.
     reference_evals_per_s : float
         Fitness evaluations per second of the ``solve_ivp`` reference.
     ratio : float
@@ -69,12 +89,25 @@ class BenchResult:
     max_fitness_difference : float
         Largest ``|engine - reference|`` fitness over the reference candidates (different
         integrators: semi-implicit Euler vs RK45).
+    max_previous_difference : float
+        Largest ``|engine - previous kernel|`` fitness over the population (rounding only: the
+        kernels may reassociate sums differently).
     """
 
     engine_evals_per_s: float
     engine_evals_per_s_per_core: float
     engine_evals_per_s_one_thread: float
+    engine_evals_per_s_per_core_one_thread: float
     threads: int
+    engine_ns_per_step: float
+    previous_evals_per_s: float
+    previous_evals_per_s_per_core: float
+    previous_evals_per_s_one_thread: float
+    previous_evals_per_s_per_core_one_thread: float
+    previous_ns_per_step: float
+    speedup_one_thread: float
+    speedup_all_threads: float
+    population: int
     reference_evals_per_s: float
     ratio: float
     engine_evaluations: int
@@ -85,6 +118,7 @@ class BenchResult:
     duration_s: float
     dt_s: float
     max_fitness_difference: float
+    max_previous_difference: float
 
     def as_dict(self) -> dict[str, Any]:
         """Return the numbers as a JSON-ready dict (keys as the attributes)."""
@@ -173,16 +207,63 @@ def reference_ivp_fitness(problem: FitnessProblem, params: Array) -> float:
     return float(score_simulation(problem, sim).fitness)
 
 
-def _time_calls(problem: FitnessProblem, pop: Array, seconds: float) -> tuple[int, float]:
-    """Call the kernel on ``pop`` repeatedly for at least ``seconds``; return (calls, elapsed)."""
+def _time_calls(call: Callable[[], object], seconds: float) -> tuple[int, float, float]:
+    """Call ``call()`` repeatedly for at least ``seconds``; return (calls, wall s, CPU s)."""
     calls = 0
     start = time.perf_counter()
+    cpu_start = time.process_time()
     while True:
-        problem.fitness(pop)
+        call()
         calls += 1
         elapsed = time.perf_counter() - start
         if elapsed >= seconds:
-            return calls, elapsed
+            return calls, elapsed, time.process_time() - cpu_start
+
+
+def _previous_kernel(problem: FitnessProblem, x: Array) -> Callable[[], Array]:
+    """Wrap the previous kernel on the candidates ``x`` (P, 4) as a call like the engine's."""
+    import numba
+
+    from rewardlfd.engine._fast_previous import evaluate_population, previous_arguments
+
+    args = previous_arguments(problem.inputs)
+    out = np.empty((x.shape[0], 8))
+
+    def call() -> Array:
+        old = numba.set_parallel_chunksize(1)
+        try:
+            evaluate_population(x, *args, out)  # type: ignore[call-arg]
+        finally:
+            numba.set_parallel_chunksize(old)
+        return out
+
+    return call
+
+
+def _timings(
+    calls: dict[str, Callable[[], object]], seconds: float, threads: int, rounds: int = 3
+) -> dict[tuple[str, int], tuple[int, float, float]]:
+    """Time each call on ``threads`` and on 1 thread, in alternating rounds.
+
+    Every call runs ``seconds / rounds`` per round and thread count, so that all of them share
+    whatever else the machine is doing. Returns (calls, wall s, CPU s) per (name, threads).
+    """
+    import numba
+
+    done: dict[tuple[str, int], tuple[int, float, float]] = {
+        (name, n): (0, 0.0, 0.0) for name in calls for n in (threads, 1)
+    }
+    for _ in range(rounds):
+        for n in (threads, 1):
+            numba.set_num_threads(n)
+            try:
+                for name, call in calls.items():
+                    c, wall, cpu = _time_calls(call, seconds / rounds)
+                    total = done[name, n]
+                    done[name, n] = (total[0] + c, total[1] + wall, total[2] + cpu)
+            finally:
+                numba.set_num_threads(threads)
+    return done
 
 
 def bench(
@@ -204,7 +285,7 @@ def bench(
     population : int
         Candidates per kernel call.
     engine_seconds : float
-        Minimum time the engine is measured, s.
+        Minimum time each kernel is measured on all threads, and again on one thread, s.
     reference_candidates : int
         Candidates evaluated by the reference.
     seed : int
@@ -230,15 +311,15 @@ def bench(
     start = time.perf_counter()
     first = problem.fitness(pop)
     compile_s = time.perf_counter() - start
+    previous = _previous_kernel(problem, problem.candidates(pop))
+    previous_first = previous()[:, 0].copy()
     threads = int(numba.get_num_threads())
-    calls, elapsed = _time_calls(problem, pop, engine_seconds)
-    engine_rate = calls * population / elapsed
-    numba.set_num_threads(1)
-    try:
-        calls_1, elapsed_1 = _time_calls(problem, pop, engine_seconds / 2.0)
-    finally:
-        numba.set_num_threads(threads)
-    single_rate = calls_1 * population / elapsed_1
+    timings = _timings(
+        {"engine": lambda: problem.fitness(pop), "previous": previous}, engine_seconds, threads
+    )
+    wall = {key: calls * population / w for key, (calls, w, _) in timings.items()}
+    cpu = {key: calls * population / c for key, (calls, _, c) in timings.items()}
+    n_samples = s.n_samples
     diffs = []
     start = time.perf_counter()
     for i in range(reference_candidates):
@@ -246,18 +327,29 @@ def bench(
     ref_elapsed = time.perf_counter() - start
     ref_rate = reference_candidates / ref_elapsed
     return BenchResult(
-        engine_evals_per_s=engine_rate,
-        engine_evals_per_s_per_core=engine_rate / threads,
-        engine_evals_per_s_one_thread=single_rate,
+        engine_evals_per_s=wall["engine", threads],
+        engine_evals_per_s_per_core=cpu["engine", threads],
+        engine_evals_per_s_one_thread=wall["engine", 1],
+        engine_evals_per_s_per_core_one_thread=cpu["engine", 1],
         threads=threads,
+        engine_ns_per_step=1e9 / (cpu["engine", 1] * n_samples),
+        previous_evals_per_s=wall["previous", threads],
+        previous_evals_per_s_per_core=cpu["previous", threads],
+        previous_evals_per_s_one_thread=wall["previous", 1],
+        previous_evals_per_s_per_core_one_thread=cpu["previous", 1],
+        previous_ns_per_step=1e9 / (cpu["previous", 1] * n_samples),
+        speedup_one_thread=cpu["engine", 1] / cpu["previous", 1],
+        speedup_all_threads=cpu["engine", threads] / cpu["previous", threads],
+        population=population,
         reference_evals_per_s=ref_rate,
-        ratio=engine_rate / ref_rate,
-        engine_evaluations=calls * population,
+        ratio=wall["engine", threads] / ref_rate,
+        engine_evaluations=timings["engine", threads][0] * population,
         reference_evaluations=reference_candidates,
-        engine_seconds=elapsed,
+        engine_seconds=timings["engine", threads][1],
         reference_seconds=ref_elapsed,
         compile_seconds=compile_s,
         duration_s=float(s.n_samples - 1) * s.dt_s,
         dt_s=s.dt_s,
         max_fitness_difference=float(max(diffs)) if diffs else 0.0,
+        max_previous_difference=float(np.max(np.abs(previous_first - first))),
     )

@@ -107,19 +107,19 @@ def _pd(kp, kd, q_des, qd_des, q, qd):  # pragma: no cover - compiled
 
 
 @njit(inline="always")
-def _desired(coef, lane, late, s, joint):  # pragma: no cover - compiled
-    # desired angle and speed of a joint on the segment the lane is in (a select, no branch)
-    first = (coef[joint, lane], coef[3 + joint, lane], coef[6 + joint, lane], coef[9 + joint, lane])
+def _desired(coef, lane, late, s, joint, q_start_joint):  # pragma: no cover - compiled
+    # desired angle and speed of a joint on the segment the lane is in (selects, no branch);
+    # the first segment starts at rest in the initial posture, the same for every lane
     second = (
         coef[12 + joint, lane],
         coef[15 + joint, lane],
         coef[18 + joint, lane],
         coef[21 + joint, lane],
     )
-    c0 = second[0] if late else first[0]
-    c1 = second[1] if late else first[1]
-    c2 = second[2] if late else first[2]
-    c3 = second[3] if late else first[3]
+    c0 = second[0] if late else q_start_joint
+    c1 = second[1] if late else 0.0
+    c2 = second[2] if late else coef[6 + joint, lane]
+    c3 = second[3] if late else coef[9 + joint, lane]
     value, rate, _ = _cubic_at(c0, c1, c2, c3, s)
     return value, rate
 
@@ -151,8 +151,11 @@ def _link_accelerations(
 def _reward(x, kind, coef, lo, med, hi):  # pragma: no cover - compiled
     # (28) as a quartic in u = (x - med) / (hi - lo), clipped to [0, 1], or (30); 0 outside
     u = (x - med) / (hi - lo)
-    quartic = (((coef[0] * u + coef[1]) * u + coef[2]) * u + coef[3]) * u + coef[4]
-    value = min(1.0, max(0.0, quartic)) if kind == 0 else np.exp(_GAUSS_EXPONENT * u * u)
+    if kind == 0:
+        quartic = (((coef[0] * u + coef[1]) * u + coef[2]) * u + coef[3]) * u + coef[4]
+        value = min(1.0, max(0.0, quartic))
+    else:
+        value = np.exp(_GAUSS_EXPONENT * u * u)
     return 0.0 if (x < lo) | (x > hi) else value
 
 
@@ -443,6 +446,7 @@ def evaluate_population(
     q_min1, q_min2, q_min3 = joint_min[0], joint_min[1], joint_min[2]
     q_max1, q_max2, q_max3 = joint_max[0], joint_max[1], joint_max[2]
     hip_len1, hip_len2 = hip_lengths[0], hip_lengths[1]
+    q_start1, q_start2, q_start3 = q_start[0], q_start[1], q_start[2]
     weight = total_mass * gravity
     grav1, grav2, grav3 = -gravity * mu1, -gravity * mu2, -gravity * mu3
     n_blocks = _block_count(n_cand, n_threads)
@@ -475,9 +479,9 @@ def evaluate_population(
                 # desired posture and speed of the spline (Sec. 5.4)
                 late = t >= t_via
                 s = t - t_via if late else t
-                q_des1, qd_des1 = _desired(coef, lane, late, s, 0)
-                q_des2, qd_des2 = _desired(coef, lane, late, s, 1)
-                q_des3, qd_des3 = _desired(coef, lane, late, s, 2)
+                q_des1, qd_des1 = _desired(coef, lane, late, s, 0, q_start1)
+                q_des2, qd_des2 = _desired(coef, lane, late, s, 1, q_start2)
+                q_des3, qd_des3 = _desired(coef, lane, late, s, 2, q_start3)
                 # absolute angular speeds and differences of link angles
                 w1 = v1
                 w2 = v1 + v2
@@ -595,18 +599,19 @@ def evaluate_population(
             if slot_k >= 0:
                 # reward (31), only at the samples the resampling reads
                 weight_zmp = zmp_weight[k]
-                for lane in range(LANES):
-                    rewards[slot_k, lane] = _step_reward(
-                        state,
-                        lane,
-                        weight_zmp,
-                        torque_weight,
-                        reward_kind,
-                        reward_coef,
-                        reward_lo,
-                        reward_med,
-                        reward_hi,
-                    )
+                # one loop per reward function, so that the polynomial one vectorises too
+                if reward_kind == 0:
+                    for lane in range(LANES):
+                        rewards[slot_k, lane] = _step_reward(
+                            state, lane, weight_zmp, torque_weight, 0, reward_coef,
+                            reward_lo, reward_med, reward_hi,
+                        )  # fmt: skip
+                else:
+                    for lane in range(LANES):
+                        rewards[slot_k, lane] = _step_reward(
+                            state, lane, weight_zmp, torque_weight, 1, reward_coef,
+                            reward_lo, reward_med, reward_hi,
+                        )  # fmt: skip
         for lane in range(count):
             _score_lane(
                 state,

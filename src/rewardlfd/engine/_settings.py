@@ -66,10 +66,10 @@ class EngineSettings(BaseModel):
     reward_floor : float
         Guard of ``1 / r`` in (14): ``1 / max(r, reward_floor)``.
     horizon : int or "open_loop"
-        Prediction horizon ``n`` of (8)-(9) in the imitation fitness (10), in RTPM steps (see
-        the module docstring): a positive integer (1 = one-step prediction from the robot's own
-        state at each step; the distribution is re-anchored at the robot's state every ``n``
-        steps) or ``"open_loop"`` (from the initial state only).
+        Prediction horizon ``n`` of (8)-(9) in the imitation fitness (10), in RTPM steps: the
+        human RTPM's prediction is re-anchored at the robot's own reward state every ``n`` steps
+        and propagated open loop between (1 = the one-step prediction from the robot's state at
+        each step); ``"open_loop"`` predicts the whole profile from the initial state.
     zmp_safety_m : float
         The optimiser keeps the ZMP this far inside the support after lift-off (m), so that a
         returned trajectory has at least this ZMP margin; the reported margins are measured
