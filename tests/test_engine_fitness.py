@@ -211,3 +211,77 @@ def test_kernel_equals_the_previous_kernel_bit_for_bit(template, setup, rng) -> 
         violation = out_new[:, OUT_COLUMNS.index("violation")]
         assert (violation == 0).any() and (violation >= DIVERGED_VIOLATION).any()
         np.testing.assert_array_equal(out_new, out_old)
+
+
+def test_batched_reference_equals_one_by_one(template, setup) -> None:
+    # the same numpy operations on a stack: every trajectory and number is bit-identical
+    from rewardlfd.engine import evaluate_reference_batch
+
+    problem = _problem("imitation", template, setup)
+    chain, limits, q0, q1 = setup
+    other = _problem("imitation", template, (chain, limits, q0 + 0.02, q1 - 0.01))
+    vias = np.array([FEASIBLE_VIA, (-1.5, 0.5, -2.5), INFEASIBLE_VIA])
+    batch = evaluate_reference_batch([problem, problem, other], vias)
+    for ev, p, via in zip(batch, (problem, problem, other), vias, strict=True):
+        alone = evaluate_reference(p, via)
+        for name in ("q", "qd", "qdd", "tau_command", "q_desired"):
+            np.testing.assert_array_equal(
+                getattr(ev.simulation, name), getattr(alone.simulation, name)
+            )
+        np.testing.assert_array_equal(ev.resampled, alone.resampled)
+        assert (ev.fitness, ev.violation, ev.margins) == (
+            alone.fitness,
+            alone.violation,
+            alone.margins,
+        )
+    one = evaluate_reference_batch(problem, vias[:2])
+    np.testing.assert_array_equal(one[0].simulation.q, batch[0].simulation.q)
+
+
+def test_a_diverging_candidate_stops_alone(setup) -> None:
+    # unstable gains without torque limits: the moving candidate diverges, the one at rest
+    # does not, and each is what it is when simulated alone
+    import dataclasses
+
+    from rewardlfd.engine import spline_reference, track_reference, track_reference_batch
+
+    chain, limits, q0, q1 = setup
+    free = dataclasses.replace(limits, torque_nm=(1e4, 1e4, 1e4))
+    settings = EngineSettings(kd=(40.0, 40.0, 40.0))
+    t = np.arange(settings.n_samples) * settings.dt_s
+    q_move, v_move, _ = spline_reference(q0, FEASIBLE_VIA, q1, 1.486, t[-1], t)
+    q_rest, v_rest = np.repeat(q0[None], t.size, axis=0), np.zeros((t.size, 3))
+    sims = track_reference_batch(
+        chain, free, settings, np.stack([q_move, q_rest]), np.stack([v_move, v_rest])
+    )
+    assert sims[0].diverged and not sims[1].diverged
+    assert np.isnan(sims[0].q[-1]).all() and np.isfinite(sims[1].q).all()
+    for sim, (q_des, v_des) in zip(sims, ((q_move, v_move), (q_rest, v_rest)), strict=True):
+        alone = track_reference(chain, free, settings, q_des, v_des)
+        assert alone.diverged == sim.diverged
+        np.testing.assert_array_equal(alone.q, sim.q)
+        np.testing.assert_array_equal(alone.qdd, sim.qdd)
+
+
+def test_batched_reference_refuses_mixed_problems(template, setup) -> None:
+    from rewardlfd.engine import evaluate_reference_batch
+
+    problem = _problem("imitation", template, setup)
+    slower = _problem("imitation", template, setup, EngineSettings(kp=(200.0, 200.0, 200.0)))
+    with pytest.raises(ValueError, match="share the chain, limits and settings"):
+        evaluate_reference_batch([problem, slower], np.array([FEASIBLE_VIA, FEASIBLE_VIA]))
+    with pytest.raises(ValueError, match="params must have shape"):
+        evaluate_reference_batch([problem, problem], np.array([FEASIBLE_VIA]))
+
+
+def test_horizon_in_the_config_file(tmp_path) -> None:
+    from rewardlfd.config import load_config
+    from rewardlfd.errors import InputError
+
+    good = tmp_path / "good.toml"
+    good.write_text('[engine]\nhorizon = "open_loop"\n', encoding="utf-8")
+    assert load_config(good).engine.horizon == "open_loop"
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[engine]\nhorizon = 0\n", encoding="utf-8")
+    with pytest.raises(InputError, match=r"engine\.horizon.*positive integer"):
+        load_config(bad)

@@ -25,8 +25,10 @@ from rewardlfd.engine._bench import BenchResult, bench, synthetic_template
 from rewardlfd.engine._fitness import (
     FitnessProblem,
     HumanTemplate,
+    KernelInputs,
     chain_constants,
     make_problem,
+    penalised_fitness,
 )
 from rewardlfd.engine._optimise import (
     MotionResult,
@@ -53,8 +55,10 @@ from rewardlfd.engine._simulate import (
     Margins,
     Simulation,
     evaluate_reference,
+    evaluate_reference_batch,
     simulate_reference,
     track_reference,
+    track_reference_batch,
 )
 from rewardlfd.engine._spline import spline_coefficients, spline_evaluate, spline_reference
 from rewardlfd.engine._study import PAPER_E, PAPER_PE_PERCENT, StudyResult, posture_study
@@ -69,6 +73,7 @@ __all__ = [
     "FitnessProblem",
     "HumanSource",
     "HumanTemplate",
+    "KernelInputs",
     "Margins",
     "MotionResult",
     "Simulation",
@@ -78,12 +83,14 @@ __all__ = [
     "combine",
     "default_postures",
     "evaluate_reference",
+    "evaluate_reference_batch",
     "human_template",
     "imitate",
     "innovate",
     "load_motion",
     "make_problem",
     "optimise",
+    "penalised_fitness",
     "posture_study",
     "run_imitation",
     "run_innovation",
@@ -94,6 +101,7 @@ __all__ = [
     "summary",
     "synthetic_template",
     "track_reference",
+    "track_reference_batch",
     "write_motion",
     "write_study",
 ]

@@ -26,11 +26,14 @@ if TYPE_CHECKING:
 
 __all__ = [
     "MotionResult",
+    "Search",
+    "checked_result",
     "combine",
     "default_postures",
     "imitate",
     "innovate",
     "optimise",
+    "search",
     "summary",
 ]
 
@@ -157,12 +160,38 @@ def _defaults(
     )
 
 
-def optimise(
+@dataclass(frozen=True)
+class Search:
+    """What differential evolution found, before the reference check (see :func:`search`).
+
+    Attributes
+    ----------
+    best : ndarray, shape (n_params,)
+        DE parameters of the best candidate.
+    fitness_engine : float
+        Its fitness from the compiled kernel.
+    evaluations, generations : int
+        Candidates simulated and DE generations.
+    seconds : float
+        Wall time of the search, s.
+    message : str
+        DE's termination message.
+    """
+
+    best: Array
+    fitness_engine: float
+    evaluations: int
+    generations: int
+    seconds: float
+    message: str
+
+
+def search(
     problem: FitnessProblem,
     maxiter: int | None = None,
     x0: ArrayLike | None = None,
-) -> MotionResult:
-    """Minimise a prepared fitness by differential evolution and check the best candidate.
+) -> Search:
+    """Minimise a prepared fitness by differential evolution (no reference check).
 
     Parameters
     ----------
@@ -175,8 +204,8 @@ def optimise(
 
     Returns
     -------
-    MotionResult
-        The trajectory, its fitness, margins and feasibility (reference path), run statistics.
+    Search
+        The best candidate and the run statistics.
     """
     from scipy.optimize import differential_evolution
 
@@ -206,9 +235,68 @@ def optimise(
     )
     best = np.asarray(res.x, dtype=float)
     engine = float(problem.fitness(best[None])[0])
-    ev = evaluate_reference(problem, best)
     seconds = time.perf_counter() - start
-    return _result(problem, best, ev, engine, counter[0], int(res.nit), seconds, str(res.message))
+    return Search(best, engine, counter[0], int(res.nit), seconds, str(res.message))
+
+
+def optimise(
+    problem: FitnessProblem,
+    maxiter: int | None = None,
+    x0: ArrayLike | None = None,
+) -> MotionResult:
+    """Minimise a prepared fitness by differential evolution and check the best candidate.
+
+    Parameters
+    ----------
+    problem : FitnessProblem
+        From :func:`rewardlfd.engine._fitness.make_problem`.
+    maxiter : int, optional
+        Generations; default ``settings.maxiter``.
+    x0 : array-like, shape (n_params,), optional
+        A candidate placed in the initial population (innovation: ``Δq = 0``).
+
+    Returns
+    -------
+    MotionResult
+        The trajectory, its fitness, margins and feasibility (reference path), run statistics.
+    """
+    found = search(problem, maxiter, x0)
+    start = time.perf_counter()
+    ev = evaluate_reference(problem, found.best)
+    return checked_result(problem, found, ev, time.perf_counter() - start)
+
+
+def checked_result(
+    problem: FitnessProblem, found: Search, ev: Evaluation, check_seconds: float
+) -> MotionResult:
+    """Combine a search and the reference evaluation of its best candidate into the result.
+
+    Parameters
+    ----------
+    problem : FitnessProblem
+        The problem searched.
+    found : Search
+        From :func:`search`.
+    ev : Evaluation
+        The reference evaluation of ``found.best``.
+    check_seconds : float
+        Wall time of the check, s (added to the search's).
+
+    Returns
+    -------
+    MotionResult
+        The checked trajectory.
+    """
+    return _result(
+        problem,
+        found.best,
+        ev,
+        found.fitness_engine,
+        found.evaluations,
+        found.generations,
+        found.seconds + check_seconds,
+        found.message,
+    )
 
 
 def _result(

@@ -25,6 +25,7 @@ hip leaves it. From then on the ZMP limit applies and the ZMP reward counts.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -37,10 +38,10 @@ from rewardlfd.constants import (
     PENALTY_OFFSET,
     SMALL_ANGLE_RAD,
 )
+from rewardlfd.engine._fitness import FitnessProblem, penalised_fitness
 from rewardlfd.engine._spline import spline_reference
 
 if TYPE_CHECKING:
-    from rewardlfd.engine._fitness import FitnessProblem
     from rewardlfd.engine._settings import EngineSettings
     from rewardlfd.model import Chain, RobotLimits
 
@@ -49,9 +50,11 @@ __all__ = [
     "Margins",
     "Simulation",
     "evaluate_reference",
+    "evaluate_reference_batch",
     "score_simulation",
     "simulate_reference",
     "track_reference",
+    "track_reference_batch",
 ]
 
 Array = NDArray[np.float64]
@@ -219,6 +222,7 @@ def track_reference(
 
     The motion starts at rest in ``q_des[0]``; the same control, saturation, integrator and
     divergence rule as for the spline, so baselines that are not splines run on the same robot.
+    One candidate of :func:`track_reference_batch`.
 
     Parameters
     ----------
@@ -236,42 +240,93 @@ def track_reference(
     Simulation
         The motion.
     """
+    qdes = np.asarray(q_des, dtype=float)
+    vdes = np.asarray(qd_des, dtype=float)
+    n = settings.n_samples
+    if qdes.shape != (n, 3) or vdes.shape != (n, 3):
+        raise ValueError(
+            f"q_des and qd_des must have shape ({n}, 3), got {qdes.shape} and {vdes.shape}"
+        )
+    return track_reference_batch(chain, limits, settings, qdes[None], vdes[None])[0]
+
+
+def track_reference_batch(
+    chain: Chain,
+    limits: RobotLimits,
+    settings: EngineSettings,
+    q_des: ArrayLike,
+    qd_des: ArrayLike,
+) -> list[Simulation]:
+    """Simulate PD tracking of several desired trajectories at once, in plain numpy.
+
+    Every step is one vectorised call of :class:`rewardlfd.model.Chain` on all candidates; each
+    candidate follows exactly the rule of :func:`track_reference` (a diverged one stops there,
+    its later samples NaN), and its trajectory does not depend on the others in the batch.
+
+    Parameters
+    ----------
+    chain : rewardlfd.model.Chain
+        The robot's chain.
+    limits : rewardlfd.model.RobotLimits
+        Torque limits for the saturation.
+    settings : EngineSettings
+        Gains, step, duration, gravity compensation.
+    q_des, qd_des : array-like, shape (C, settings.n_samples, 3)
+        Desired angles (rad) and speeds (rad/s) of each candidate at every simulation sample.
+
+    Returns
+    -------
+    list of Simulation
+        The ``C`` motions.
+    """
     n = settings.n_samples
     dt = settings.dt_s
     t = np.arange(n, dtype=np.float64) * float(dt)
     qdes = np.asarray(q_des, dtype=float)
     vdes = np.asarray(qd_des, dtype=float)
-    if qdes.shape != (n, 3) or vdes.shape != (n, 3):
+    if qdes.ndim != 3 or qdes.shape[1:] != (n, 3) or vdes.shape != qdes.shape:
         raise ValueError(
-            f"q_des and qd_des must have shape ({n}, 3), got {qdes.shape} and {vdes.shape}"
+            f"q_des and qd_des must have shape (C, {n}, 3), got {qdes.shape} and {vdes.shape}"
         )
+    n_cand = qdes.shape[0]
     kp = np.asarray(settings.kp, dtype=float)
     kd = np.asarray(settings.kd, dtype=float)
     lim = np.asarray(limits.torque_nm, dtype=float)
-    q = qdes[0].copy()
-    v = np.zeros(3)
-    out_q = np.zeros((n, 3))
-    out_v = np.zeros((n, 3))
-    out_a = np.zeros((n, 3))
-    out_u = np.zeros((n, 3))
-    diverged = False
+    q = qdes[:, 0].copy()
+    v = np.zeros((n_cand, 3))
+    out_q = np.zeros((n_cand, n, 3))
+    out_v = np.zeros((n_cand, n, 3))
+    out_a = np.zeros((n_cand, n, 3))
+    out_u = np.zeros((n_cand, n, 3))
+    # the sample at which each candidate diverged (n: never); a diverged one is frozen there
+    stop = np.full(n_cand, n)
+    running = np.ones(n_cand, dtype=bool)
     for k in range(n):
-        u = kp * (qdes[k] - q) + kd * (vdes[k] - v)
+        u = kp * (qdes[:, k] - q) + kd * (vdes[:, k] - v)
         if settings.gravity_compensation:
             u = u + chain.gravity_torques(q)
         tau = np.clip(u, -lim, lim)
         a = chain.forward_dynamics(q, v, tau)
-        out_q[k], out_v[k], out_a[k], out_u[k] = q, v, a, u
-        v = v + a * dt
-        q = q + v * dt
-        if not np.all(np.abs(np.cumsum(v) * dt) < SMALL_ANGLE_RAD):
-            diverged = True
-            out_q[k + 1 :] = np.nan
-            out_v[k + 1 :] = np.nan
-            out_a[k + 1 :] = np.nan
-            out_u[k + 1 :] = np.nan
+        out_q[:, k], out_v[:, k], out_a[:, k], out_u[:, k] = q, v, a, u
+        v_next = v + a * dt
+        q_next = q + v_next * dt
+        fine = np.all(np.abs(np.cumsum(v_next, axis=1) * dt) < SMALL_ANGLE_RAD, axis=1)
+        stop[running & ~fine] = k
+        running &= fine
+        if not running.any():
             break
-    return Simulation(t, qdes, vdes, out_q, out_v, out_a, out_u, diverged)
+        v = np.where(running[:, None], v_next, v)
+        q = np.where(running[:, None], q_next, q)
+    sims = []
+    for c in range(n_cand):
+        for out in (out_q, out_v, out_a, out_u):
+            out[c, stop[c] + 1 :] = np.nan
+        sims.append(
+            Simulation(
+                t, qdes[c], vdes[c], out_q[c], out_v[c], out_a[c], out_u[c], bool(stop[c] < n)
+            )
+        )
+    return sims
 
 
 def evaluate_reference(problem: FitnessProblem, params: ArrayLike) -> Evaluation:
@@ -289,11 +344,67 @@ def evaluate_reference(problem: FitnessProblem, params: ArrayLike) -> Evaluation
     Evaluation
         Motion, ZMP, torques, rewards, fitness and margins.
     """
-    x = problem.candidates(params)[0]
-    sim = simulate_reference(
-        problem.chain, problem.limits, problem.settings, problem.q0, x[:3], problem.q_end, x[3]
-    )
-    return score_simulation(problem, sim)
+    row = np.asarray(params, dtype=float).reshape(1, -1)
+    return evaluate_reference_batch(problem, row)[0]
+
+
+def evaluate_reference_batch(
+    problems: FitnessProblem | Sequence[FitnessProblem], params: ArrayLike
+) -> list[Evaluation]:
+    """Evaluate several candidates with the reference path, simulated together.
+
+    The candidates may belong to one problem or each to its own (e.g. the posture pairs of the
+    study), as long as all share the chain, the limits and the settings; each evaluation is the
+    one :func:`evaluate_reference` gives for it alone.
+
+    Parameters
+    ----------
+    problems : FitnessProblem or sequence of FitnessProblem
+        One problem for every candidate, or one per candidate (length ``C``).
+    params : array-like, shape (C, n_params)
+        DE parameters of each candidate.
+
+    Returns
+    -------
+    list of Evaluation
+        Motion, ZMP, torques, rewards, fitness and margins of each candidate.
+
+    Raises
+    ------
+    ValueError
+        If the number of problems and candidates differ, or the problems do not share the
+        chain, limits and settings.
+    """
+    rows = np.atleast_2d(np.asarray(params, dtype=float))
+    if isinstance(problems, FitnessProblem):
+        problem_of = [problems] * rows.shape[0]
+    else:
+        problem_of = list(problems)
+    if len(problem_of) != rows.shape[0] or rows.ndim != 2:
+        raise ValueError(
+            f"params must have shape (C, n_params) with C = {len(problem_of)} problems, "
+            f"got {rows.shape}"
+        )
+    if not problem_of:
+        return []
+    first = problem_of[0]
+    for other in problem_of[1:]:
+        if (other.chain, other.limits, other.settings) != (
+            first.chain,
+            first.limits,
+            first.settings,
+        ):
+            raise ValueError("the problems of one batch must share the chain, limits and settings")
+    settings = first.settings
+    n = settings.n_samples
+    t = np.arange(n, dtype=np.float64) * float(settings.dt_s)
+    q_des = np.empty((rows.shape[0], n, 3))
+    qd_des = np.empty((rows.shape[0], n, 3))
+    for c, (problem, row) in enumerate(zip(problem_of, rows, strict=True)):
+        x = problem.candidates(row)[0]
+        q_des[c], qd_des[c], _ = spline_reference(problem.q0, x[:3], problem.q_end, x[3], t[-1], t)
+    sims = track_reference_batch(first.chain, first.limits, settings, q_des, qd_des)
+    return [score_simulation(p, sim) for p, sim in zip(problem_of, sims, strict=True)]
 
 
 def score_simulation(problem: FitnessProblem, sim: Simulation) -> Evaluation:
@@ -312,7 +423,6 @@ def score_simulation(problem: FitnessProblem, sim: Simulation) -> Evaluation:
         Motion, ZMP, torques, rewards, fitness and margins.
     """
     from rewardlfd import markov
-    from rewardlfd.engine._fitness import penalised_fitness
     from rewardlfd.reward import total_reward
 
     settings = problem.settings

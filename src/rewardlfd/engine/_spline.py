@@ -120,8 +120,8 @@ def spline_coefficients(
         raise ValueError(f"t_via must lie inside (0, {duration}), got {t_via}")
     c2a, c3a, v, c2b, c3b = via_spline(y0, y1, y2, h0, h1)
     coef = np.empty((2, 4, 3))
-    coef[0] = y0, 0.0, c2a, c3a
-    coef[1] = y1, v, c2b, c3b
+    coef[0] = np.broadcast_arrays(y0, np.zeros_like(y0), c2a, c3a)
+    coef[1] = np.broadcast_arrays(y1, v, c2b, c3b)
     return coef
 
 

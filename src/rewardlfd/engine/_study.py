@@ -12,9 +12,11 @@ postures and accepted when
 * both are inside the joint ranges and the hip of the final posture is higher than that of the
   initial one by at least twice the lift-off rise (so that lift-off is defined).
 
-Each pair is imitated (Alg. 2); the resampled reward profiles of the feasible imitations are
-counted into the robot RTPM with the human RTPM's bins, and the two are compared by (35), (36)
-and a permutation test over trials (:func:`rewardlfd.markov.permutation_test_result`).
+Each pair is imitated (Alg. 2) and the imitations are checked together by the reference path
+(:func:`rewardlfd.engine._simulate.evaluate_reference_batch`); the resampled reward profiles of
+the feasible imitations are counted into the robot RTPM with the human RTPM's bins, and the two
+are compared by (35), (36) and a permutation test over trials
+(:func:`rewardlfd.markov.permutation_test_result`).
 """
 
 from __future__ import annotations
@@ -27,9 +29,10 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import NDArray
 
-from rewardlfd.engine._fitness import HumanTemplate
-from rewardlfd.engine._optimise import MotionResult, _defaults, imitate
+from rewardlfd.engine._fitness import HumanTemplate, make_problem
+from rewardlfd.engine._optimise import MotionResult, Search, _defaults, checked_result, search
 from rewardlfd.engine._settings import EngineSettings
+from rewardlfd.engine._simulate import evaluate_reference_batch
 
 if TYPE_CHECKING:
     from rewardlfd.model import Chain, RobotLimits
@@ -82,6 +85,8 @@ class StudyResult:
         Fitness evaluations of all imitations.
     seconds : float
         Wall time, s.
+    check_seconds : float
+        Wall time of the reference check of all imitations (one batch), s.
     """
 
     pairs: Array
@@ -99,6 +104,7 @@ class StudyResult:
     attempts: int
     evaluations: int
     seconds: float
+    check_seconds: float
 
     @property
     def n_feasible(self) -> int:
@@ -234,12 +240,20 @@ def posture_study(
     s, c, lim, a, b = _defaults(settings, chain, limits, q0, q_end)
     rng = np.random.default_rng([s.seed, 64])
     pairs, attempts = draw_postures(c, lim, s, a, b, rng)
-    done: list[MotionResult] = []
-    for pair in pairs:
-        done.append(imitate(template, s, c, lim, pair[0], pair[1], maxiter=s.study_maxiter))
+    problems = [make_problem("imitation", template, s, c, lim, pair[0], pair[1]) for pair in pairs]
+    found: list[Search] = []
+    for problem in problems:
+        found.append(search(problem, s.study_maxiter))
         if progress is not None:
-            progress(len(done), len(pairs))
-    results = tuple(done)
+            progress(len(found), len(pairs))
+    # the independent check of every imitation, all simulated together
+    check_start = time.perf_counter()
+    checks = evaluate_reference_batch(problems, np.stack([f.best for f in found]))
+    check_seconds = time.perf_counter() - check_start
+    results = tuple(
+        checked_result(problem, f, ev, check_seconds / len(found))
+        for problem, f, ev in zip(problems, found, checks, strict=True)
+    )
     feasible = np.array([r.feasible for r in results], dtype=bool)
     if not feasible.any():
         raise ValueError("no feasible imitation among the posture pairs; no robot RTPM")
@@ -280,4 +294,5 @@ def posture_study(
         attempts=attempts,
         evaluations=sum(r.evaluations for r in results),
         seconds=time.perf_counter() - start,
+        check_seconds=check_seconds,
     )
