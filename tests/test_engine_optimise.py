@@ -147,3 +147,12 @@ def test_bad_settings_are_refused() -> None:
         EngineSettings(via_time_s=5.0)
     with pytest.raises(ValueError):
         EngineSettings(rho=1.0)
+
+
+def test_bench_checks_compares_one_by_one_and_batched() -> None:
+    from rewardlfd.engine import bench_checks
+
+    result = bench_checks(pairs=2)
+    d = result.as_dict()
+    assert d["candidates"] == 2 and d["identical"] is True
+    assert d["speedup"] == pytest.approx(d["one_by_one_seconds"] / d["batched_seconds"])

@@ -44,6 +44,14 @@ def register(subparsers: Any) -> None:
     bench.add_argument(
         "--reference", type=int, default=3, help="candidates evaluated by the reference"
     )
+    bench.add_argument(
+        "--checks",
+        metavar="N",
+        type=int,
+        default=0,
+        help="also time the posture study's reference checks of N imitations one by one and "
+        "batched (the default study has 35)",
+    )
     bench.set_defaults(handler=_bench)
 
 
@@ -168,5 +176,16 @@ def _bench(args: argparse.Namespace) -> int:
         f"  ratio engine / reference: {d['ratio']:.0f}x",
         f"  largest fitness difference engine vs reference: {d['max_fitness_difference']:.3g}",
     ]
+    if args.checks > 0:
+        from rewardlfd.engine import bench_checks
+
+        checks = bench_checks(args.checks).as_dict()
+        d["checks"] = checks
+        lines.append(
+            f"  study checks of {checks['candidates']} imitations: one by one "
+            f"{checks['one_by_one_seconds']:.2f} s, batched {checks['batched_seconds']:.2f} s "
+            f"({checks['speedup']:.1f}x, results "
+            f"{'identical' if checks['identical'] else 'DIFFER'})"
+        )
     _print(args, d, lines)
     return 0

@@ -21,7 +21,13 @@ The compiled kernel (:mod:`~rewardlfd.engine._fast`, numba) evaluates a whole DE
 one call; the plain reference (:mod:`~rewardlfd.engine._simulate`) checks every result.
 """
 
-from rewardlfd.engine._bench import BenchResult, bench, synthetic_template
+from rewardlfd.engine._bench import (
+    BenchResult,
+    CheckBenchResult,
+    bench,
+    bench_checks,
+    synthetic_template,
+)
 from rewardlfd.engine._fitness import (
     FitnessProblem,
     HumanTemplate,
@@ -68,6 +74,7 @@ __all__ = [
     "PAPER_E",
     "PAPER_PE_PERCENT",
     "BenchResult",
+    "CheckBenchResult",
     "EngineSettings",
     "Evaluation",
     "FitnessProblem",
@@ -79,6 +86,7 @@ __all__ = [
     "Simulation",
     "StudyResult",
     "bench",
+    "bench_checks",
     "chain_constants",
     "combine",
     "default_postures",

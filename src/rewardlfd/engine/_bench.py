@@ -40,7 +40,14 @@ from rewardlfd.engine._settings import EngineSettings
 from rewardlfd.engine._simulate import Simulation, score_simulation
 from rewardlfd.engine._spline import spline_reference
 
-__all__ = ["BenchResult", "bench", "reference_ivp_fitness", "synthetic_template"]
+__all__ = [
+    "BenchResult",
+    "CheckBenchResult",
+    "bench",
+    "bench_checks",
+    "reference_ivp_fitness",
+    "synthetic_template",
+]
 
 Array = NDArray[np.float64]
 
@@ -353,3 +360,83 @@ def bench(
         max_fitness_difference=float(max(diffs)) if diffs else 0.0,
         max_previous_difference=float(np.max(np.abs(previous_first - first))),
     )
+
+
+@dataclass(frozen=True)
+class CheckBenchResult:
+    """Outcome of :func:`bench_checks`: the study's reference checks one by one and batched.
+
+    Attributes
+    ----------
+    candidates : int
+        Imitations checked (one per posture pair).
+    one_by_one_seconds : float
+        :func:`._simulate.evaluate_reference` called for each candidate in turn, s.
+    batched_seconds : float
+        One :func:`._simulate.evaluate_reference_batch` call on all of them, s.
+    speedup : float
+        ``one_by_one_seconds / batched_seconds``.
+    identical : bool
+        Every trajectory and fitness of the batch equals the one-by-one result bit for bit.
+    """
+
+    candidates: int
+    one_by_one_seconds: float
+    batched_seconds: float
+    speedup: float
+    identical: bool
+
+    def as_dict(self) -> dict[str, Any]:
+        """Return the numbers as a JSON-ready dict (keys as the attributes)."""
+        return {k: getattr(self, k) for k in self.__dataclass_fields__}
+
+
+def bench_checks(
+    pairs: int = 35, template: HumanTemplate | None = None, seed: int = 0
+) -> CheckBenchResult:
+    """Time the posture study's reference checks one by one and batched, in the same run.
+
+    The candidates are those of a study (Sec. 6.4): ``pairs`` posture pairs drawn as
+    :func:`._study.posture_study` draws them, each with a via point drawn in its DE box.
+
+    Parameters
+    ----------
+    pairs : int
+        Posture pairs (the default study has 35).
+    template : HumanTemplate, optional
+        Human RTPM; default :func:`synthetic_template` (generated; speed does not depend on it).
+    seed : int
+        Seed of the postures and via points.
+
+    Returns
+    -------
+    CheckBenchResult
+        Both times, their ratio, and whether the results are identical.
+    """
+    from rewardlfd.engine._optimise import _defaults
+    from rewardlfd.engine._simulate import evaluate_reference, evaluate_reference_batch
+    from rewardlfd.engine._study import draw_postures
+
+    base = EngineSettings(study_pairs=pairs)
+    s, chain, limits, q0, q_end = _defaults(base, None, None, None, None)
+    tpl = synthetic_template() if template is None else template
+    rng = np.random.default_rng(seed)
+    drawn, _ = draw_postures(chain, limits, s, q0, q_end, rng)
+    problems = [make_problem("imitation", tpl, s, chain, limits, a, b) for a, b in drawn]
+    lo = np.array([[b[0] for b in p.bounds] for p in problems])
+    hi = np.array([[b[1] for b in p.bounds] for p in problems])
+    params = lo + (hi - lo) * rng.random(lo.shape)
+    start = time.perf_counter()
+    alone = [evaluate_reference(p, x) for p, x in zip(problems, params, strict=True)]
+    one_by_one = time.perf_counter() - start
+    start = time.perf_counter()
+    batch = evaluate_reference_batch(problems, params)
+    batched = time.perf_counter() - start
+    identical = all(
+        np.array_equal(a.simulation.q, b.simulation.q, equal_nan=True)
+        and np.array_equal(a.resampled, b.resampled, equal_nan=True)
+        and a.fitness == b.fitness
+        and a.margins == b.margins
+        for a, b in zip(alone, batch, strict=True)
+    )
+    return CheckBenchResult(len(problems), one_by_one, batched, one_by_one / batched, identical)
