@@ -285,3 +285,18 @@ def test_horizon_in_the_config_file(tmp_path) -> None:
     bad.write_text("[engine]\nhorizon = 0\n", encoding="utf-8")
     with pytest.raises(InputError, match=r"engine\.horizon.*positive integer"):
         load_config(bad)
+
+
+@pytest.mark.parametrize(
+    ("n_cand", "n_threads"), [(45, 2), (64, 2), (64, 1), (3, 2), (1, 2), (200, 3)]
+)
+def test_blocks_are_a_multiple_of_the_threads_and_equally_full(n_cand, n_threads) -> None:
+    from rewardlfd.engine._fast import LANES, _block_count
+
+    n_blocks = _block_count.py_func(n_cand, n_threads)
+    sizes = np.diff([(b * n_cand) // n_blocks for b in range(n_blocks + 1)])
+    assert sizes.sum() == n_cand and sizes.min() >= 1 and sizes.max() <= LANES
+    assert sizes.max() - sizes.min() <= 1
+    if n_cand >= n_threads:
+        assert n_blocks % n_threads == 0  # every thread gets the same number of blocks
+    assert LANES >= 16

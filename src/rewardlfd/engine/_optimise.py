@@ -246,14 +246,12 @@ def optimise(
 ) -> MotionResult:
     """Minimise a prepared fitness by differential evolution and check the best candidate.
 
+    :func:`search`, then the reference evaluation of the best candidate.
+
     Parameters
     ----------
-    problem : FitnessProblem
-        From :func:`rewardlfd.engine._fitness.make_problem`.
-    maxiter : int, optional
-        Generations; default ``settings.maxiter``.
-    x0 : array-like, shape (n_params,), optional
-        A candidate placed in the initial population (innovation: ``Δq = 0``).
+    problem, maxiter, x0
+        As for :func:`search`.
 
     Returns
     -------

@@ -265,12 +265,8 @@ def track_reference_batch(
 
     Parameters
     ----------
-    chain : rewardlfd.model.Chain
-        The robot's chain.
-    limits : rewardlfd.model.RobotLimits
-        Torque limits for the saturation.
-    settings : EngineSettings
-        Gains, step, duration, gravity compensation.
+    chain, limits, settings
+        As for :func:`track_reference`.
     q_des, qd_des : array-like, shape (C, settings.n_samples, 3)
         Desired angles (rad) and speeds (rad/s) of each candidate at every simulation sample.
 
