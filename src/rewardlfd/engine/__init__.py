@@ -21,12 +21,20 @@ The compiled kernel (:mod:`~rewardlfd.engine._fast`, numba) evaluates a whole DE
 one call; the plain reference (:mod:`~rewardlfd.engine._simulate`) checks every result.
 """
 
-from rewardlfd.engine._bench import BenchResult, bench, synthetic_template
+from rewardlfd.engine._bench import (
+    BenchResult,
+    CheckBenchResult,
+    bench,
+    bench_checks,
+    synthetic_template,
+)
 from rewardlfd.engine._fitness import (
     FitnessProblem,
     HumanTemplate,
+    KernelInputs,
     chain_constants,
     make_problem,
+    penalised_fitness,
 )
 from rewardlfd.engine._optimise import (
     MotionResult,
@@ -56,8 +64,10 @@ from rewardlfd.engine._simulate import (
     Margins,
     Simulation,
     evaluate_reference,
+    evaluate_reference_batch,
     simulate_reference,
     track_reference,
+    track_reference_batch,
 )
 from rewardlfd.engine._spline import spline_coefficients, spline_evaluate, spline_reference
 from rewardlfd.engine._study import StudyResult, posture_study
@@ -65,21 +75,25 @@ from rewardlfd.engine._study import StudyResult, posture_study
 __all__ = [
     "CSV_COLUMNS",
     "BenchResult",
+    "CheckBenchResult",
     "EngineSettings",
     "Evaluation",
     "FitnessProblem",
     "HumanSource",
     "HumanTemplate",
+    "KernelInputs",
     "Margins",
     "MotionResult",
     "Simulation",
     "StudyResult",
     "bench",
+    "bench_checks",
     "chain_constants",
     "combine",
     "default_postures",
     "defaults",
     "evaluate_reference",
+    "evaluate_reference_batch",
     "human_template",
     "imitate",
     "innovate",
@@ -88,6 +102,7 @@ __all__ = [
     "motion_result",
     "motion_table",
     "optimise",
+    "penalised_fitness",
     "posture_study",
     "run_imitation",
     "run_innovation",
@@ -98,6 +113,7 @@ __all__ = [
     "summary",
     "synthetic_template",
     "track_reference",
+    "track_reference_batch",
     "write_motion",
     "write_study",
 ]
