@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from rewardlfd.cache import cache_key, cached, dump, load
+from rewardlfd.cache import CacheError, cache_key, cached, dump, load
 from rewardlfd.model import Chain, hoap3_limits
 
 
@@ -29,11 +29,110 @@ def test_round_trip_of_a_result_tree(tmp_path: Path) -> None:
     assert back[7] == [1, None, float("inf"), "text", Path("a/b")]
 
 
-def test_foreign_classes_are_refused(tmp_path: Path) -> None:
-    header = {"format": 1, "tree": {"__dc__": "os:system", "fields": {}}}
-    np.savez(tmp_path / "evil.npz", __tree__=np.array(json.dumps(header)))
-    with pytest.raises(ValueError, match="outside rewardlfd"):
-        load(tmp_path / "evil.npz")
+def _crafted(path: Path, tree: object) -> Path:
+    np.savez(path, __tree__=np.array(json.dumps({"format": 1, "tree": tree})))
+    return path
+
+
+@pytest.mark.parametrize(
+    "ref",
+    [
+        "os:system",
+        # defect 1 of issue 13: any attribute of a rewardlfd module used to be followed
+        "rewardlfd.paths:os.system",
+        "rewardlfd.cache:dump",
+        "rewardlfd.demos:generate_dataset",
+    ],
+)
+def test_a_cache_file_naming_anything_but_a_result_type_runs_nothing(
+    tmp_path: Path, ref: str
+) -> None:
+    marker = tmp_path / "ran"
+    evil = _crafted(
+        tmp_path / "evil.npz", {"__dc__": ref, "fields": {"command": f"touch {marker}"}}
+    )
+    with pytest.raises(CacheError, match="not one of the project's result types"):
+        load(evil)
+    assert not marker.exists()
+    pm = _crafted(tmp_path / "pm.npz", {"__pm__": ref, "data": {}})
+    with pytest.raises(CacheError):
+        load(pm)
+
+
+def test_a_settings_model_cannot_be_rebuilt_as_a_dataclass_node(tmp_path: Path) -> None:
+    from rewardlfd.engine import EngineSettings
+
+    ref = f"{EngineSettings.__module__}:{EngineSettings.__qualname__}"
+    with pytest.raises(CacheError, match="wrong kind"):
+        load(_crafted(tmp_path / "x.npz", {"__dc__": ref, "fields": {}}))
+
+
+def _valid_entry(folder: Path, stage: str, key: str) -> Path:
+    return dump(Chain((1.0, 2.0, 3.0), (0.1, 0.2, 0.3)), folder / f"{stage}-{key}.npz")
+
+
+def _truncate(path: Path) -> None:
+    data = path.read_bytes()
+    path.write_bytes(data[: len(data) // 2])
+
+
+def _flip_byte(path: Path) -> None:
+    data = bytearray(path.read_bytes())
+    data[len(data) // 2] ^= 0xFF
+    path.write_bytes(bytes(data))
+
+
+def _zero_bytes(path: Path) -> None:
+    path.write_bytes(b"")
+
+
+def _directory(path: Path) -> None:
+    path.unlink()
+    path.mkdir()
+    (path / "inner").write_text("x")
+
+
+def _scalar(path: Path) -> None:
+    _crafted(path, 3.5)
+
+
+def _other_stage(path: Path) -> None:
+    dump({"x": np.ones(2)}, path)
+
+
+def _foreign(path: Path) -> None:
+    _crafted(path, {"__dc__": "rewardlfd.paths:os.system", "fields": {"command": "true"}})
+
+
+@pytest.mark.parametrize(
+    "damage",
+    [_truncate, _flip_byte, _zero_bytes, _directory, _scalar, _other_stage, _foreign],
+)
+def test_a_damaged_or_mismatching_entry_is_discarded_with_a_note_and_recomputed(
+    tmp_path: Path, damage
+) -> None:
+    # defect 2 of issue 13: these gave BadZipFile/EOFError/AttributeError/IsADirectoryError
+    key = cache_key("k")
+    path = _valid_entry(tmp_path, "stage", key)
+    damage(path)
+    notes: list[str] = []
+    fresh = Chain((2.0, 2.0, 2.0), (0.2, 0.2, 0.2))
+    result, hit = cached(tmp_path, "stage", key, lambda: fresh, Chain, note=notes.append)
+    assert result == fresh and not hit
+    if damage is not _directory:  # a folder is not a cache entry: removed without reading
+        assert len(notes) == 1 and "discarded" in notes[0] and str(path) in notes[0]
+    again, hit = cached(tmp_path, "stage", key, lambda: None, Chain, note=notes.append)
+    assert again == fresh and hit  # the repaired entry is used next time
+
+
+def test_refresh_recomputes_and_repairs_the_entry(tmp_path: Path) -> None:
+    key = cache_key("k")
+    path = _valid_entry(tmp_path, "stage", key)
+    _flip_byte(path)
+    fresh = Chain((2.0, 2.0, 2.0), (0.2, 0.2, 0.2))
+    result, hit = cached(tmp_path, "stage", key, lambda: fresh, Chain, refresh=True)
+    assert result == fresh and not hit
+    assert load(path) == fresh
 
 
 def test_cached_computes_once_per_key(tmp_path: Path) -> None:

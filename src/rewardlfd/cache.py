@@ -2,42 +2,97 @@
 
 A result is a tree of frozen dataclasses, pydantic models, arrays, tuples, lists, dicts and
 scalars. :func:`dump` writes it as one ``.npz`` file (arrays stored natively, the tree as a JSON
-string); :func:`load` rebuilds it. Only classes of the ``rewardlfd`` package are rebuilt, through
-their constructors, so a cache file can never run arbitrary code.
+string); :func:`load` rebuilds it. A cache file names the classes of its nodes, and only the
+project's own result types listed in :func:`allowed_classes` are ever rebuilt (through their
+constructors, with the file's fields): any other name is refused, so a cache file can never run
+code. :func:`cached` also checks that what it loaded is of the type the stage produces; an
+unreadable, foreign or mismatching entry is discarded, reported and recomputed.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import hashlib
-import importlib
 import json
 import math
+import shutil
+import zipfile
 from collections.abc import Callable
+from functools import cache
 from pathlib import Path
 from typing import Any, TypeVar
 
 import numpy as np
-from pydantic import BaseModel
+from pydantic import BaseModel, ValidationError
 
 from rewardlfd.io import atomic_open
 
-__all__ = ["cache_key", "cached", "dump", "load"]
+__all__ = ["CacheError", "allowed_classes", "cache_key", "cached", "dump", "load"]
 
 T = TypeVar("T")
 _FORMAT = 1
 
 
+class CacheError(ValueError):
+    """A cache file that cannot be used: unreadable, of another format, or naming a foreign type."""
+
+
+@cache
+def allowed_classes() -> dict[str, type]:
+    """Return the only classes a cache file may name, keyed ``"module:qualname"``.
+
+    Returns
+    -------
+    dict of str to type
+        The result dataclasses and settings models of the cached stages (ingest, RTPM,
+        identification, imitation, innovation, study) and of what they contain.
+    """
+    from rewardlfd import behaviour, demos, engine, hoap3, markov, model, reward
+
+    classes: tuple[type, ...] = (
+        demos.DemoSet,
+        demos.Trial,
+        demos.Excluded,
+        demos.Participant,
+        demos.Kinematics,
+        demos.MotionEvents,
+        demos.DemoSettings,
+        behaviour.BehaviourResult,
+        behaviour.HumanSignals,
+        behaviour.RtpmModel,
+        behaviour.GroupComparison,
+        behaviour.SensitivityRow,
+        behaviour.RtpmSettings,
+        markov.PermutationResult,
+        reward.RewardSpec,
+        hoap3.Identification,
+        hoap3.ParameterDeterminacy,
+        hoap3.IdentifySettings,
+        model.Chain,
+        model.RobotLimits,
+        engine.MotionResult,
+        engine.Simulation,
+        engine.Margins,
+        engine.Evaluation,
+        engine.StudyResult,
+        engine.HumanTemplate,
+        engine.EngineSettings,
+    )
+    return {_ref(cls): cls for cls in classes}
+
+
+def _ref(cls: type) -> str:
+    return f"{cls.__module__}:{cls.__qualname__}"
+
+
 def _encode(obj: Any, arrays: dict[str, np.ndarray]) -> Any:
     if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
-        cls = type(obj)
         fields = {
             f.name: _encode(getattr(obj, f.name), arrays) for f in dataclasses.fields(obj) if f.init
         }
-        return {"__dc__": f"{cls.__module__}:{cls.__qualname__}", "fields": fields}
+        return {"__dc__": _ref(type(obj)), "fields": fields}
     if isinstance(obj, BaseModel):
-        cls = type(obj)
-        return {"__pm__": f"{cls.__module__}:{cls.__qualname__}", "data": obj.model_dump()}
+        return {"__pm__": _ref(type(obj)), "data": obj.model_dump()}
     if isinstance(obj, np.ndarray):
         if obj.dtype == object:
             raise TypeError("object arrays cannot be cached")
@@ -61,14 +116,17 @@ def _encode(obj: Any, arrays: dict[str, np.ndarray]) -> Any:
     raise TypeError(f"cannot cache a value of type {type(obj).__name__}")
 
 
-def _class(ref: str) -> Any:
-    module, _, qualname = ref.partition(":")
-    if not (module == "rewardlfd" or module.startswith("rewardlfd.")):
-        raise ValueError(f"cache refers to a class outside rewardlfd: {ref}")
-    target: Any = importlib.import_module(module)
-    for part in qualname.split("."):
-        target = getattr(target, part)
-    return target
+def _class(ref: Any, kind: str) -> type:
+    cls = allowed_classes().get(ref) if isinstance(ref, str) else None
+    if cls is None:
+        raise CacheError(f"cache names {ref!r}, which is not one of the project's result types")
+    is_model = issubclass(cls, BaseModel)
+    if (kind == "__pm__") != is_model:
+        raise CacheError(f"cache stores {ref} as the wrong kind of node ({kind})")
+    return cls
+
+
+_FLOATS = ("inf", "-inf", "nan")
 
 
 def _decode(tree: Any, arrays: Any) -> Any:
@@ -77,13 +135,18 @@ def _decode(tree: Any, arrays: Any) -> Any:
     if not isinstance(tree, dict):
         return tree
     if "__dc__" in tree:
-        cls = _class(tree["__dc__"])
-        return cls(**{k: _decode(v, arrays) for k, v in tree["fields"].items()})
+        cls = _class(tree["__dc__"], "__dc__")
+        fields = tree.get("fields")
+        if not isinstance(fields, dict):
+            raise CacheError(f"cache node {tree['__dc__']} has no fields")
+        return cls(**{str(k): _decode(v, arrays) for k, v in fields.items()})
     if "__pm__" in tree:
-        return _class(tree["__pm__"]).model_validate(tree["data"])
+        return _class(tree["__pm__"], "__pm__").model_validate(tree.get("data"))  # type: ignore[attr-defined]
     if "__nd__" in tree:
         return np.array(arrays[tree["__nd__"]])
     if "__float__" in tree:
+        if tree["__float__"] not in _FLOATS:
+            raise CacheError(f"cache holds a non-finite float {tree['__float__']!r}")
         return float(tree["__float__"])
     if "__path__" in tree:
         return Path(tree["__path__"])
@@ -91,7 +154,7 @@ def _decode(tree: Any, arrays: Any) -> Any:
         return tuple(_decode(v, arrays) for v in tree["__tuple__"])
     if "__dict__" in tree:
         return {_decode(k, arrays): _decode(v, arrays) for k, v in tree["__dict__"]}
-    raise ValueError(f"unknown node in cache tree: {sorted(tree)}")
+    raise CacheError(f"unknown node in cache tree: {sorted(tree)}")
 
 
 def dump(obj: Any, path: str | Path) -> Path:
@@ -129,12 +192,34 @@ def load(path: str | Path) -> Any:
     -------
     object
         The rebuilt result.
+
+    Raises
+    ------
+    CacheError
+        If the file cannot be read, is of another format, or names a class that is not one of
+        :func:`allowed_classes` (nothing else is ever imported or called).
     """
-    with np.load(path, allow_pickle=False) as data:
-        header = json.loads(str(data["__tree__"]))
-        if header.get("format") != _FORMAT:
-            raise ValueError(f"{path}: cache format {header.get('format')} is not {_FORMAT}")
-        return _decode(header["tree"], data)
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            header = json.loads(str(data["__tree__"]))
+            if not isinstance(header, dict) or header.get("format") != _FORMAT:
+                raise CacheError(f"not a rewardlfd cache file of format {_FORMAT}")
+            return _decode(header["tree"], data)
+    except CacheError as exc:
+        raise CacheError(f"{path}: {exc}") from None
+    except (
+        OSError,
+        EOFError,
+        zipfile.BadZipFile,
+        ValueError,
+        KeyError,
+        TypeError,
+        AttributeError,
+        IndexError,
+        RecursionError,
+        ValidationError,
+    ) as exc:
+        raise CacheError(f"{path}: unreadable cache file ({type(exc).__name__}: {exc})") from None
 
 
 def cache_key(*parts: Any) -> str:
@@ -143,7 +228,23 @@ def cache_key(*parts: Any) -> str:
     return hashlib.sha256(text.encode("utf-8")).hexdigest()[:20]
 
 
-def cached(folder: Path | None, stage: str, key: str, compute: Callable[[], T]) -> tuple[T, bool]:
+def _discard(path: Path) -> None:
+    if path.is_dir() and not path.is_symlink():
+        shutil.rmtree(path)
+    else:
+        path.unlink(missing_ok=True)
+
+
+def cached(
+    folder: Path | None,
+    stage: str,
+    key: str,
+    compute: Callable[[], T],
+    expected: type | None = None,
+    *,
+    refresh: bool = False,
+    note: Callable[[str], None] | None = None,
+) -> tuple[T, bool]:
     """Return the cached result of a stage for ``key``, computing and storing it when absent.
 
     Parameters
@@ -156,6 +257,12 @@ def cached(folder: Path | None, stage: str, key: str, compute: Callable[[], T]) 
         :func:`cache_key` of everything the result depends on.
     compute : callable
         Produces the result when it is not cached.
+    expected : type, optional
+        The type of the stage's result; a cached entry of another type is discarded.
+    refresh : bool, optional
+        Ignore the cached entry: recompute and overwrite it (``rewardlfd run --no-cache``).
+    note : callable, optional
+        Receives one line saying why an entry was discarded.
 
     Returns
     -------
@@ -167,11 +274,20 @@ def cached(folder: Path | None, stage: str, key: str, compute: Callable[[], T]) 
     if folder is None:
         return compute(), False
     path = folder / f"{stage}-{key}.npz"
-    if path.is_file():
+    if not refresh and path.is_file():
         try:
-            return load(path), True
-        except (OSError, ValueError, KeyError, TypeError):
-            path.unlink(missing_ok=True)  # unreadable or stale: recompute
+            result = load(path)
+            if expected is not None and not isinstance(result, expected):
+                raise CacheError(
+                    f"{path}: holds a {type(result).__name__}, the {stage} stage produces a "
+                    f"{expected.__name__}"
+                )
+            return result, True
+        except CacheError as exc:
+            if note is not None:
+                note(f"discarded the cached {stage} result and recomputed it: {exc}")
+    if path.exists() or path.is_symlink():
+        _discard(path)
     result = compute()
     dump(result, path)
     return result, False

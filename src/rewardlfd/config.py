@@ -32,13 +32,20 @@ __all__ = [
     "OutputConfig",
     "RobotConfig",
     "RunConfig",
+    "available_memory_bytes",
+    "check_config",
     "config_toml",
     "default_config_toml",
     "load_config",
+    "simulation_memory_bytes",
     "stage_seeds",
 ]
 
 _SEEDED_STAGES = ("rtpm", "identify", "engine")
+
+# Per simulated sample a motion keeps about 30 float64 series (desired, simulated and commanded
+# joint states, torques, ZMP, reward, the fitness tables); twice that covers numpy temporaries.
+_BYTES_PER_SAMPLE = 64 * 8
 
 
 class DataConfig(BaseModel):
@@ -165,6 +172,101 @@ def with_seed(config: RunConfig, seed: int | None = None) -> RunConfig:
     return config.model_copy(update=updates)
 
 
+def simulation_memory_bytes(engine: EngineSettings) -> int:
+    """Estimate the memory the simulated motions of a run hold at once.
+
+    Parameters
+    ----------
+    engine : EngineSettings
+        Step and duration (``n_samples``) and the number of study pairs.
+
+    Returns
+    -------
+    int
+        Bytes: samples × :data:`_BYTES_PER_SAMPLE` × motions (imitation, innovation, one being
+        optimised, and every motion of the posture study).
+    """
+    motions = engine.study_pairs + 3
+    return int(engine.n_samples) * _BYTES_PER_SAMPLE * motions
+
+
+def available_memory_bytes() -> int:
+    """Memory available to the run (bytes): ``MemAvailable`` on Linux, else physical memory."""
+    import os
+
+    try:
+        with open("/proc/meminfo", encoding="ascii") as handle:
+            for line in handle:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except (OSError, ValueError, IndexError):
+        pass
+    return int(os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES"))
+
+
+def _gib(n: float) -> str:
+    return f"{n / 2**30:.3g} GiB"
+
+
+def check_config(config: RunConfig, path: str | Path | None = None) -> RunConfig:
+    """Check what the field validators cannot: sizes, gains, names and labels, before any work.
+
+    Parameters
+    ----------
+    config : RunConfig
+        A configuration.
+    path : str or Path, optional
+        The file it came from (named in the error).
+
+    Returns
+    -------
+    RunConfig
+        ``config``, unchanged.
+
+    Raises
+    ------
+    InputError
+        The simulation arrays would not fit in memory; a PD gain is not finite and positive or
+        the PD loop is unstable at ``dt_s`` for the HOAP-3 chain of Table 1; the participants
+        table is not a plain file name; a marker label is empty.
+    """
+    from rewardlfd.engine._fitness import check_gains
+    from rewardlfd.hoap3 import SEATED_Q, STANDING_Q
+    from rewardlfd.model import hoap3_table1
+
+    engine = config.engine
+    need, have = simulation_memory_bytes(engine), available_memory_bytes()
+    if need > have:
+        raise InputError(
+            path,
+            "engine.dt_s",
+            f"a step and duration whose simulation arrays fit in memory ({engine.n_samples} "
+            f"samples × {engine.study_pairs + 3} motions need about {_gib(need)}, "
+            f"{_gib(have)} available)",
+            f"dt_s = {engine.dt_s}, duration_s = {engine.duration_s}",
+        )
+    for name in ("kp", "kd"):
+        gains = getattr(engine, name)
+        if not all(np.isfinite(g) and g > 0 for g in gains):
+            raise InputError(path, f"engine.{name}", "three finite positive gains", str(gains))
+    try:
+        check_gains(engine, hoap3_table1(), np.array(SEATED_Q), np.array(STANDING_Q))
+    except ValueError as exc:
+        raise InputError(path, "engine.kp", "PD gains stable at dt_s", str(exc)) from None
+    name = config.demos.participants_file
+    if name in ("", ".", "..") or any(c in name for c in "/\\\0") or Path(name).is_absolute():
+        raise InputError(
+            path,
+            "demos.participants_file",
+            "a plain file name inside the demonstrations folder (e.g. participants.csv)",
+            repr(name),
+        )
+    for role, label in config.demos.labels.items():
+        if not label.strip():
+            raise InputError(path, f"demos.labels.{role}", "a non-empty marker label", repr(label))
+    return config
+
+
 def load_config(path: str | Path | None = None, seed: int | None = None) -> RunConfig:
     """Read and validate a TOML configuration (missing keys take their defaults).
 
@@ -184,6 +286,7 @@ def load_config(path: str | Path | None = None, seed: int | None = None) -> RunC
     ------
     InputError
         When the file cannot be read or parsed, or a value is not allowed (naming the key).
+        Also the checks of :func:`check_config`.
     """
     raw: dict[str, Any] = {}
     if path is not None:
@@ -191,6 +294,12 @@ def load_config(path: str | Path | None = None, seed: int | None = None) -> RunC
             raw = tomllib.loads(Path(path).read_text(encoding="utf-8"))
         except FileNotFoundError:
             raise InputError(path, "file", "an existing TOML configuration file") from None
+        except IsADirectoryError:
+            raise InputError(path, "file", "a TOML configuration file", "a folder") from None
+        except OSError as exc:
+            raise InputError(
+                path, "file", "a readable TOML configuration file", exc.strerror
+            ) from None
         except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
             raise InputError(path, "syntax", "valid TOML", str(exc)) from None
         for name in _SEEDED_STAGES:
@@ -211,7 +320,7 @@ def load_config(path: str | Path | None = None, seed: int | None = None) -> RunC
         raise InputError(
             path, key, f"a valid value ({message[:1].lower()}{message[1:]})", repr(err.get("input"))
         ) from None
-    return with_seed(config, seed)
+    return check_config(with_seed(config, seed), path)
 
 
 def _keys_at(loc: tuple[str, ...]) -> list[str]:

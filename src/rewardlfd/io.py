@@ -11,6 +11,7 @@ from pathlib import Path
 from typing import IO, Any
 
 __all__ = [
+    "TMP_SUFFIX",
     "atomic_open",
     "atomic_replace",
     "atomic_write_bytes",
@@ -20,6 +21,10 @@ __all__ = [
     "save_figure",
     "write_table",
 ]
+
+
+TMP_SUFFIX = ".rewardlfd.tmp"
+"""Suffix of the temporary files of :func:`atomic_open` (a killed run's are removed later)."""
 
 
 def _default_mode() -> int:
@@ -59,7 +64,7 @@ def atomic_open(path: str | Path, mode: str = "w", **kwargs: Any) -> Iterator[IO
     path.parent.mkdir(parents=True, exist_ok=True)
     if mode == "w":
         kwargs.setdefault("encoding", "utf-8")
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=TMP_SUFFIX, dir=path.parent)
     try:
         with os.fdopen(fd, mode, **kwargs) as handle:
             yield handle

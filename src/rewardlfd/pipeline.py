@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import hashlib
 import platform
+import shutil
 import time
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
@@ -31,7 +32,7 @@ from typing import Any, TypeVar
 
 from rewardlfd import __version__
 from rewardlfd.cache import cache_key, cached
-from rewardlfd.config import RunConfig, config_toml
+from rewardlfd.config import RunConfig, check_config, config_toml
 from rewardlfd.errors import InputError
 
 __all__ = ["STAGES", "RunResult", "run"]
@@ -63,7 +64,10 @@ class _Log:
     def __post_init__(self) -> None:
         from rich.console import Console
 
-        self.console = Console(stderr=True, quiet=self.quiet, highlight=False, soft_wrap=True)
+        # markup off: paths and labels from the user's files are printed as they are
+        self.console = Console(
+            stderr=True, quiet=self.quiet, highlight=False, markup=False, soft_wrap=True
+        )
 
     def info(self, message: str) -> None:
         self.console.print(message)
@@ -118,23 +122,47 @@ def _versions() -> dict[str, str]:
     return out
 
 
-def _fingerprint(folder: Path, patterns: tuple[str, ...]) -> list[tuple[str, str]]:
-    """Content hashes of the input files of a folder (names relative to it)."""
+def _fingerprint(folder: Path, files: list[Path]) -> list[tuple[str, str]]:
+    """Content hashes of the input files (names relative to ``folder``)."""
     rows = []
-    for pattern in patterns:
-        for path in sorted(folder.glob(pattern)):
-            if path.is_file():
-                digest = hashlib.sha256(path.read_bytes()).hexdigest()[:16]
-                rows.append((path.relative_to(folder).as_posix(), digest))
+    for path in files:
+        digest = hashlib.sha256(path.read_bytes()).hexdigest()[:16]
+        rows.append((path.relative_to(folder).as_posix(), digest))
     return rows
 
 
-def _cached(
-    log: _Log, cache_dir: Path | None, stage: str, key: str, compute: Callable[[], T]
-) -> T:
-    result, hit = cached(cache_dir, stage, key, compute)
-    log.cache_hits[stage] = hit
-    return result
+@dataclass
+class _Stages:
+    """The stages of one run: each timed, its result cached under ``cache_dir`` by its key."""
+
+    log: _Log
+    cache_dir: Path
+    refresh: bool
+
+    def run(
+        self,
+        name: str,
+        what: str,
+        key: str | None,
+        compute: Callable[[Callable[[str], None]], T],
+        expected: type,
+    ) -> T:
+        """Time stage ``name`` and return its cached (unless ``key`` is None) or computed result.
+
+        ``compute`` receives a function that updates the stage's live status.
+        """
+        with self.log.stage(name, what) as update:
+            result, hit = cached(
+                None if key is None else self.cache_dir,
+                name,
+                key or "",
+                lambda: compute(update),
+                expected,
+                refresh=self.refresh,
+                note=lambda text: self.log.info(f"  note: {text}"),
+            )
+            self.log.cache_hits[name] = hit
+        return result
 
 
 def run(
@@ -148,6 +176,10 @@ def run(
 ) -> RunResult:
     """Run the whole method and write every output into ``out_dir``.
 
+    The output folder is checked and locked before any work (a second run into it is refused);
+    the result is written into a hidden staging folder and published as one unit at the end
+    (:mod:`rewardlfd.outdir`), so the folder never mixes the files of two runs.
+
     Parameters
     ----------
     config : RunConfig
@@ -160,21 +192,46 @@ def run(
     quiet, verbose : bool, optional
         No progress output at all / more detail per stage.
     use_cache : bool, optional
-        Reuse stage results cached under ``out_dir/.cache`` when their inputs are unchanged.
+        Reuse stage results cached under ``out_dir/.cache`` when their inputs are unchanged;
+        ``False`` recomputes every stage and overwrites its cache entry.
 
     Returns
     -------
     RunResult
         The summary and the files written.
-    """
-    from rewardlfd import behaviour, demos, engine, hoap3
-    from rewardlfd.model import hoap3_limits, hoap3_table1
-    from rewardlfd.paths import HOAP3_ENV, hoap3_dir
 
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    cache_dir = out / ".cache" if use_cache else None
+    Raises
+    ------
+    InputError
+        If the output folder cannot be written or is in use, or an input is bad.
+    """
+    from rewardlfd.outdir import check_output_dir, output_lock, publish, recover, staging_dir
+
+    check_config(config)
+    out = check_output_dir(out_dir, "output folder")
     log = _Log(quiet=quiet, verbose=verbose)
+    with output_lock(out):
+        for line in recover(out):
+            log.info(f"  note: {line}")
+        stages = _Stages(log, out / ".cache", refresh=not use_cache)
+        staged = staging_dir(out)
+        try:
+            summary = _run_stages(config, data_dir, staged, stages)
+            files = publish(staged, out)
+        finally:
+            if staged.exists():
+                shutil.rmtree(staged, ignore_errors=True)
+    log.info(f"wrote {len(files)} files into {out}")
+    return RunResult(out, summary, tuple(files))
+
+
+def _run_stages(
+    config: RunConfig, data_dir: str | Path | None, staged: Path, stages: _Stages
+) -> dict[str, Any]:
+    """Every stage of :func:`run`, writing the result files into ``staged``."""
+    from rewardlfd import behaviour, demos, engine, hoap3
+
+    log = stages.log
     notes: list[str] = []
 
     # 1. demonstrations ---------------------------------------------------------------------
@@ -187,19 +244,20 @@ def run(
         else:
             cache_root = config.data.cache_dir or None
             folder = demos.default_dataset(cache_root, seed=config.data.generator_seed)
-        fingerprint = _fingerprint(folder, ("*.c3d", "*.C3D", config.demos.participants_file))
-        log.detail(f"{folder}: {len(fingerprint)} files")
+        inputs = demos.input_files(folder, config.demos)
+        fingerprint = _fingerprint(folder, inputs)
+        n_trial_files = sum(1 for p in inputs if p.name != config.demos.participants_file)
+        log.detail(f"{folder}: {n_trial_files} trial files")
 
     # 2. ingest -------------------------------------------------------------------------------
-    with log.stage("ingest", "ingest C3D trials"):
-        ingest_key = cache_key("ingest", fingerprint, config.demos.model_dump(mode="json"))
-        demo_set = _cached(
-            log,
-            cache_dir,
-            "ingest",
-            ingest_key,
-            lambda: demos.load_demonstrations(folder, config.demos),
-        )
+    ingest_key = cache_key("ingest", fingerprint, config.demos.model_dump(mode="json"))
+    demo_set = stages.run(
+        "ingest",
+        "ingest C3D trials",
+        ingest_key,
+        lambda _: demos.load_demonstrations(folder, config.demos),
+        demos.DemoSet,
+    )
     kind = "GENERATED" if demo_set.generated else "recorded"
     log.info(
         f"  demonstrations ({kind}): {len(demo_set.trials)} trials used, "
@@ -209,118 +267,86 @@ def run(
         log.detail(f"excluded {ex.file}: {ex.reason}")
 
     # 3. human behaviour ------------------------------------------------------------------------
-    with log.stage("rtpm", "rewards and RTPM of the humans"):
-        rtpm_key = cache_key("rtpm", ingest_key, config.rtpm.model_dump(mode="json"))
-        human = _cached(
-            log,
-            cache_dir,
-            "rtpm",
-            rtpm_key,
-            lambda: behaviour.human_behaviour(demo_set, config.rtpm),
-        )
+    rtpm_key = cache_key("rtpm", ingest_key, config.rtpm.model_dump(mode="json"))
+    human = stages.run(
+        "rtpm",
+        "rewards and RTPM of the humans",
+        rtpm_key,
+        lambda _: behaviour.human_behaviour(demo_set, config.rtpm),
+        behaviour.BehaviourResult,
+    )
     if human.groups is not None:
         g = human.groups
         log.info(f"  group split: e = {g.e:.4f}, Pe = {100 * g.pe:.4f} %, p = {g.p_value:.3f}")
 
     # 4. robot identification ---------------------------------------------------------------------
-    with log.stage("identify", "robot identification"):
-        identification = None
-        folder_hoap3 = Path(config.robot.hoap3_dir) if config.robot.hoap3_dir else hoap3_dir()
-        have_data = folder_hoap3 is not None and (folder_hoap3 / "levantate.csv").is_file()
-        if have_data:
-            assert folder_hoap3 is not None
-            inputs = {
-                n: folder_hoap3 / n for n in ("levantate.csv", "ZMP_left_leg", "ZMP_right_leg")
-            }
-            props = folder_hoap3 / "mass_properties.json"
-            ident_key = cache_key(
-                "identify",
-                _fingerprint(folder_hoap3, ("levantate.csv", "ZMP_*", "mass_properties.json")),
-                config.identify.model_dump(mode="json"),
-            )
-            identification = _cached(
-                log,
-                cache_dir,
-                "identify",
-                ident_key,
-                lambda: hoap3.identify_hoap3(
-                    inputs["levantate.csv"],
-                    inputs["ZMP_left_leg"],
-                    inputs["ZMP_right_leg"],
-                    config.identify,
-                    props if props.is_file() else None,
-                ),
-            )
-        else:
-            notes.append(
-                "HOAP-3 recordings not found (set "
-                f"{HOAP3_ENV} or place them in ../shared/data/hoap3): the robot chain is the "
-                "paper's Table 1 and no identification was run"
-            )
-            log.info(f"  note: {notes[-1]}")
-        if identification is not None and config.robot.chain == "identified":
-            chain = identification.chain
-            torque = identification.torque_limit_nm
-            chain_name = "identified from the HOAP-3 recordings"
-        else:
-            chain = hoap3_table1()
-            props_file = folder_hoap3 / "mass_properties.json" if folder_hoap3 else None
-            robot_mass = hoap3.robot_mass_kg(props_file)
-            torque = hoap3.lumped_torque_limits(
-                chain.total_mass,
-                robot_mass,
-                config.identify.per_motor_torque_nm,
-                config.identify.motors_per_joint,
-            )
-            chain_name = "Table 1 of the paper"
-        limits = hoap3_limits(torque)
+    hoap3_folder, rec = hoap3.find_recordings(config.robot.hoap3_dir)
+    identification = stages.run(
+        "identify",
+        "robot identification",
+        None
+        if rec is None
+        else cache_key(
+            "identify",
+            _fingerprint(rec.folder, rec.files()),
+            config.identify.model_dump(mode="json"),
+        ),
+        lambda _: None
+        if rec is None
+        else hoap3.identify_hoap3(
+            rec.log, rec.zmp_left, rec.zmp_right, config.identify, rec.mass_properties
+        ),
+        hoap3.Identification,
+    )
+    robot = hoap3.robot_chain(config.robot.chain, config.identify, identification, hoap3_folder)
+    if robot.note is not None:
+        notes.append(robot.note)
+        log.info(f"  note: {robot.note}")
     if identification is not None:
         log.info(
             f"  identification: ZMP RMSE {1000 * identification.zmp_rmse_m:.1f} mm "
             f"(Table 1: {1000 * identification.table1_zmp_rmse_m:.1f} mm)"
         )
-    log.info(f"  robot chain: {chain_name}; torque limits {torque[0]:.2f} N·m per joint")
+    chain, limits = robot.chain, robot.limits
+    log.info(f"  robot chain: {robot.name}; torque limits {limits.torque_nm[0]:.2f} N·m per joint")
 
     # 5. imitation and innovation --------------------------------------------------------------
     template = engine.HumanTemplate.from_rtpm(human.rtpm)
     robot_key = cache_key(
         "robot", rtpm_key, repr(chain), repr(limits), config.engine.model_dump(mode="json")
     )
-    with log.stage("imitation", "imitation (differential evolution)"):
-        imitation = _cached(
-            log,
-            cache_dir,
-            "imitation",
-            robot_key,
-            lambda: engine.imitate(template, config.engine, chain, limits),
-        )
-    with log.stage("innovation", "innovation (differential evolution)"):
-        innovation = _cached(
-            log,
-            cache_dir,
-            "innovation",
-            robot_key,
-            lambda: engine.innovate(imitation, template, config.engine),
-        )
+    imitation = stages.run(
+        "imitation",
+        "imitation (differential evolution)",
+        robot_key,
+        lambda _: engine.imitate(template, config.engine, chain, limits),
+        engine.MotionResult,
+    )
+    innovation = stages.run(
+        "innovation",
+        "innovation (differential evolution)",
+        robot_key,
+        lambda _: engine.innovate(imitation, template, config.engine),
+        engine.MotionResult,
+    )
     for res in (imitation, innovation):
         state = "feasible" if res.feasible else "INFEASIBLE"
         log.info(f"  {res.kind}: mean reward {res.mean_reward:.4f}, {state}")
 
     # 6. generality study -----------------------------------------------------------------------
-    with log.stage("study", f"{config.engine.study_pairs}-posture study") as update:
-        study = _cached(
-            log,
-            cache_dir,
-            "study",
-            robot_key,
-            lambda: engine.posture_study(
-                template,
-                config.engine,
-                chain,
-                limits,
-                progress=lambda done, total: update(f"imitation {done} of {total}"),
-            ),
-        )
+    study = stages.run(
+        "study",
+        f"{config.engine.study_pairs}-posture study",
+        robot_key,
+        lambda update: engine.posture_study(
+            template,
+            config.engine,
+            chain,
+            limits,
+            progress=lambda done, total: update(f"imitation {done} of {total}"),
+        ),
+        engine.StudyResult,
+    )
     log.info(
         f"  robot vs human RTPM: e = {study.e:.4f}, Pe = {100 * study.pe:.4f} %"
         + (f", p = {study.p_value:.3f}" if study.p_value is not None else "")
@@ -337,19 +363,19 @@ def run(
                 "generated": bool(demo_set.generated),
                 "label": "GENERATED (not recorded)" if demo_set.generated else "recorded",
                 "folder": str(folder),
-                "n_files": len(fingerprint),
+                "n_files": n_trial_files,
             },
             "notes": notes,
         }
-        files = outputs.write_all(
-            out,
+        outputs.write_all(
+            staged,
             config=config,
             config_text=config_toml(config),
             summary=summary,
             demo_set=demo_set,
             human=human,
             identification=identification,
-            chain_name=chain_name,
+            chain_name=robot.name,
             imitation=imitation,
             innovation=innovation,
             study=study,
@@ -358,7 +384,4 @@ def run(
             versions=_versions(),
         )
     # the outputs stage's own time is known only now; rewrite summary.json with it
-    final = outputs.finish_summary(out, log.timings, log.cache_hits)
-    log.info(f"wrote {len(files)} files into {out}")
-    return RunResult(out, final, tuple(files))
-
+    return outputs.finish_summary(staged, log.timings, log.cache_hits)

@@ -13,7 +13,7 @@ from typing import Any
 from rewardlfd import __version__
 from rewardlfd.errors import InputError
 
-__all__ = ["main", "settings_from_options"]
+__all__ = ["main", "os_error_message", "settings_from_options"]
 
 _MODULES = ("run", "demos", "rtpm", "identify", "engine")
 
@@ -48,6 +48,28 @@ def settings_from_options(cls: Any, given: dict[str, Any]) -> Any:
         raise InputError(None, field, first["msg"], str(first.get("input"))) from exc
 
 
+def os_error_message(exc: OSError) -> str:
+    """One line for an operating-system error: the path(s) and what went wrong.
+
+    Parameters
+    ----------
+    exc : OSError
+        E.g. ``PermissionError``, ``NotADirectoryError``, ``OSError(ENOSPC)``.
+
+    Returns
+    -------
+    str
+        ``"<path>: <reason>"`` (``"<path> -> <path2>: <reason>"`` for a move).
+    """
+    reason = exc.strerror or str(exc) or type(exc).__name__
+    if exc.filename is None:
+        return reason
+    where = str(exc.filename)
+    if exc.filename2 is not None:
+        where += f" -> {exc.filename2}"
+    return f"{where}: {reason}"
+
+
 def build_parser() -> argparse.ArgumentParser:
     """Build the argument parser with every subcommand registered.
 
@@ -65,7 +87,7 @@ def build_parser() -> argparse.ArgumentParser:
             "compared in a common reward space (ZMP stability and joint effort)."
         ),
     )
-    parser.add_argument("--version", action="version", version=f"rewardlfd {__version__}")
+    parser.add_argument("-V", "--version", action="version", version=f"rewardlfd {__version__}")
     subparsers = parser.add_subparsers(dest="command", metavar="COMMAND")
     subparsers.required = True
     for name in _MODULES:
@@ -85,7 +107,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     Returns
     -------
     int
-        The exit status: 0 on success, 1 when the input could not be used, 2 on usage errors.
+        The exit status: 0 on success, 1 when the input could not be used or an output could not
+        be written (one line on stderr naming the file), 2 on usage errors.
     """
     parser = build_parser()
     args = parser.parse_args(argv)
@@ -93,6 +116,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         status: int = args.handler(args)
     except InputError as exc:
         print(f"rewardlfd: error: {exc}", file=sys.stderr)
+        return 1
+    except OSError as exc:
+        print(f"rewardlfd: error: {os_error_message(exc)}", file=sys.stderr)
         return 1
     except KeyboardInterrupt:
         print("rewardlfd: interrupted", file=sys.stderr)

@@ -132,7 +132,7 @@ def _text(d: dict[str, Any]) -> str:
         + "/".join(f"{v:.2f}" for v in tq["peak_nm"])
         + " N·m, limit "
         + "/".join(f"{v:.2f}" for v in tq["limit_nm"])
-        + " N·m (2 motors × 9 N·m at the robot's mass, scaled with the fixed mass); Table 1 "
+        + f" N·m ({tq['limit_basis']}); Table 1 "
         + "/".join(f"{v:.2f}" for v in tq["table1_peak_own_masses_nm"])
         + " N·m with its own masses, "
         + "/".join(f"{v:.2f}" for v in tq["table1_peak_at_scale_nm"])

@@ -27,6 +27,7 @@ __all__ = [
     "Trial",
     "default_cache_dir",
     "default_dataset",
+    "input_files",
     "load_demonstrations",
     "recording_angles",
     "scan_demonstrations",
@@ -303,6 +304,28 @@ def _make_trial(p: _Processed, chain: Chain, heel_x: float) -> Trial:
         trial=p.trial,
         lengths_m=kin.lengths_m,
     )
+
+
+def input_files(folder: str | Path, settings: DemoSettings | None = None) -> list[Path]:
+    """List every file :func:`load_demonstrations` reads from a folder.
+
+    Parameters
+    ----------
+    folder : str or Path
+        The demonstrations folder.
+    settings : DemoSettings, optional
+        Processing settings (they name the participants table).
+
+    Returns
+    -------
+    list of Path
+        The C3D files (extension in any case), sorted, then the participants table if present.
+    """
+    settings = settings or DemoSettings()
+    root = Path(folder)
+    files = sorted(p for p in root.iterdir() if p.suffix.lower() == ".c3d" and p.is_file())
+    table = root / settings.participants_file
+    return files + ([table] if table.is_file() else [])
 
 
 def scan_demonstrations(folder: str | Path, settings: DemoSettings | None = None) -> DemoSet:

@@ -12,7 +12,8 @@ name         meaning (units)
 
 Reading and writing the log: :func:`read_log`, :func:`write_log`, :func:`read_zmp`.
 Derivatives: :func:`savgol_derivatives`. Identification (Sec. 5.1.2, Table 1):
-:func:`identify_hoap3` on files, :func:`identify` on arrays.
+:func:`identify_hoap3` on files, :func:`identify` on arrays. The robot chain of a run
+(identified, or Table 1): :func:`find_recordings`, :func:`robot_chain`.
 """
 
 from rewardlfd.hoap3._derivatives import DEFAULT_POLYORDER, DEFAULT_WINDOW, savgol_derivatives
@@ -52,6 +53,7 @@ from rewardlfd.hoap3._log import (
     read_zmp,
     write_log,
 )
+from rewardlfd.hoap3._robot import Recordings, RobotChain, find_recordings, robot_chain
 
 __all__ = [
     "COUNTS_PER_DEGREE",
@@ -72,9 +74,12 @@ __all__ = [
     "Identification",
     "IdentifySettings",
     "ParameterDeterminacy",
+    "Recordings",
+    "RobotChain",
     "angles_from_counts",
     "counts_from_angles",
     "effective_lengths",
+    "find_recordings",
     "identify",
     "identify_hoap3",
     "liftoff_index",
@@ -84,6 +89,7 @@ __all__ = [
     "population_dynamics",
     "read_log",
     "read_zmp",
+    "robot_chain",
     "robot_mass_kg",
     "savgol_derivatives",
     "write_log",

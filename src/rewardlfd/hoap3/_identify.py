@@ -150,7 +150,7 @@ class IdentifySettings(BaseModel):
     mass_scale: Literal["total", "table1"] = "total"
     segment: Literal["after_liftoff", "whole"] = "after_liftoff"
     compare_segments: bool = True
-    seed: int = 0
+    seed: int = Field(default=0, ge=0)
     popsize: int = Field(default=20, ge=5)
     maxiter: int = Field(default=1000, ge=1)
     tol: float = Field(default=1e-8, gt=0)
@@ -243,6 +243,8 @@ class Identification:
         The joint log the data came from (recorded data), if read from files.
     mass_ratios : str
         ``"fit"`` or ``"manual"`` (held at the manual's lumping).
+    torque_limit_basis : str
+        How ``torque_limit_nm`` was obtained, in words (motors, per-motor limit, masses).
     """
 
     masses_kg: tuple[float, float, float]
@@ -275,6 +277,7 @@ class Identification:
     alternative: Identification | None = None
     source: str | None = None
     mass_ratios: str = "fit"
+    torque_limit_basis: str = ""
 
     @property
     def liftoff_s(self) -> float:
@@ -313,6 +316,7 @@ class Identification:
                 "limit_nm": list(self.torque_limit_nm),
                 "table1_peak_at_scale_nm": list(self.table1_torque_peak_nm),
                 "table1_peak_own_masses_nm": list(self.table1_torque_peak_unscaled_nm),
+                "limit_basis": self.torque_limit_basis,
                 "paper_lumped_limit_nm": PAPER_LUMPED_TORQUE_NM,
                 "max_total_mass_within_limits_kg": self.torque_max_total_mass_kg,
             },
@@ -669,6 +673,12 @@ def identify(
         notes=identifiability_notes(det, settings.mass_scale, total),
         alternative=alternative,
         mass_ratios=settings.mass_ratios,
+        torque_limit_basis=(
+            "set explicitly (torque_limit_nm)"
+            if settings.torque_limit_nm
+            else f"{settings.motors_per_joint} motors × {settings.per_motor_torque_nm:g} N·m at "
+            f"the robot's {robot_mass:.3g} kg, scaled to the fixed {total:.4g} kg"
+        ),
     )
 
 
