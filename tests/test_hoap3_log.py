@@ -187,3 +187,36 @@ def test_real_zmp_range(hoap3_data: Path) -> None:
     # README: measured range −61 … +65 mm
     assert 1000 * zmp.min() == pytest.approx(-61, abs=0.5)
     assert 1000 * zmp.max() == pytest.approx(65, abs=0.5)
+
+
+# ------------------------------------------------------------------ hostile files (issue 13, 9)
+
+
+def test_an_encoder_count_beyond_a_register_is_a_clear_error(tmp_path: Path) -> None:
+    # 10^23 used to pass int() and overflow numpy's int64 (OverflowError)
+    huge = ROW.replace("16899", "1" + "0" * 23, 1)
+    with pytest.raises(InputError, match=r"row 2, column 6: expected an encoder count within"):
+        read_log(_write(tmp_path / "huge.csv", [ROW, huge]))
+
+
+def test_a_binary_or_folder_recording_is_a_clear_error(tmp_path: Path) -> None:
+    binary = tmp_path / "ZMP_binary"
+    binary.write_bytes(bytes(range(256)) * 4)
+    right = _write(tmp_path / "R", ["0 -20.0 1", "0 30.0 1"])
+    with pytest.raises(InputError, match="ZMP_binary: file: expected HOAP-3 foot ZMP file as text"):
+        read_zmp(binary, right)
+    with pytest.raises(InputError, match="joint log as text"):
+        read_log(binary)
+    with pytest.raises(InputError, match="file: expected HOAP-3 joint log, found a folder"):
+        read_log(tmp_path)
+    with pytest.raises(InputError, match="found a folder"):
+        read_zmp(tmp_path, right)
+
+
+@pytest.mark.parametrize("value", ["1e300", "-2000", "inf", "nan"])
+def test_an_impossible_zmp_is_refused(tmp_path: Path, value: str) -> None:
+    # 1e300 mm used to be accepted (printed as "inf mm", and --json failed)
+    left = _write(tmp_path / "L", ["0 -40.0 1", f"0 {value} 1"])
+    right = _write(tmp_path / "R", ["0 -20.0 1", "0 30.0 1"])
+    with pytest.raises(InputError, match=r"row 2, column 2: expected a finite ZMP within ±1000"):
+        read_zmp(left, right)

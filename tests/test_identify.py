@@ -266,3 +266,59 @@ def test_missing_recordings_give_a_clear_error(monkeypatch: pytest.MonkeyPatch) 
     monkeypatch.setattr(rewardlfd.paths, "hoap3_file", lambda name: None)
     with pytest.raises(InputError, match=r"levantate.csv: expected the HOAP-3 recording"):
         identify_hoap3()
+
+
+# ------------------------------------------------------------------ hostile input (issue 13)
+
+
+def test_the_torque_text_is_built_from_the_settings() -> None:
+    # issue 14 item 7: the text said "2 motors × 9 N·m" whatever the settings
+    from rewardlfd.cli.identify import _text
+    from rewardlfd.io import json_ready
+
+    t, q = _trajectory()
+    qd, qdd = savgol_derivatives(q, t[1] - t[0])
+    zmp = Chain(masses=(0.6, 0.9, 4.0), lengths=(0.15, 0.22, 0.25)).zmp(q, qd, qdd)
+    settings = IdentifySettings(
+        segment="whole", seed=1, polish=False, per_motor_torque_nm=7.5, motors_per_joint=3, **QUICK
+    )
+    result = identify(t, q, zmp, settings, robot_mass=8.8)
+    text = _text(json_ready(result.to_dict()))
+    assert "3 motors × 7.5 N·m at the robot's 8.8 kg" in text
+    assert "2 motors × 9" not in text
+    assert result.torque_limit_nm == pytest.approx(lumped_torque_limits(8.8, 8.8, 7.5, 3))
+
+
+def test_identify_refuses_bad_options_and_paths_before_the_fit(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import rewardlfd.hoap3
+
+    def no_fit(*args: object, **kwargs: object) -> None:
+        raise AssertionError("the fit must not start")
+
+    monkeypatch.setattr(rewardlfd.hoap3, "identify_hoap3", no_fit)
+    a_file = tmp_path / "file.txt"
+    a_file.write_text("x")
+    cases = [
+        (["--seed", "-1"], "--seed"),  # was a ValueError traceback from scipy
+        (["--out", str(a_file)], "file.txt: --out: expected a folder"),
+        (["--out", str(a_file / "sub")], "is a file"),
+        (["--mass-properties", str(tmp_path)], "--mass-properties: expected a mass_properties"),
+    ]
+    for extra, message in cases:
+        assert main(["identify", *extra]) == 1, extra
+        err = capsys.readouterr().err
+        assert message in err and "Traceback" not in err, err
+        assert err.count("\n") == 1
+
+
+def test_identify_log_a_folder_is_one_line(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
+    # was IsADirectoryError
+    zmp = tmp_path / "Z"
+    zmp.write_text("0 1.0 0\n0 2.0 0\n")
+    status = main(
+        ["identify", "--log", str(tmp_path), "--zmp-left", str(zmp), "--zmp-right", str(zmp)]
+    )
+    assert status == 1
+    assert "found a folder" in capsys.readouterr().err

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 from pathlib import Path
 from typing import Any
 
@@ -160,23 +161,29 @@ def _text(d: dict[str, Any]) -> str:
 
 def run(args: argparse.Namespace) -> int:
     """Identify the chain; print a summary or JSON; write results under ``args.out``."""
+    from rewardlfd.errors import InputError
     from rewardlfd.hoap3 import identify_hoap3
-    from rewardlfd.io import atomic_write_json
+    from rewardlfd.io import atomic_write_json, json_ready
+    from rewardlfd.outdir import check_output_dir
 
-    result = identify_hoap3(
-        args.log, args.zmp_left, args.zmp_right, _settings(args), args.mass_properties
-    )
-    data = result.to_dict()
-    if args.out is not None:
+    settings = _settings(args)
+    props = args.mass_properties
+    if props is not None and not props.is_file():
+        found = "a folder" if props.is_dir() else "no such file"
+        raise InputError(props, "--mass-properties", "a mass_properties.json file", found)
+    out = None if args.out is None else check_output_dir(args.out, "--out")
+    result = identify_hoap3(args.log, args.zmp_left, args.zmp_right, settings, props)
+    data = json_ready(result.to_dict())
+    if out is not None:
         from rewardlfd.report.fig_identify import save_identification_figure
 
-        out = Path(args.out)
-        save_identification_figure(result, out)
+        # the numbers first: a failing figure must not lose the result of the fit
         atomic_write_json(out / "identification.json", data)
+        save_identification_figure(result, out)
     if args.json:
         print(json.dumps(data, indent=2, allow_nan=False))
     else:
         print(_text(data))
-        if args.out is not None:
-            print(f"Written to {args.out}")
+    if out is not None:
+        print(f"rewardlfd: wrote identification.json and Fig. 4 into {out}", file=sys.stderr)
     return 0

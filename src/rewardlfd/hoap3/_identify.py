@@ -364,10 +364,17 @@ def robot_mass_kg(path: str | Path | None = None) -> float:
         return ROBOT_MASS_KG
     try:
         data = json.loads(Path(path).read_text(encoding="utf-8"))
-    except json.JSONDecodeError as exc:
+    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
         raise InputError(path, "file", "valid JSON", str(exc)) from None
+    if not isinstance(data, dict):
+        raise InputError(path, "file", "a JSON object", type(data).__name__)
     if "total_mass_kg" in data:
-        total = float(data["total_mass_kg"])
+        try:
+            total = float(data["total_mass_kg"])
+        except (TypeError, ValueError):
+            raise InputError(
+                path, "total_mass_kg", "a mass in kg", repr(data["total_mass_kg"])[:40]
+            ) from None
     else:
         try:
             total = sum(float(link["mass"]) for limb in data["links"].values() for link in limb)

@@ -101,6 +101,13 @@ _DEFAULT_ROW = (
 )  # fmt: skip
 _DEFAULT_STATUS = ("R", "R", "R", "R")
 
+# Largest magnitude of a log field: the encoders' counts are 32-bit registers (±180° is only
+# ±37 620 counts), so anything beyond is a corrupt file, not a reading.
+_MAX_FIELD = 2**31 - 1
+# Largest magnitude of a foot ZMP (mm): the HOAP-3 sole is about 0.1 m long, so a ZMP a metre
+# from the ankle cannot come from its force sensors.
+_MAX_ZMP_MM = 1000.0
+
 IntArray = NDArray[np.int64]
 FloatArray = NDArray[np.float64]
 
@@ -169,11 +176,35 @@ def counts_from_angles(q: ArrayLike) -> IntArray:
 
 def _parse_int(path: Path, row: int, col: int, token: str) -> int:
     try:
-        return int(token.strip())
+        value = int(token.strip())
     except ValueError:
         raise InputError(
             path, f"row {row}, column {col}", "an integer encoder count", repr(token)
         ) from None
+    if abs(value) > _MAX_FIELD:
+        raise InputError(
+            path,
+            f"row {row}, column {col}",
+            f"an encoder count within ±{_MAX_FIELD} (a 32-bit register)",
+            token.strip()[:40],
+        )
+    return value
+
+
+def _read_text(path: Path, what: str) -> str:
+    """Read a recording as UTF-8 text, turning every failure into an :class:`InputError`."""
+    try:
+        return path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise InputError(path, "file", f"an existing {what}") from None
+    except IsADirectoryError:
+        raise InputError(path, "file", what, "a folder") from None
+    except UnicodeDecodeError as exc:
+        raise InputError(
+            path, "file", f"{what} as text", f"binary data (byte {exc.start} is not UTF-8)"
+        ) from None
+    except OSError as exc:
+        raise InputError(path, "file", f"a readable {what}", exc.strerror) from None
 
 
 def read_log(path: str | Path) -> HoapLog:
@@ -192,15 +223,13 @@ def read_log(path: str | Path) -> HoapLog:
     Raises
     ------
     InputError
-        If the file is missing, a row has the wrong number of fields, a field is not an integer
-        or a letter, the period is not positive and the same on every row, or there are fewer
-        than two rows. The message names the row (1-based line number) and the column.
+        If the file is missing, not text or a folder, a row has the wrong number of fields, a
+        field is not an integer (within a 32-bit register) or a letter, the period is not
+        positive and the same on every row, or there are fewer than two rows. The message names
+        the row (1-based line number) and the column.
     """
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise InputError(path, "file", "an existing HOAP-3 joint log") from None
+    text = _read_text(path, "HOAP-3 joint log")
     n_fields = N_INT_FIELDS + N_STATUS_FIELDS
     rows: list[list[int]] = []
     status: list[tuple[str, ...]] = []
@@ -339,10 +368,7 @@ def write_log(
 
 
 def _read_zmp_file(path: Path) -> FloatArray:
-    try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise InputError(path, "file", "an existing HOAP-3 foot ZMP file") from None
+    text = _read_text(path, "HOAP-3 foot ZMP file")
     values: list[float] = []
     for line_no, line in enumerate(text.splitlines(), start=1):
         tokens = line.split()
@@ -358,9 +384,12 @@ def _read_zmp_file(path: Path) -> FloatArray:
             raise InputError(
                 path, f"row {line_no}, column 2", "the sagittal ZMP in mm", repr(tokens[1])
             ) from None
-        if not math.isfinite(value):
+        if not (math.isfinite(value) and abs(value) <= _MAX_ZMP_MM):
             raise InputError(
-                path, f"row {line_no}, column 2", "a finite ZMP in mm", repr(tokens[1])
+                path,
+                f"row {line_no}, column 2",
+                f"a finite ZMP within ±{_MAX_ZMP_MM:g} mm of the ankle",
+                repr(tokens[1]),
             )
         values.append(value)
     if not values:
@@ -385,8 +414,8 @@ def read_zmp(left: str | Path, right: str | Path) -> FloatArray:
     Raises
     ------
     InputError
-        For a missing file, a malformed row (row number and column named) or files of
-        different lengths.
+        For a missing, binary or folder file, a malformed row (row number and column named), a
+        ZMP beyond ±1 m, or files of different lengths.
     """
     paths: Sequence[Path] = (Path(left), Path(right))
     zl, zr = (_read_zmp_file(p) for p in paths)
