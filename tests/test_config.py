@@ -86,3 +86,58 @@ def test_readme_configuration_reference_is_the_default_file() -> None:
     readme = (Path(__file__).resolve().parents[1] / "README.md").read_text(encoding="utf-8")
     block = readme.split("## Configuration reference", 1)[1].split("```toml\n", 1)[1]
     assert block.split("```", 1)[0] == default_config_toml()
+
+
+# ------------------------------------------------------------------ settings that used to crash a run
+
+
+@pytest.mark.parametrize(
+    ("text", "match"),
+    [
+        # issue 13, 10: tried to allocate 22 GiB in the engine
+        ("[engine]\ndt_s = 1e-9\n", r"engine.dt_s: expected a step and duration whose simulation"),
+        # a ValueError at stage 5
+        ("[engine]\nkp = [1e308, 300.0, 300.0]\n", r"engine.kp: expected PD gains stable at dt_s"),
+        ("[engine]\nkd = [10.0, nan, 10.0]\n", r"engine.kd: expected three finite positive gains"),
+        ("[engine]\nkp = [0.0, 300.0, 300.0]\n", r"engine.kp: expected three finite positive"),
+        # NotImplementedError when the table was opened
+        ('[demos]\nparticipants_file = "/etc/passwd"\n', r"demos.participants_file: expected a"),
+        ('[demos]\nparticipants_file = "../p.csv"\n', r"plain file name inside the demonstrations"),
+        ('[demos]\nparticipants_file = ""\n', r"demos.participants_file"),
+        # accepted, then every trial was excluded
+        ('[demos.labels]\nR_ANK = ""\n', r"demos.labels.R_ANK: expected a non-empty marker label"),
+        ('[demos.labels]\nC7 = "  "\n', r"demos.labels.C7: expected a non-empty"),
+    ],
+)
+def test_settings_that_would_crash_the_run_fail_the_check(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], text: str, match: str
+) -> None:
+    path = tmp_path / "c.toml"
+    path.write_text(text, encoding="utf-8")
+    with pytest.raises(InputError, match=match):
+        load_config(path)
+    assert main(["config", "--check", str(path)]) == 1
+    err = capsys.readouterr().err
+    assert str(path) in err and err.count("\n") == 1
+
+
+def test_the_memory_estimate_scales_with_the_samples() -> None:
+    from rewardlfd.config import simulation_memory_bytes
+    from rewardlfd.engine import EngineSettings
+
+    base = EngineSettings()
+    finer = EngineSettings(dt_s=base.dt_s / 10)
+    ratio = simulation_memory_bytes(finer) / simulation_memory_bytes(base)
+    # samples are T / dt + 1, so ten times finer is ten times the samples less the end point
+    assert ratio == pytest.approx(10.0, rel=1e-3)
+    # the default run's arrays are tens of MB, far from any machine's limit
+    assert simulation_memory_bytes(base) < 2**30
+
+
+def test_config_check_of_a_folder_is_one_line(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    # was IsADirectoryError
+    assert main(["config", "--check", str(tmp_path)]) == 1
+    err = capsys.readouterr().err
+    assert f"{tmp_path}: file: expected a TOML configuration file, found a folder" in err
