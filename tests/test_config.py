@@ -88,7 +88,7 @@ def test_readme_configuration_reference_is_the_default_file() -> None:
     assert block.split("```", 1)[0] == default_config_toml()
 
 
-# ------------------------------------------------------------------ settings that used to crash a run
+# ------------------------------------------------------- settings that used to crash a run
 
 
 @pytest.mark.parametrize(
