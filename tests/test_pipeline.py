@@ -7,6 +7,7 @@ import shutil
 import subprocess
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from rewardlfd.cli import main
@@ -95,6 +96,8 @@ def test_summary_holds_the_headline_numbers(workspace: dict[str, Path]) -> None:
     summary = json.loads((workspace["out"] / "summary.json").read_text())
     assert summary["demonstrations"]["generated"] is True
     assert summary["demonstrations"]["n_used"] == 24
+    # issue 13: n_files counted the participants table too
+    assert summary["demonstrations"]["n_files"] == 24
     assert summary["human"]["groups"]["e"] > 0
     assert 0 < summary["human"]["groups"]["p_value"] <= 1
     for name in ("imitation", "innovation"):
@@ -207,3 +210,150 @@ def test_without_the_hoap3_recordings_table1_is_used_and_said(
     assert summary["robot"]["chain"] == "Table 1 of the paper"
     assert summary["robot"]["masses_kg"] == [0.505, 0.5, 3.9]
     assert any("HOAP-3 recordings not found" in n for n in summary["notes"])
+
+
+# ------------------------------------------------------------------ reliability (issue 13)
+
+QUIET_OUTPUTS = "[output]\nfigures = false\nanimation = false\nreport = false\n"
+
+
+def _copy_out(workspace: dict[str, Path], name: str) -> Path:
+    """A copy of the finished run's folder, cache included (its stages are cache hits)."""
+    out = workspace["root"] / name
+    shutil.copytree(workspace["out"], out)
+    return out
+
+
+def _config_without_figures(workspace: dict[str, Path]) -> Path:
+    path = workspace["root"] / "no-figures.toml"
+    path.write_text(workspace["config"].read_text() + QUIET_OUTPUTS, encoding="utf-8")
+    return path
+
+
+def _hashes(folder: Path) -> dict[str, str]:
+    import hashlib
+
+    return {
+        p.relative_to(folder).as_posix(): hashlib.sha256(p.read_bytes()).hexdigest()
+        for p in sorted(folder.rglob("*"))
+        if p.is_file() and ".cache" not in p.parts and p.name != ".rewardlfd.lock"
+    }
+
+
+def test_an_interrupted_run_leaves_the_finished_result_untouched(
+    workspace: dict[str, Path], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    # defect 12: an interrupted run used to leave its summary.json beside the older report.html
+    import rewardlfd.report.outputs as outputs
+
+    out = _copy_out(workspace, "out-interrupted")
+    before = _hashes(out)
+
+    def interrupted(*args: object, **kwargs: object) -> None:
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(outputs, "finish_summary", interrupted)
+    config = load_config(_config_without_figures(workspace))
+    with pytest.raises(KeyboardInterrupt):
+        run(config, out, workspace["data"], quiet=True)
+    assert _hashes(out) == before
+    assert not list(out.glob(".staging-*"))
+
+
+def test_a_new_run_replaces_the_whole_previous_result(workspace: dict[str, Path]) -> None:
+    out = _copy_out(workspace, "out-replaced")
+    result = run(
+        load_config(_config_without_figures(workspace)), out, workspace["data"], quiet=True
+    )
+    left = set(_hashes(out))
+    # the figures, animation and report of the previous run are not left beside the new summary
+    assert not any(name.startswith(("figures/", "report", "animation")) for name in left)
+    assert {p.relative_to(out).as_posix() for p in result.files} <= left
+    assert all(result.summary["cache"][s] for s in ("ingest", "rtpm", "imitation", "study"))
+
+
+@pytest.mark.parametrize("name", ["lab[/x]", "lab[red]y"])
+def test_markup_characters_in_a_data_path_are_printed_as_they_are(
+    workspace: dict[str, Path], capsys: pytest.CaptureFixture[str], name: str
+) -> None:
+    # defect 13: rich.errors.MarkupError, or "lab[red]" printed as "lab"
+    data = workspace["root"] / name
+    if not data.exists():
+        shutil.copytree(workspace["data"], data)
+    out = _copy_out(workspace, f"out-markup-{len(name)}")
+    config = _config_without_figures(workspace)
+    assert main(["run", "--config", str(config), "--data", str(data), "--out", str(out)]) == 0
+    assert f"— {data}" in capsys.readouterr().err
+
+
+def test_a_crafted_or_corrupt_cache_entry_runs_nothing_and_is_recomputed(
+    workspace: dict[str, Path], capsys: pytest.CaptureFixture[str]
+) -> None:
+    # defects 1 and 2, through the run: a crafted ingest entry naming os.system, a corrupt one
+    out = _copy_out(workspace, "out-crafted")
+    marker = workspace["root"] / "ran-a-shell-command"
+    (entry,) = (out / ".cache").glob("ingest-*.npz")
+    tree = {"__dc__": "rewardlfd.paths:os.system", "fields": {"command": f"touch {marker}"}}
+    np.savez(entry, __tree__=np.array(json.dumps({"format": 1, "tree": tree})))
+    (rtpm,) = (out / ".cache").glob("rtpm-*.npz")
+    rtpm.write_bytes(rtpm.read_bytes()[:100])
+    config = _config_without_figures(workspace)
+    args = ["run", "--config", str(config), "--data", str(workspace["data"]), "--out", str(out)]
+    assert main(args) == 0
+    err = capsys.readouterr().err
+    assert not marker.exists()
+    assert "discarded the cached ingest result" in err and "discarded the cached rtpm" in err
+    first = json.loads((workspace["out"] / "summary.json").read_text())
+    again = json.loads((out / "summary.json").read_text())
+    assert again["cache"]["ingest"] is False and again["cache"]["imitation"] is True
+    assert _without_timings(again)["human"] == _without_timings(first)["human"]
+
+
+def test_bad_output_locations_fail_before_any_work_in_one_line(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import rewardlfd.demos
+    from rewardlfd.outdir import output_lock
+
+    def no_work(*args: object, **kwargs: object) -> None:
+        raise AssertionError("no stage may start")
+
+    monkeypatch.setattr(rewardlfd.demos, "default_dataset", no_work)
+    a_file = tmp_path / "summary.txt"
+    a_file.write_text("x")
+    busy = tmp_path / "busy"
+    busy.mkdir()
+    cases = [
+        (a_file, "summary.txt: output folder: expected a folder"),  # was FileExistsError
+        (a_file / "out", "is a file"),  # was NotADirectoryError
+        (busy, "in use by process"),  # a second run into a folder in use
+    ]
+    with output_lock(busy):
+        for out, message in cases:
+            assert main(["run", "--out", str(out), "--quiet"]) == 1
+            err = capsys.readouterr().err
+            assert message in err and err.count("\n") == 1, err
+
+
+def test_an_os_error_of_any_command_is_one_line_naming_the_path(
+    capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import rewardlfd.pipeline
+
+    def disk_full(*args: object, **kwargs: object) -> None:
+        raise OSError(28, "No space left on device", "/results/figures/fig05.png")
+
+    monkeypatch.setattr(rewardlfd.pipeline, "run", disk_full)
+    assert main(["run", "--quiet"]) == 1
+    err = capsys.readouterr().err
+    assert err == "rewardlfd: error: /results/figures/fig05.png: No space left on device\n"
+
+
+def test_version_flag(capsys: pytest.CaptureFixture[str]) -> None:
+    from rewardlfd import __version__
+
+    for flag in ("-V", "--version"):
+        with pytest.raises(SystemExit) as info:
+            main([flag])
+        assert info.value.code == 0
+        assert capsys.readouterr().out.strip() == f"rewardlfd {__version__}"
