@@ -322,3 +322,35 @@ def test_identify_log_a_folder_is_one_line(tmp_path: Path, capsys: pytest.Captur
     )
     assert status == 1
     assert "found a folder" in capsys.readouterr().err
+
+
+# ------------------------------------------------------------------ the run's robot chain
+
+
+def test_robot_chain_choice(generated_fit: tuple[Chain, object], tmp_path: Path) -> None:
+    from rewardlfd.hoap3 import Identification, find_recordings, robot_chain
+    from rewardlfd.model import hoap3_limits
+
+    _, result = generated_fit
+    assert isinstance(result, Identification)
+    settings = IdentifySettings(per_motor_torque_nm=6.0, motors_per_joint=3)
+    used = robot_chain("identified", settings, result)
+    assert used.chain == result.chain and used.note is None
+    assert used.limits == hoap3_limits(result.torque_limit_nm)
+    table1 = robot_chain("table1", settings, result)
+    assert table1.chain == hoap3_table1() and table1.note is None
+    # Table 1's lumped limit: 3 motors x 6 N·m at the robot's mass, scaled to Table 1's mass
+    expected = 3 * 6.0 * TABLE1_TOTAL_MASS_KG / ROBOT_MASS_KG
+    assert table1.limits.torque_nm == pytest.approx((expected,) * 3)
+    fallback = robot_chain("identified", settings, None)
+    assert fallback.chain == hoap3_table1() and "recordings not found" in (fallback.note or "")
+    assert find_recordings(tmp_path) == (tmp_path, None)
+
+
+def test_find_recordings_lists_what_the_identification_reads(hoap3_data: Path) -> None:
+    from rewardlfd.hoap3 import find_recordings
+
+    folder, rec = find_recordings(hoap3_data)
+    assert folder == hoap3_data and rec is not None
+    names = [p.name for p in rec.files()]
+    assert names == ["levantate.csv", "ZMP_left_leg", "ZMP_right_leg", "mass_properties.json"]
