@@ -177,3 +177,15 @@ def test_write_table_is_read_by_pandas_as_it_is(tmp_path) -> None:
     assert json.loads(meta.read_text())["provenance"] == {"generated": True}
     with pytest.raises(ValueError, match="shape"):
         write_table(tmp_path / "u.csv", ["a"], data)
+
+
+def test_a_class_outside_the_allow_list_is_not_written(tmp_path: Path) -> None:
+    from dataclasses import dataclass
+
+    @dataclass(frozen=True)
+    class Foreign:
+        x: int
+
+    with pytest.raises(TypeError, match=r"not one of rewardlfd\.cache\.allowed_classes"):
+        dump({"a": Foreign(1)}, tmp_path / "f.npz")
+    assert not (tmp_path / "f.npz").exists()

@@ -85,14 +85,22 @@ def _ref(cls: type) -> str:
     return f"{cls.__module__}:{cls.__qualname__}"
 
 
+def _allowed(obj: Any) -> str:
+    ref = _ref(type(obj))
+    if allowed_classes().get(ref) is not type(obj):
+        raise TypeError(f"cannot cache a {ref}: it is not one of rewardlfd.cache.allowed_classes()")
+    return ref
+
+
 def _encode(obj: Any, arrays: dict[str, np.ndarray]) -> Any:
     if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
+        ref = _allowed(obj)
         fields = {
             f.name: _encode(getattr(obj, f.name), arrays) for f in dataclasses.fields(obj) if f.init
         }
-        return {"__dc__": _ref(type(obj)), "fields": fields}
+        return {"__dc__": ref, "fields": fields}
     if isinstance(obj, BaseModel):
-        return {"__pm__": _ref(type(obj)), "data": obj.model_dump()}
+        return {"__pm__": _allowed(obj), "data": obj.model_dump()}
     if isinstance(obj, np.ndarray):
         if obj.dtype == object:
             raise TypeError("object arrays cannot be cached")
@@ -163,7 +171,8 @@ def dump(obj: Any, path: str | Path) -> Path:
     Parameters
     ----------
     obj : object
-        Dataclasses, pydantic models, arrays, containers and scalars.
+        Dataclasses and pydantic models of :func:`allowed_classes`, arrays, containers and
+        scalars.
     path : str or Path
         Destination file.
 
@@ -171,6 +180,12 @@ def dump(obj: Any, path: str | Path) -> Path:
     -------
     Path
         The written file.
+
+    Raises
+    ------
+    TypeError
+        For a value that cannot be cached (a class outside :func:`allowed_classes`, an object
+        array, ...): what could not be read back is not written.
     """
     arrays: dict[str, np.ndarray] = {}
     tree = _encode(obj, arrays)

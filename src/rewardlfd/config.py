@@ -43,8 +43,9 @@ __all__ = [
 
 _SEEDED_STAGES = ("rtpm", "identify", "engine")
 
-# Per simulated sample a motion keeps about 30 float64 series (desired, simulated and commanded
-# joint states, torques, ZMP, reward, the fitness tables); twice that covers numpy temporaries.
+# Per simulated sample a finished motion keeps 21 float64 values (desired, simulated and
+# commanded joint states, torques, ZMP, reward: measured on a cached MotionResult); three times
+# that covers the fitness tables and numpy's temporaries while it is computed.
 _BYTES_PER_SAMPLE = 64 * 8
 
 

@@ -6,12 +6,18 @@ their inputs, so a re-run reuses them when nothing they depend on has changed):
 1. ``demonstrations`` — the user's C3D folder, or the generated default dataset (cached);
 2. ``ingest`` — :func:`rewardlfd.demos.load_demonstrations` (trials used and excluded);
 3. ``rtpm`` — :func:`rewardlfd.behaviour.human_behaviour` (rewards, RTPM, Appendix A);
-4. ``identify`` — :func:`rewardlfd.hoap3.identify_hoap3` on the HOAP-3 recordings, or Table 1
-   when they are not found (said in the output);
+4. ``identify`` — :func:`rewardlfd.hoap3.identify_hoap3` on the HOAP-3 recordings; the robot
+   chain is chosen by :func:`rewardlfd.hoap3.robot_chain` (Table 1 when they are not found, said
+   in the output);
 5. ``imitation``, ``innovation`` — :func:`rewardlfd.engine.imitate` and
    :func:`~rewardlfd.engine.innovate`;
 6. ``study`` — the 35-posture generality study (Sec. 6.4);
 7. ``outputs`` — trajectories, figures, animation, ``summary.json``, ``report.html``.
+
+A cache entry that cannot be read, names a type that is not a result, or holds another
+stage's result is discarded with a note and recomputed (:func:`rewardlfd.cache.cached`). The
+result files are written into a staging folder and published as one unit
+(:mod:`rewardlfd.outdir`).
 
 ``summary.json`` holds every headline number; all timings live under its ``timings_s`` key, so
 two runs with the same seed and configuration give identical files apart from that key.
