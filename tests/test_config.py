@@ -107,6 +107,9 @@ def test_readme_configuration_reference_is_the_default_file() -> None:
         # accepted, then every trial was excluded
         ('[demos.labels]\nR_ANK = ""\n', r"demos.labels.R_ANK: expected a non-empty marker label"),
         ('[demos.labels]\nC7 = "  "\n', r"demos.labels.C7: expected a non-empty"),
+        # sizes that would not fit: sensitivity RTPMs, the identification's population
+        ("[rtpm]\nsensitivity_states = [15, 1000000]\n", r"rtpm.sensitivity_states: expected "),
+        ("[identify]\npopsize = 100000\n", r"identify.popsize: expected a valid value"),
     ],
 )
 def test_settings_that_would_crash_the_run_fail_the_check(

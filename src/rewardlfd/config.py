@@ -205,6 +205,15 @@ def available_memory_bytes() -> int:
     return int(os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES"))
 
 
+def _bounds(field: Any) -> tuple[int, int]:
+    """Return the ``ge``/``le`` bounds of an integer pydantic field."""
+    lo, hi = -(2**63), 2**63
+    for item in field.metadata:
+        lo = getattr(item, "ge", None) if getattr(item, "ge", None) is not None else lo
+        hi = getattr(item, "le", None) if getattr(item, "le", None) is not None else hi
+    return int(lo), int(hi)
+
+
 def _gib(n: float) -> str:
     return f"{n / 2**30:.3g} GiB"
 
@@ -228,8 +237,9 @@ def check_config(config: RunConfig, path: str | Path | None = None) -> RunConfig
     ------
     InputError
         The simulation arrays would not fit in memory; a PD gain is not finite and positive or
-        the PD loop is unstable at ``dt_s`` for the HOAP-3 chain of Table 1; the participants
-        table is not a plain file name; a marker label is empty.
+        the PD loop is unstable at ``dt_s`` for the HOAP-3 chain of Table 1; a sensitivity
+        value lies outside the range of the setting it varies; the participants table is not a
+        plain file name; a marker label is empty.
     """
     from rewardlfd.engine._fitness import check_gains
     from rewardlfd.hoap3 import SEATED_Q, STANDING_Q
@@ -254,6 +264,14 @@ def check_config(config: RunConfig, path: str | Path | None = None) -> RunConfig
         check_gains(engine, hoap3_table1(), np.array(SEATED_Q), np.array(STANDING_Q))
     except ValueError as exc:
         raise InputError(path, "engine.kp", "PD gains stable at dt_s", str(exc)) from None
+    rtpm_fields = type(config.rtpm).model_fields
+    for key, field in (("sensitivity_states", "n_states"), ("sensitivity_steps", "n_steps")):
+        lo, hi = _bounds(rtpm_fields[field])
+        bad = [v for v in getattr(config.rtpm, key) if not lo <= v <= hi]
+        if bad:
+            raise InputError(
+                path, f"rtpm.{key}", f"values within {lo}..{hi}, as rtpm.{field}", str(bad)
+            )
     name = config.demos.participants_file
     if name in ("", ".", "..") or any(c in name for c in "/\\\0") or Path(name).is_absolute():
         raise InputError(

@@ -151,8 +151,9 @@ class IdentifySettings(BaseModel):
     segment: Literal["after_liftoff", "whole"] = "after_liftoff"
     compare_segments: bool = True
     seed: int = Field(default=0, ge=0)
-    popsize: int = Field(default=20, ge=5)
-    maxiter: int = Field(default=1000, ge=1)
+    # beyond 200 the population's ZMP arrays over the log's samples reach gigabytes
+    popsize: int = Field(default=20, ge=5, le=200)
+    maxiter: int = Field(default=1000, ge=1, le=100_000)
     tol: float = Field(default=1e-8, gt=0)
     polish: bool = True
     length_bounds_m: tuple[_Bounds, _Bounds, _Bounds] = ((0.05, 0.40),) * 3
@@ -164,7 +165,7 @@ class IdentifySettings(BaseModel):
     motors_per_joint: int = Field(default=2, ge=1)
     torque_limit_nm: tuple[float, float, float] | None = None
     zmp_limits_m: tuple[float, float] = HOAP3_ZMP_LIMITS_M
-    profile_points: int = Field(default=15, ge=3)
+    profile_points: int = Field(default=15, ge=3, le=1000)
 
     @model_validator(mode="after")
     def _check(self) -> IdentifySettings:
