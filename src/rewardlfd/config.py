@@ -209,9 +209,10 @@ def _bounds(field: Any) -> tuple[int, int]:
     """Return the ``ge``/``le`` bounds of an integer pydantic field."""
     lo, hi = -(2**63), 2**63
     for item in field.metadata:
-        lo = getattr(item, "ge", None) if getattr(item, "ge", None) is not None else lo
-        hi = getattr(item, "le", None) if getattr(item, "le", None) is not None else hi
-    return int(lo), int(hi)
+        ge, le = getattr(item, "ge", None), getattr(item, "le", None)
+        lo = int(ge) if ge is not None else lo
+        hi = int(le) if le is not None else hi
+    return lo, hi
 
 
 def _gib(n: float) -> str:
