@@ -262,6 +262,10 @@ def test_an_interrupted_run_leaves_the_finished_result_untouched(
 
 def test_a_new_run_replaces_the_whole_previous_result(workspace: dict[str, Path]) -> None:
     out = _copy_out(workspace, "out-replaced")
+    killed = out / ".staging-killed"  # what a run killed with SIGKILL leaves behind
+    killed.mkdir()
+    (killed / "summary.json").write_text("{}")
+    (out / ".cache" / ".rtpm-x.npz.1234.rewardlfd.tmp").write_bytes(b"half a cache entry")
     result = run(
         load_config(_config_without_figures(workspace)), out, workspace["data"], quiet=True
     )
@@ -270,6 +274,7 @@ def test_a_new_run_replaces_the_whole_previous_result(workspace: dict[str, Path]
     assert not any(name.startswith(("figures/", "report", "animation")) for name in left)
     assert {p.relative_to(out).as_posix() for p in result.files} <= left
     assert all(result.summary["cache"][s] for s in ("ingest", "rtpm", "imitation", "study"))
+    assert not killed.exists() and not list((out / ".cache").glob(".*.tmp"))
 
 
 @pytest.mark.parametrize("name", ["lab[/x]", "lab[red]y"])
