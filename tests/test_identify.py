@@ -354,3 +354,17 @@ def test_find_recordings_lists_what_the_identification_reads(hoap3_data: Path) -
     assert folder == hoap3_data and rec is not None
     names = [p.name for p in rec.files()]
     assert names == ["levantate.csv", "ZMP_left_leg", "ZMP_right_leg", "mass_properties.json"]
+
+
+def test_a_zmp_that_ends_outside_the_support_is_reported_not_an_index_error() -> None:
+    from rewardlfd.cli.identify import _text
+    from rewardlfd.io import json_ready
+
+    t, q = _trajectory()
+    qd, qdd = savgol_derivatives(q, t[1] - t[0])
+    zmp = Chain(masses=(0.6, 0.9, 4.0), lengths=(0.15, 0.22, 0.25)).zmp(q, qd, qdd)
+    zmp[-3:] = 0.5  # half a metre in front of the ankle: outside the support at the end
+    settings = IdentifySettings(segment="whole", seed=1, polish=False, **QUICK)
+    result = identify(t, q, zmp, settings, robot_mass=8.8)
+    assert result.liftoff_index == len(t) and np.isnan(result.liftoff_s)
+    assert "never comes back inside the support" in _text(json_ready(result.to_dict()))

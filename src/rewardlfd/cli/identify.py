@@ -89,10 +89,14 @@ def _text(d: dict[str, Any]) -> str:
     t1 = d["table1"]
     det = d["determinacy"]
     scale = d["mass_scale"]
+    lift = (
+        "the measured ZMP never comes back inside the support"
+        if d["liftoff_s"] is None
+        else f"lift-off at sample {d['liftoff_index']}, {d['liftoff_s']:.3f} s"
+    )
     lines = [
         f"HOAP-3 identification (recorded data: {d['data']['log']})",
-        f"  fitted samples: {d['segment']} (lift-off at sample {d['liftoff_index']}, "
-        f"{d['liftoff_s']:.3f} s); mass scale fixed by '{scale['fixed_by']}' to "
+        f"  fitted samples: {d['segment']} ({lift}); mass scale fixed by '{scale['fixed_by']}' to "
         f"{scale['total_mass_kg']:.4g} kg; mass ratios: {d['mass_ratios']['source']}; "
         f"seed {d['seed']}",
         "  link   identified            Table 1",

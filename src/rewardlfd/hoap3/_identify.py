@@ -282,7 +282,9 @@ class Identification:
 
     @property
     def liftoff_s(self) -> float:
-        """Time of lift-off from the first sample (s)."""
+        """Time of lift-off from the first sample (s); NaN if the ZMP ends outside the support."""
+        if self.liftoff_index >= len(self.t):
+            return float("nan")
         return float(self.t[self.liftoff_index])
 
     def to_dict(self) -> dict[str, Any]:
