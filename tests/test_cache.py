@@ -189,3 +189,13 @@ def test_a_class_outside_the_allow_list_is_not_written(tmp_path: Path) -> None:
     with pytest.raises(TypeError, match=r"not one of rewardlfd\.cache\.allowed_classes"):
         dump({"a": Foreign(1)}, tmp_path / "f.npz")
     assert not (tmp_path / "f.npz").exists()
+
+
+def test_a_result_that_cannot_be_cached_is_returned_with_a_note(tmp_path: Path) -> None:
+    notes: list[str] = []
+    result, hit = cached(
+        tmp_path, "stage", cache_key("k"), lambda: {"x": object()}, note=notes.append
+    )
+    assert not hit and set(result) == {"x"}
+    assert notes == ["the stage result was not cached: cannot cache a value of type object"]
+    assert not list(tmp_path.iterdir())

@@ -277,7 +277,7 @@ def cached(
     refresh : bool, optional
         Ignore the cached entry: recompute and overwrite it (``rewardlfd run --no-cache``).
     note : callable, optional
-        Receives one line saying why an entry was discarded.
+        Receives one line saying why an entry was discarded (or a result could not be cached).
 
     Returns
     -------
@@ -304,5 +304,9 @@ def cached(
     if path.exists() or path.is_symlink():
         _discard(path)
     result = compute()
-    dump(result, path)
+    try:
+        dump(result, path)
+    except TypeError as exc:  # a type the allow-list lacks: the run goes on without the entry
+        if note is not None:
+            note(f"the {stage} result was not cached: {exc}")
     return result, False
