@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 from pathlib import Path
 from typing import Any
 
@@ -88,10 +89,14 @@ def _text(d: dict[str, Any]) -> str:
     t1 = d["table1"]
     det = d["determinacy"]
     scale = d["mass_scale"]
+    lift = (
+        "the measured ZMP never comes back inside the support"
+        if d["liftoff_s"] is None
+        else f"lift-off at sample {d['liftoff_index']}, {d['liftoff_s']:.3f} s"
+    )
     lines = [
         f"HOAP-3 identification (recorded data: {d['data']['log']})",
-        f"  fitted samples: {d['segment']} (lift-off at sample {d['liftoff_index']}, "
-        f"{d['liftoff_s']:.3f} s); mass scale fixed by '{scale['fixed_by']}' to "
+        f"  fitted samples: {d['segment']} ({lift}); mass scale fixed by '{scale['fixed_by']}' to "
         f"{scale['total_mass_kg']:.4g} kg; mass ratios: {d['mass_ratios']['source']}; "
         f"seed {d['seed']}",
         "  link   identified            Table 1",
@@ -132,7 +137,7 @@ def _text(d: dict[str, Any]) -> str:
         + "/".join(f"{v:.2f}" for v in tq["peak_nm"])
         + " N·m, limit "
         + "/".join(f"{v:.2f}" for v in tq["limit_nm"])
-        + " N·m (2 motors × 9 N·m at the robot's mass, scaled with the fixed mass); Table 1 "
+        + f" N·m ({tq['limit_basis']}); Table 1 "
         + "/".join(f"{v:.2f}" for v in tq["table1_peak_own_masses_nm"])
         + " N·m with its own masses, "
         + "/".join(f"{v:.2f}" for v in tq["table1_peak_at_scale_nm"])
@@ -160,23 +165,29 @@ def _text(d: dict[str, Any]) -> str:
 
 def run(args: argparse.Namespace) -> int:
     """Identify the chain; print a summary or JSON; write results under ``args.out``."""
+    from rewardlfd.errors import InputError
     from rewardlfd.hoap3 import identify_hoap3
-    from rewardlfd.io import atomic_write_json
+    from rewardlfd.io import atomic_write_json, json_ready
+    from rewardlfd.outdir import check_output_dir
 
-    result = identify_hoap3(
-        args.log, args.zmp_left, args.zmp_right, _settings(args), args.mass_properties
-    )
-    data = result.to_dict()
-    if args.out is not None:
+    settings = _settings(args)
+    props = args.mass_properties
+    if props is not None and not props.is_file():
+        found = "a folder" if props.is_dir() else "no such file"
+        raise InputError(props, "--mass-properties", "a mass_properties.json file", found)
+    out = None if args.out is None else check_output_dir(args.out, "--out")
+    result = identify_hoap3(args.log, args.zmp_left, args.zmp_right, settings, props)
+    data = json_ready(result.to_dict())
+    if out is not None:
         from rewardlfd.report.fig_identify import save_identification_figure
 
-        out = Path(args.out)
-        save_identification_figure(result, out)
+        # the numbers first: a failing figure must not lose the result of the fit
         atomic_write_json(out / "identification.json", data)
+        save_identification_figure(result, out)
     if args.json:
         print(json.dumps(data, indent=2, allow_nan=False))
     else:
         print(_text(data))
-        if args.out is not None:
-            print(f"Written to {args.out}")
+    if out is not None:
+        print(f"rewardlfd: wrote identification.json and Fig. 4 into {out}", file=sys.stderr)
     return 0

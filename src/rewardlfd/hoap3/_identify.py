@@ -150,9 +150,10 @@ class IdentifySettings(BaseModel):
     mass_scale: Literal["total", "table1"] = "total"
     segment: Literal["after_liftoff", "whole"] = "after_liftoff"
     compare_segments: bool = True
-    seed: int = 0
-    popsize: int = Field(default=20, ge=5)
-    maxiter: int = Field(default=1000, ge=1)
+    seed: int = Field(default=0, ge=0)
+    # beyond 200 the population's ZMP arrays over the log's samples reach gigabytes
+    popsize: int = Field(default=20, ge=5, le=200)
+    maxiter: int = Field(default=1000, ge=1, le=100_000)
     tol: float = Field(default=1e-8, gt=0)
     polish: bool = True
     length_bounds_m: tuple[_Bounds, _Bounds, _Bounds] = ((0.05, 0.40),) * 3
@@ -164,7 +165,7 @@ class IdentifySettings(BaseModel):
     motors_per_joint: int = Field(default=2, ge=1)
     torque_limit_nm: tuple[float, float, float] | None = None
     zmp_limits_m: tuple[float, float] = HOAP3_ZMP_LIMITS_M
-    profile_points: int = Field(default=15, ge=3)
+    profile_points: int = Field(default=15, ge=3, le=1000)
 
     @model_validator(mode="after")
     def _check(self) -> IdentifySettings:
@@ -243,6 +244,8 @@ class Identification:
         The joint log the data came from (recorded data), if read from files.
     mass_ratios : str
         ``"fit"`` or ``"manual"`` (held at the manual's lumping).
+    torque_limit_basis : str
+        How ``torque_limit_nm`` was obtained, in words (motors, per-motor limit, masses).
     """
 
     masses_kg: tuple[float, float, float]
@@ -275,10 +278,13 @@ class Identification:
     alternative: Identification | None = None
     source: str | None = None
     mass_ratios: str = "fit"
+    torque_limit_basis: str = ""
 
     @property
     def liftoff_s(self) -> float:
-        """Time of lift-off from the first sample (s)."""
+        """Time of lift-off from the first sample (s); NaN if the ZMP ends outside the support."""
+        if self.liftoff_index >= len(self.t):
+            return float("nan")
         return float(self.t[self.liftoff_index])
 
     def to_dict(self) -> dict[str, Any]:
@@ -313,6 +319,7 @@ class Identification:
                 "limit_nm": list(self.torque_limit_nm),
                 "table1_peak_at_scale_nm": list(self.table1_torque_peak_nm),
                 "table1_peak_own_masses_nm": list(self.table1_torque_peak_unscaled_nm),
+                "limit_basis": self.torque_limit_basis,
                 "paper_lumped_limit_nm": PAPER_LUMPED_TORQUE_NM,
                 "max_total_mass_within_limits_kg": self.torque_max_total_mass_kg,
             },
@@ -360,10 +367,17 @@ def robot_mass_kg(path: str | Path | None = None) -> float:
         return ROBOT_MASS_KG
     try:
         data = json.loads(Path(path).read_text(encoding="utf-8"))
-    except json.JSONDecodeError as exc:
+    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
         raise InputError(path, "file", "valid JSON", str(exc)) from None
+    if not isinstance(data, dict):
+        raise InputError(path, "file", "a JSON object", type(data).__name__)
     if "total_mass_kg" in data:
-        total = float(data["total_mass_kg"])
+        try:
+            total = float(data["total_mass_kg"])
+        except (TypeError, ValueError):
+            raise InputError(
+                path, "total_mass_kg", "a mass in kg", repr(data["total_mass_kg"])[:40]
+            ) from None
     else:
         try:
             total = sum(float(link["mass"]) for limb in data["links"].values() for link in limb)
@@ -669,6 +683,12 @@ def identify(
         notes=identifiability_notes(det, settings.mass_scale, total),
         alternative=alternative,
         mass_ratios=settings.mass_ratios,
+        torque_limit_basis=(
+            "set explicitly (torque_limit_nm)"
+            if settings.torque_limit_nm
+            else f"{settings.motors_per_joint} motors × {settings.per_motor_torque_nm:g} N·m at "
+            f"the robot's {robot_mass:.3g} kg, scaled to the fixed {total:.4g} kg"
+        ),
     )
 
 
