@@ -1,0 +1,173 @@
+"""Sweeps on dask.distributed: planning, a local cluster, a separately started scheduler."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from rewardlfd.config import RunConfig
+from rewardlfd.errors import InputError
+from rewardlfd.sweep import SweepConfig, load_sweep_config, plan_cells, sweep
+
+pytest.importorskip("distributed")
+pd = pytest.importorskip("pandas")
+
+
+@pytest.fixture(scope="module")
+def small_demos(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    from rewardlfd.demos import generate_dataset
+
+    return generate_dataset(
+        tmp_path_factory.mktemp("demos"), seed=0, participants=[2, 6], n_trials=3
+    )
+
+
+def _write(path: Path, text: str) -> Path:
+    path.write_text(text, encoding="utf-8")
+    return path
+
+
+def test_plan_has_one_cell_per_combination_with_stable_distinct_ids() -> None:
+    config = SweepConfig(
+        postures=3, seeds=(0, 1), grid={"engine.rho": (0.25, 0.75), "robot.chain": ("table1",)}
+    )
+    cells = plan_cells(config, RunConfig())
+    assert len(cells) == config.n_cells == 3 * 2 * 2
+    assert len({c.id for c in cells}) == len(cells)
+    assert [c.id for c in plan_cells(config, RunConfig())] == [c.id for c in cells]
+    other = plan_cells(config, RunConfig(seed=5))  # another base configuration: other results
+    assert not {c.id for c in other} & {c.id for c in cells}
+    assert {(c.seed, c.posture) for c in cells} == {(s, p) for s in (0, 1) for p in range(3)}
+
+
+def test_posture_pair_i_is_the_posture_studys_pair_i() -> None:
+    import numpy as np
+
+    from rewardlfd.engine import EngineSettings, default_postures
+    from rewardlfd.engine._study import draw_postures
+    from rewardlfd.model import hoap3_limits, hoap3_table1
+    from rewardlfd.sweep import posture_pair
+
+    chain, limits, settings = hoap3_table1(), hoap3_limits(), EngineSettings(seed=11)
+    a, b = default_postures()
+    pairs, _ = draw_postures(chain, limits, settings, a, b, np.random.default_rng([11, 64]))
+    for i in (0, 7, settings.study_pairs - 1):
+        q0, q1 = posture_pair(chain, limits, settings, i)
+        np.testing.assert_array_equal(q0, pairs[i][0])
+        np.testing.assert_array_equal(q1, pairs[i][1])
+
+
+def test_sweep_file_errors_name_the_file_and_key(tmp_path: Path) -> None:
+    bad_key = _write(tmp_path / "a.toml", '[grid]\n"engine" = [1]\n')
+    with pytest.raises(InputError, match=r"a\.toml.*grid"):
+        load_sweep_config(bad_key)
+    bad_value = _write(tmp_path / "b.toml", '[grid]\n"engine.rho" = [2.0]\n')
+    with pytest.raises(InputError, match=r"b\.toml.*grid\.engine\.rho"):
+        load_sweep_config(bad_value)
+    unknown = _write(tmp_path / "c.toml", "posturez = 3\n")
+    with pytest.raises(InputError, match=r"c\.toml.*posturez"):
+        load_sweep_config(unknown)
+
+
+def test_local_cluster_sweep_records_failures_and_resumes(
+    tmp_path: Path, small_demos: Path
+) -> None:
+    # kp = 1e5 fails the engine's gain check at run time (not at validation): a failing task
+    sweep_file = _write(
+        tmp_path / "s.toml",
+        'methods = ["imitation"]\nmaxiter = 2\n[grid]\n'
+        '"robot.chain" = ["table1"]\n"engine.kp" = [[300.0, 300.0, 300.0], [1e5, 1e5, 1e5]]\n',
+    )
+    config, base = load_sweep_config(sweep_file)
+    out = tmp_path / "out"
+    seen: list[tuple[int, int]] = []
+    first = sweep(
+        config,
+        base,
+        out,
+        data_dir=small_demos,
+        workers=2,
+        progress=lambda d, t: seen.append((d, t)),
+    )
+    assert seen[-1] == (2, 2)
+    assert (first.computed, first.reused, first.failed) == (2, 0, 1)
+    table = pd.read_parquet(out / "sweep.parquet")
+    assert list(table["status"]) == ["ok", "failed"]
+    assert "kp" in table.loc[1, "error"] and table.loc[0, "error"] == ""
+    assert 0.0 < table.loc[0, "imitation_mean_reward"] <= 1.0
+    assert table.loc[0, "demonstrations"] == "generated"
+    csv = pd.read_csv(out / "sweep.csv")
+    assert list(csv["cell"]) == list(table["cell"])
+    # a re-run computes only what is missing or failed
+    again = sweep(config, base, out, data_dir=small_demos, workers=1)
+    assert (again.computed, again.reused, again.failed) == (1, 1, 1)
+    assert again.table.loc[0, "imitation_mean_reward"] == table.loc[0, "imitation_mean_reward"]
+
+
+def _start(args: list[str]) -> subprocess.Popen[bytes]:
+    env = dict(os.environ, NUMBA_NUM_THREADS="1")
+    return subprocess.Popen(
+        [sys.executable, "-m", *args],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+        env=env,
+    )
+
+
+def test_sweep_on_a_separately_started_scheduler_and_worker(
+    tmp_path: Path, small_demos: Path
+) -> None:
+    from rewardlfd.cli import main
+
+    scheduler_file = tmp_path / "scheduler.json"
+    scheduler = _start(
+        ["distributed.cli.dask_scheduler", "--host", "127.0.0.1", "--port", "0",
+         "--no-dashboard", "--scheduler-file", str(scheduler_file)]
+    )  # fmt: skip
+    worker = None
+    try:
+        deadline = time.monotonic() + 60.0
+        while not scheduler_file.exists():
+            assert scheduler.poll() is None, "the scheduler exited"
+            assert time.monotonic() < deadline, "the scheduler did not start within 60 s"
+            time.sleep(0.2)
+        worker = _start(
+            ["distributed.cli.dask_worker", "--scheduler-file", str(scheduler_file),
+             "--nthreads", "1", "--no-dashboard", "--host", "127.0.0.1"]
+        )  # fmt: skip
+        import json
+
+        from distributed import Client
+
+        address = json.loads(scheduler_file.read_text())["address"]
+        with Client(address, timeout="60s") as client:
+            client.wait_for_workers(1, timeout=60)
+        sweep_file = _write(
+            tmp_path / "s.toml",
+            'methods = ["imitation", "innovation"]\npostures = 2\nmaxiter = 2\n'
+            '[grid]\n"robot.chain" = ["table1"]\n',
+        )
+        out = tmp_path / "out"
+        status = main(
+            ["sweep", "--config", str(sweep_file), "--out", str(out), "--data", str(small_demos),
+             "--scheduler", address]
+        )  # fmt: skip
+        assert status == 0
+        table = pd.read_parquet(out / "sweep.parquet")
+        assert list(table["status"]) == ["ok", "ok"]
+        assert list(table["posture"]) == [0, 1]
+        # Δq = 0 is in the innovation's population: with (12) a feasible innovation's mean
+        # reward is not below its imitation's (Jensen); 1e-12 is rounding of the mean
+        both = table["imitation_feasible"] & table["innovation_feasible"]
+        gain = table["innovation_mean_reward"] - table["imitation_mean_reward"]
+        assert (gain[both] >= -1e-12).all()
+    finally:
+        for proc in (worker, scheduler):
+            if proc is not None:
+                proc.terminate()
+                proc.wait(timeout=30)
