@@ -580,27 +580,17 @@ def _contexts(
 
 
 def _robot_chain(config: RunConfig) -> tuple[Chain, RobotLimits, str]:
+    """Return the robot of a configuration, chosen as the run chooses it (`hoap3.robot_chain`)."""
     from rewardlfd import hoap3
-    from rewardlfd.model import hoap3_limits, hoap3_table1
-    from rewardlfd.paths import hoap3_dir
 
-    folder = Path(config.robot.hoap3_dir) if config.robot.hoap3_dir else hoap3_dir()
-    have = folder is not None and (folder / "levantate.csv").is_file()
-    if have and config.robot.chain == "identified":
-        assert folder is not None
-        props = folder / "mass_properties.json"
-        ident = hoap3.identify_hoap3(
-            folder / "levantate.csv", folder / "ZMP_left_leg", folder / "ZMP_right_leg",
-            config.identify, props if props.is_file() else None,
-        )  # fmt: skip
-        return ident.chain, hoap3_limits(ident.torque_limit_nm), "identified"
-    chain = hoap3_table1()
-    props_file = folder / "mass_properties.json" if folder else None
-    torque = hoap3.lumped_torque_limits(
-        chain.total_mass, hoap3.robot_mass_kg(props_file),
-        config.identify.per_motor_torque_nm, config.identify.motors_per_joint,
-    )  # fmt: skip
-    return chain, hoap3_limits(torque), "table1"
+    folder, rec = hoap3.find_recordings(config.robot.hoap3_dir)
+    identification = None
+    if rec is not None and config.robot.chain == "identified":
+        identification = hoap3.identify_hoap3(
+            rec.log, rec.zmp_left, rec.zmp_right, config.identify, rec.mass_properties
+        )
+    robot = hoap3.robot_chain(config.robot.chain, config.identify, identification, folder)
+    return robot.chain, robot.limits, robot.name
 
 
 def warm_engine() -> None:
