@@ -101,12 +101,6 @@ def _cos_sin_difference(sin_a, cos_a, sin_b, cos_b):  # pragma: no cover - compi
 
 
 @njit(inline="always")
-def _pd(kp, kd, q_des, qd_des, q, qd):  # pragma: no cover - compiled
-    # PD command of one joint, N·m
-    return kp * (q_des - q) + kd * (qd_des - qd)
-
-
-@njit(inline="always")
 def _desired(coef, lane, late, s, joint, q_start_joint):  # pragma: no cover - compiled
     # desired angle and speed of a joint on the segment the lane is in (selects, no branch);
     # the first segment starts at rest in the initial posture, the same for every lane
@@ -125,14 +119,92 @@ def _desired(coef, lane, late, s, joint, q_start_joint):  # pragma: no cover - c
 
 
 @njit(inline="always")
-def _link_accelerations(
-    inertia, cos12, cos13, cos23, rhs1, rhs2, rhs3
-):  # pragma: no cover - compiled
-    # solve H_abs φ̈ = rhs by the adjugate; H_abs = M cos(φ_i - φ_k) + δ_ik I_i (21)
+def _spline_targets(coef, lane, t, t_via, start):  # pragma: no cover - compiled
+    # desired posture and joint speeds of the spline (Sec. 5.4) at time t
+    late = t >= t_via
+    s = t - t_via if late else t
+    q1, qd1 = _desired(coef, lane, late, s, 0, start[0])
+    q2, qd2 = _desired(coef, lane, late, s, 1, start[1])
+    q3, qd3 = _desired(coef, lane, late, s, 2, start[2])
+    return q1, q2, q3, qd1, qd2, qd3
+
+
+@njit(inline="always")
+def _velocity_terms(inertia, weights, sc, v):  # pragma: no cover - compiled
+    # absolute angular speeds of links 2 and 3 (link 1's is v1), cos of the differences of link
+    # angles, Coriolis/centrifugal and gravity terms in absolute angles (21)
+    sin1, cos1, sin2, cos2, sin3, cos3 = sc
+    m01, m02, m12 = inertia[3], inertia[4], inertia[5]
+    v1, v2, v3 = v
+    w2 = v1 + v2
+    w3 = w2 + v3
+    cos12, sin12 = _cos_sin_difference(sin1, cos1, sin2, cos2)
+    cos13, sin13 = _cos_sin_difference(sin1, cos1, sin3, cos3)
+    cos23, sin23 = _cos_sin_difference(sin2, cos2, sin3, cos3)
+    return (
+        w2,
+        w3,
+        cos12,
+        cos13,
+        cos23,
+        m01 * sin12 * w2 * w2 + m02 * sin13 * w3 * w3,
+        -m01 * sin12 * v1 * v1 + m12 * sin23 * w3 * w3,
+        -m02 * sin13 * v1 * v1 - m12 * sin23 * w2 * w2,
+        weights[0] * sin1,
+        weights[1] * sin2,
+        weights[2] * sin3,
+    )
+
+
+@njit(inline="always")
+def _pd_command(gains, targets, q, v, g_abs, gravity_compensation):  # pragma: no cover - compiled
+    # PD command (+ gravity compensation G = Sᵀ G_abs) in joint angles, N·m; targets are the
+    # desired angles and speeds of the three joints
+    kp1, kp2, kp3, kd1, kd2, kd3 = gains
+    u1 = kp1 * (targets[0] - q[0]) + kd1 * (targets[3] - v[0])
+    u2 = kp2 * (targets[1] - q[1]) + kd2 * (targets[4] - v[1])
+    u3 = kp3 * (targets[2] - q[2]) + kd3 * (targets[5] - v[2])
+    u3 = u3 + g_abs[2] if gravity_compensation else u3
+    u2 = u2 + (g_abs[1] + g_abs[2]) if gravity_compensation else u2
+    u1 = u1 + (g_abs[0] + g_abs[1] + g_abs[2]) if gravity_compensation else u1
+    return u1, u2, u3
+
+
+@njit(inline="always")
+def _torque_limit(u, limits, inv_limits):  # pragma: no cover - compiled
+    # margin (N·m) and violation (in units of the limits) of the demanded command (11)
+    excess1 = abs(u[0]) - limits[0]
+    excess2 = abs(u[1]) - limits[1]
+    excess3 = abs(u[2]) - limits[2]
+    excess = max(excess1, max(excess2, excess3))
+    violation = (
+        max(0.0, excess1) * inv_limits[0]
+        + max(0.0, excess2) * inv_limits[1]
+        + max(0.0, excess3) * inv_limits[2]
+    )
+    return -excess, violation if excess > 0.0 else 0.0
+
+
+@njit(inline="always")
+def _saturate(u, limits):  # pragma: no cover - compiled
+    return (
+        min(limits[0], max(-limits[0], u[0])),
+        min(limits[1], max(-limits[1], u[1])),
+        min(limits[2], max(-limits[2], u[2])),
+    )
+
+
+@njit(inline="always")
+def _link_accelerations(inertia, cos_diff, coriolis, g_abs, tau):  # pragma: no cover - compiled
+    # forward dynamics H_abs φ̈ = S^-T τ - c - G_abs, by the adjugate (one division);
+    # H_abs = M cos(φ_i - φ_k) + δ_ik I_i (21)
     h00, h11, h22, m01, m02, m12 = inertia
-    h01 = m01 * cos12
-    h02 = m02 * cos13
-    h12 = m12 * cos23
+    rhs1 = tau[0] - tau[1] - coriolis[0] - g_abs[0]
+    rhs2 = tau[1] - tau[2] - coriolis[1] - g_abs[1]
+    rhs3 = tau[2] - coriolis[2] - g_abs[2]
+    h01 = m01 * cos_diff[0]
+    h02 = m02 * cos_diff[1]
+    h12 = m12 * cos_diff[2]
     k00 = h11 * h22 - h12 * h12
     k01 = h02 * h12 - h01 * h22
     k02 = h01 * h12 - h02 * h11
@@ -144,6 +216,84 @@ def _link_accelerations(
         (k00 * rhs1 + k01 * rhs2 + k02 * rhs3) * inv_det,
         (k01 * rhs1 + k11 * rhs2 + k12 * rhs3) * inv_det,
         (k02 * rhs1 + k12 * rhs2 + k22 * rhs3) * inv_det,
+    )
+
+
+@njit(inline="always")
+def _vertical_force(body_weight, levers, sc, w, acc):  # pragma: no cover - compiled
+    # Σ m (z̈ + g), the denominator of the ZMP (16), N
+    sin1, cos1, sin2, cos2, sin3, cos3 = sc
+    return body_weight - (
+        levers[0] * (sin1 * acc[0] + cos1 * w[0] * w[0])
+        + levers[1] * (sin2 * acc[1] + cos2 * w[1] * w[1])
+        + levers[2] * (sin3 * acc[2] + cos3 * w[2] * w[2])
+    )
+
+
+@njit(inline="always")
+def _hip_risen(hip, sc, hip_start):  # pragma: no cover - compiled
+    # the hip (tip of link 2) has risen liftoff_rise above its initial height
+    return hip[0] * sc[1] + hip[1] * sc[3] - hip_start >= hip[2]
+
+
+@njit(inline="always")
+def _zmp_limit(support, tau_ankle, fz, lifted, margin_so_far):  # pragma: no cover - compiled
+    # smallest ZMP margin so far (m) and this sample's violation (in support lengths) after
+    # lift-off; compared as (zmp - lo) fz and (hi - zmp) fz with zmp = -τ_ankle / fz (16)
+    zmp_lo, zmp_hi, inv_support = support
+    inside = min(-tau_ankle - zmp_lo * fz, zmp_hi * fz + tau_ankle)
+    margin = inside / fz
+    supported = lifted & (fz > 0.0)
+    unsupported = lifted & (fz <= 0.0)
+    smaller = supported & (inside < margin_so_far * fz)
+    margin_so_far = margin if smaller else margin_so_far
+    margin_so_far = -np.inf if unsupported else margin_so_far
+    outside = min(NO_SUPPORT_VIOLATION, -margin * inv_support)
+    violation = outside if supported & (inside < 0.0) else 0.0
+    violation += NO_SUPPORT_VIOLATION if unsupported else 0.0
+    return margin_so_far, violation
+
+
+@njit(inline="always")
+def _joint_limit(q, joint_range):  # pragma: no cover - compiled
+    # margin inside the joint ranges (rad) and the violation (rad)
+    q_min1, q_min2, q_min3, q_max1, q_max2, q_max3 = joint_range
+    beyond1 = max(q_min1 - q[0], q[0] - q_max1)
+    beyond2 = max(q_min2 - q[1], q[1] - q_max2)
+    beyond3 = max(q_min3 - q[2], q[2] - q_max3)
+    beyond = max(beyond1, max(beyond2, beyond3))
+    violation = max(0.0, beyond1) + max(0.0, beyond2) + max(0.0, beyond3)
+    return -beyond, violation if beyond > 0.0 else 0.0
+
+
+@njit(inline="always")
+def _euler(q, v, sc, acc, dt):  # pragma: no cover - compiled
+    # one semi-implicit Euler step: the next joint angles and speeds, the links' sin/cos rotated
+    # by their turns, and False when a link turns SMALL_ANGLE_RAD or more (diverged)
+    v1 = v[0] + acc[0] * dt
+    v2 = v[1] + (acc[1] - acc[0]) * dt
+    v3 = v[2] + (acc[2] - acc[1]) * dt
+    turn1 = v1 * dt
+    turn2 = turn1 + v2 * dt
+    turn3 = turn2 + v3 * dt
+    fastest = max(abs(turn1), max(abs(turn2), abs(turn3)))
+    sin1, cos1 = _rotate(sc[0], sc[1], turn1)
+    sin2, cos2 = _rotate(sc[2], sc[3], turn2)
+    sin3, cos3 = _rotate(sc[4], sc[5], turn3)
+    return (
+        q[0] + v1 * dt,
+        q[1] + v2 * dt,
+        q[2] + v3 * dt,
+        v1,
+        v2,
+        v3,
+        sin1,
+        cos1,
+        sin2,
+        cos2,
+        sin3,
+        cos3,
+        fastest < SMALL_ANGLE_RAD,
     )
 
 
@@ -435,20 +585,24 @@ def evaluate_population(
         mass_moments[0, 2],
         mass_moments[1, 2],
     )
-    m01, m02, m12 = inertia[3], inertia[4], inertia[5]
-    inv_support = 1.0 / (zmp_hi - zmp_lo)
-    # loop invariants as scalars: the compiler cannot prove the arrays are not written
-    kp1, kp2, kp3 = kp[0], kp[1], kp[2]
-    kd1, kd2, kd3 = kd[0], kd[1], kd[2]
-    lim1, lim2, lim3 = torque_limits[0], torque_limits[1], torque_limits[2]
-    inv_lim1, inv_lim2, inv_lim3 = 1.0 / lim1, 1.0 / lim2, 1.0 / lim3
-    mu1, mu2, mu3 = gravity_levers[0], gravity_levers[1], gravity_levers[2]
-    q_min1, q_min2, q_min3 = joint_min[0], joint_min[1], joint_min[2]
-    q_max1, q_max2, q_max3 = joint_max[0], joint_max[1], joint_max[2]
-    hip_len1, hip_len2 = hip_lengths[0], hip_lengths[1]
-    q_start1, q_start2, q_start3 = q_start[0], q_start[1], q_start[2]
-    weight = total_mass * gravity
-    grav1, grav2, grav3 = -gravity * mu1, -gravity * mu2, -gravity * mu3
+    # loop invariants as tuples of scalars: the compiler cannot prove the arrays are not written
+    gains = (kp[0], kp[1], kp[2], kd[0], kd[1], kd[2])
+    limits = (torque_limits[0], torque_limits[1], torque_limits[2])
+    inv_limits = (1.0 / limits[0], 1.0 / limits[1], 1.0 / limits[2])
+    levers = (gravity_levers[0], gravity_levers[1], gravity_levers[2])
+    weights = (-gravity * levers[0], -gravity * levers[1], -gravity * levers[2])
+    joint_range = (
+        joint_min[0],
+        joint_min[1],
+        joint_min[2],
+        joint_max[0],
+        joint_max[1],
+        joint_max[2],
+    )
+    start = (q_start[0], q_start[1], q_start[2])
+    support = (zmp_lo, zmp_hi, 1.0 / (zmp_hi - zmp_lo))
+    hip = (hip_lengths[0], hip_lengths[1], liftoff_rise)
+    body_weight = total_mass * gravity
     n_blocks = _block_count(n_cand, n_threads)
     for block in prange(n_blocks):
         first = (block * n_cand) // n_blocks
@@ -463,138 +617,67 @@ def evaluate_population(
         for k in range(n_samples):
             t = k * dt
             for lane in range(LANES):
-                q1 = state[_Q1, lane]
-                q2 = state[_Q2, lane]
-                q3 = state[_Q3, lane]
-                v1 = state[_V1, lane]
-                v2 = state[_V2, lane]
-                v3 = state[_V3, lane]
-                sin1 = state[_S1, lane]
-                cos1 = state[_C1, lane]
-                sin2 = state[_S2, lane]
-                cos2 = state[_C2, lane]
-                sin3 = state[_S3, lane]
-                cos3 = state[_C3, lane]
-                t_via = state[_TVIA, lane]
-                # desired posture and speed of the spline (Sec. 5.4)
-                late = t >= t_via
-                s = t - t_via if late else t
-                q_des1, qd_des1 = _desired(coef, lane, late, s, 0, q_start1)
-                q_des2, qd_des2 = _desired(coef, lane, late, s, 1, q_start2)
-                q_des3, qd_des3 = _desired(coef, lane, late, s, 2, q_start3)
-                # absolute angular speeds and differences of link angles
-                w1 = v1
-                w2 = v1 + v2
-                w3 = w2 + v3
-                cos12, sin12 = _cos_sin_difference(sin1, cos1, sin2, cos2)
-                cos13, sin13 = _cos_sin_difference(sin1, cos1, sin3, cos3)
-                cos23, sin23 = _cos_sin_difference(sin2, cos2, sin3, cos3)
-                # Coriolis/centrifugal and gravity terms in absolute angles (21)
-                coriolis1 = m01 * sin12 * w2 * w2 + m02 * sin13 * w3 * w3
-                coriolis2 = -m01 * sin12 * w1 * w1 + m12 * sin23 * w3 * w3
-                coriolis3 = -m02 * sin13 * w1 * w1 - m12 * sin23 * w2 * w2
-                g_abs1 = grav1 * sin1
-                g_abs2 = grav2 * sin2
-                g_abs3 = grav3 * sin3
-                # PD command (+ gravity compensation G = Sᵀ G_abs) in joint angles
-                u1 = _pd(kp1, kd1, q_des1, qd_des1, q1, v1)
-                u2 = _pd(kp2, kd2, q_des2, qd_des2, q2, v2)
-                u3 = _pd(kp3, kd3, q_des3, qd_des3, q3, v3)
-                u3 = u3 + g_abs3 if gravity_compensation else u3
-                u2 = u2 + (g_abs2 + g_abs3) if gravity_compensation else u2
-                u1 = u1 + (g_abs1 + g_abs2 + g_abs3) if gravity_compensation else u1
-                # torque limit: margin and violation of the demanded command, then saturation
-                excess1 = abs(u1) - lim1
-                excess2 = abs(u2) - lim2
-                excess3 = abs(u3) - lim3
-                excess = max(excess1, max(excess2, excess3))
-                state[_TMARG, lane] = min(state[_TMARG, lane], -excess)
-                torque_violation = (
-                    max(0.0, excess1) * inv_lim1
-                    + max(0.0, excess2) * inv_lim2
-                    + max(0.0, excess3) * inv_lim3
+                q = (state[_Q1, lane], state[_Q2, lane], state[_Q3, lane])
+                v = (state[_V1, lane], state[_V2, lane], state[_V3, lane])
+                sc = (
+                    state[_S1, lane],
+                    state[_C1, lane],
+                    state[_S2, lane],
+                    state[_C2, lane],
+                    state[_S3, lane],
+                    state[_C3, lane],
                 )
-                violation = torque_violation if excess > 0.0 else 0.0
-                tau1 = min(lim1, max(-lim1, u1))
-                tau2 = min(lim2, max(-lim2, u2))
-                tau3 = min(lim3, max(-lim3, u3))
-                # forward dynamics: H_abs φ̈ = S^-T τ - c - G_abs
-                acc1, acc2, acc3 = _link_accelerations(
-                    inertia,
-                    cos12,
-                    cos13,
-                    cos23,
-                    tau1 - tau2 - coriolis1 - g_abs1,
-                    tau2 - tau3 - coriolis2 - g_abs2,
-                    tau3 - coriolis3 - g_abs3,
-                )
-                # vertical ground force Σ m (z̈ + g), the denominator of the ZMP (16)
-                fz = weight - (
-                    mu1 * (sin1 * acc1 + cos1 * w1 * w1)
-                    + mu2 * (sin2 * acc2 + cos2 * w2 * w2)
-                    + mu3 * (sin3 * acc3 + cos3 * w3 * w3)
-                )
+                targets = _spline_targets(coef, lane, t, state[_TVIA, lane], start)
+                terms = _velocity_terms(inertia, weights, sc, v)
+                w = (v[0], terms[0], terms[1])
+                cos_diff = (terms[2], terms[3], terms[4])
+                coriolis = (terms[5], terms[6], terms[7])
+                g_abs = (terms[8], terms[9], terms[10])
+                u = _pd_command(gains, targets, q, v, g_abs, gravity_compensation)
+                torque_margin, violation = _torque_limit(u, limits, inv_limits)
+                state[_TMARG, lane] = min(state[_TMARG, lane], torque_margin)
+                tau = _saturate(u, limits)
+                acc = _link_accelerations(inertia, cos_diff, coriolis, g_abs, tau)
+                fz = _vertical_force(body_weight, levers, sc, w, acc)
                 # lift-off: the first sample at which the hip has risen liftoff_rise
                 liftoff = state[_LIFT, lane]
-                was_lifted = liftoff >= 0.0
-                hip_rise = hip_len1 * cos1 + hip_len2 * cos2 - state[_HIP0, lane]
-                rises = (not was_lifted) & (hip_rise >= liftoff_rise)
+                rises = (liftoff < 0.0) & _hip_risen(hip, sc, state[_HIP0, lane])
                 state[_LIFT, lane] = float(k) if rises else liftoff
-                lifted = was_lifted | rises
-                # ZMP limit after lift-off, without dividing by fz for the comparison:
-                # (zmp - lo) fz and (hi - zmp) fz with zmp = -τ_ankle / fz
-                inside = min(-tau1 - zmp_lo * fz, zmp_hi * fz + tau1)
-                margin = inside / fz
-                zmp_margin = state[_ZMARG, lane]
-                supported = lifted & (fz > 0.0)
-                unsupported = lifted & (fz <= 0.0)
-                zmp_margin = margin if supported & (inside < zmp_margin * fz) else zmp_margin
-                state[_ZMARG, lane] = -np.inf if unsupported else zmp_margin
-                outside = min(NO_SUPPORT_VIOLATION, -margin * inv_support)
-                violation += outside if supported & (inside < 0.0) else 0.0
-                violation += NO_SUPPORT_VIOLATION if unsupported else 0.0
-                # joint ranges
-                beyond1 = max(q_min1 - q1, q1 - q_max1)
-                beyond2 = max(q_min2 - q2, q2 - q_max2)
-                beyond3 = max(q_min3 - q3, q3 - q_max3)
-                beyond = max(beyond1, max(beyond2, beyond3))
-                state[_JMARG, lane] = min(state[_JMARG, lane], -beyond)
-                joint_violation = max(0.0, beyond1) + max(0.0, beyond2) + max(0.0, beyond3)
-                violation += joint_violation if beyond > 0.0 else 0.0
+                lifted = (liftoff >= 0.0) | rises
+                zmp_margin, zmp_violation = _zmp_limit(
+                    support, tau[0], fz, lifted, state[_ZMARG, lane]
+                )
+                state[_ZMARG, lane] = zmp_margin
+                joint_margin, joint_violation = _joint_limit(q, joint_range)
+                state[_JMARG, lane] = min(state[_JMARG, lane], joint_margin)
+                violation += zmp_violation
+                violation += joint_violation
                 state[_VSUM, lane] += violation
                 state[_VMAX, lane] = max(state[_VMAX, lane], violation)
                 # what the reward of this step reads (computed below, at the resampled samples)
-                state[_TAU1, lane] = tau1
-                state[_TAU2, lane] = tau2
-                state[_TAU3, lane] = tau3
+                state[_TAU1, lane] = tau[0]
+                state[_TAU2, lane] = tau[1]
+                state[_TAU3, lane] = tau[2]
                 state[_FZ, lane] = fz
                 # semi-implicit Euler; a lane whose link turns too far in one step is frozen
                 # (diverged: no overflow, no slow non-finite arithmetic)
-                v1_next = v1 + acc1 * dt
-                v2_next = v2 + (acc2 - acc1) * dt
-                v3_next = v3 + (acc3 - acc2) * dt
-                turn1 = v1_next * dt
-                turn2 = turn1 + v2_next * dt
-                turn3 = turn2 + v3_next * dt
-                fastest = max(abs(turn1), max(abs(turn2), abs(turn3)))
-                ok = fastest < SMALL_ANGLE_RAD
+                q1, q2, q3, v1, v2, v3, sin1, cos1, sin2, cos2, sin3, cos3, ok = _euler(
+                    q, v, sc, acc, dt
+                )
                 turn = state[_TURN, lane]
                 state[_TURN, lane] = turn if ok else max(turn, SMALL_ANGLE_RAD)
-                sin1_next, cos1_next = _rotate(sin1, cos1, turn1)
-                sin2_next, cos2_next = _rotate(sin2, cos2, turn2)
-                sin3_next, cos3_next = _rotate(sin3, cos3, turn3)
-                state[_Q1, lane] = q1 + v1_next * dt if ok else q1
-                state[_Q2, lane] = q2 + v2_next * dt if ok else q2
-                state[_Q3, lane] = q3 + v3_next * dt if ok else q3
-                state[_V1, lane] = v1_next if ok else v1
-                state[_V2, lane] = v2_next if ok else v2
-                state[_V3, lane] = v3_next if ok else v3
-                state[_S1, lane] = sin1_next if ok else sin1
-                state[_C1, lane] = cos1_next if ok else cos1
-                state[_S2, lane] = sin2_next if ok else sin2
-                state[_C2, lane] = cos2_next if ok else cos2
-                state[_S3, lane] = sin3_next if ok else sin3
-                state[_C3, lane] = cos3_next if ok else cos3
+                state[_Q1, lane] = q1 if ok else q[0]
+                state[_Q2, lane] = q2 if ok else q[1]
+                state[_Q3, lane] = q3 if ok else q[2]
+                state[_V1, lane] = v1 if ok else v[0]
+                state[_V2, lane] = v2 if ok else v[1]
+                state[_V3, lane] = v3 if ok else v[2]
+                state[_S1, lane] = sin1 if ok else sc[0]
+                state[_C1, lane] = cos1 if ok else sc[1]
+                state[_S2, lane] = sin2 if ok else sc[2]
+                state[_C2, lane] = cos2 if ok else sc[3]
+                state[_S3, lane] = sin3 if ok else sc[4]
+                state[_C3, lane] = cos3 if ok else sc[5]
             slot_k = slot[k]
             if slot_k >= 0:
                 # reward (31), only at the samples the resampling reads
