@@ -300,3 +300,18 @@ def test_blocks_are_a_multiple_of_the_threads_and_equally_full(n_cand, n_threads
     if n_cand >= n_threads:
         assert n_blocks % n_threads == 0  # every thread gets the same number of blocks
     assert LANES >= 16
+
+
+def test_chain_constants_are_the_chains_own(setup) -> None:
+    from rewardlfd.engine import chain_constants
+    from rewardlfd.model import Chain
+
+    chain = Chain((1.0, 2.0, 3.0), (0.3, 0.4, 0.5), com_fractions=(0.5, 0.6, 1.0))
+    cc = chain_constants(chain)
+    # M_ik = Σ_j m_j a_ji a_jk and μ_i = Σ_j m_j a_ji, written out for the levers a_ji
+    m = np.array(chain.masses)
+    a = np.array([[0.15, 0.0, 0.0], [0.3, 0.24, 0.0], [0.3, 0.4, 0.5]])
+    np.testing.assert_allclose(cc["mass_m"], (a.T * m) @ a, rtol=1e-14)
+    np.testing.assert_allclose(cc["mu_g"], m @ a, rtol=1e-14)
+    assert cc["total_mass"] == pytest.approx(6.0)
+    assert cc["mass_m"] is not chain.mass_moments  # a copy: the kernel's inputs are its own
