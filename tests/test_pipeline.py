@@ -362,3 +362,36 @@ def test_version_flag(capsys: pytest.CaptureFixture[str]) -> None:
             main([flag])
         assert info.value.code == 0
         assert capsys.readouterr().out.strip() == f"rewardlfd {__version__}"
+
+
+def test_a_run_killed_while_publishing_is_completed_by_the_next(
+    workspace: dict[str, Path], monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture
+) -> None:
+    import os
+
+    import rewardlfd.outdir as outdir
+
+    out = _copy_out(workspace, "out-publishing")
+    config = load_config(_config_without_figures(workspace))
+    real_replace = os.replace
+    moved: list[str] = []
+
+    def dies_after_two_moves(src: str | Path, dst: str | Path) -> None:
+        publishing = ".staging-" in str(src) and ".staging-" not in str(dst)
+        if publishing and len(moved) == 2:
+            raise KeyboardInterrupt
+        if publishing:
+            moved.append(str(src))
+        real_replace(src, dst)
+
+    monkeypatch.setattr(outdir.os, "replace", dies_after_two_moves)
+    with pytest.raises(KeyboardInterrupt):
+        run(config, out, workspace["data"], quiet=True)
+    monkeypatch.setattr(outdir.os, "replace", real_replace)
+    assert not (out / "summary.json").exists() and not (out / "report.html").exists()
+    assert list(out.glob(".staging-*")), "the staged result is kept for the next run"
+    result = run(config, out, workspace["data"])
+    assert "completed the interrupted publication" in capsys.readouterr().err
+    assert not list(out.glob(".staging-*"))
+    assert (out / "summary.json").is_file() and not (out / "report.html").exists()
+    assert {p.relative_to(out).as_posix() for p in result.files} <= set(_hashes(out))

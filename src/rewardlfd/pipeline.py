@@ -211,7 +211,14 @@ def run(
     InputError
         If the output folder cannot be written or is in use, or an input is bad.
     """
-    from rewardlfd.outdir import check_output_dir, output_lock, publish, recover, staging_dir
+    from rewardlfd.outdir import (
+        JOURNAL,
+        check_output_dir,
+        output_lock,
+        publish,
+        recover,
+        staging_dir,
+    )
 
     check_config(config)
     out = check_output_dir(out_dir, "output folder")
@@ -225,7 +232,8 @@ def run(
             summary = _run_stages(config, data_dir, staged, stages)
             files = publish(staged, out)
         finally:
-            if staged.exists():
+            # kept while a publication is under way: the next run completes it from there
+            if staged.exists() and not (out / JOURNAL).exists():
                 shutil.rmtree(staged, ignore_errors=True)
     log.info(f"wrote {len(files)} files into {out}")
     return RunResult(out, summary, tuple(files))
@@ -297,10 +305,12 @@ def _run_stages(
             _fingerprint(rec.folder, rec.files()),
             config.identify.model_dump(mode="json"),
         ),
-        lambda _: None
-        if rec is None
-        else hoap3.identify_hoap3(
-            rec.log, rec.zmp_left, rec.zmp_right, config.identify, rec.mass_properties
+        lambda _: (
+            None
+            if rec is None
+            else hoap3.identify_hoap3(
+                rec.log, rec.zmp_left, rec.zmp_right, config.identify, rec.mass_properties
+            )
         ),
         hoap3.Identification,
     )
