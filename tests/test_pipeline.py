@@ -7,6 +7,7 @@ import shutil
 import subprocess
 from pathlib import Path
 
+import pandas as pd
 import pytest
 
 from rewardlfd.cli import main
@@ -89,6 +90,12 @@ def test_every_output_is_written(workspace: dict[str, Path]) -> None:
     for fig in FIGURES:
         assert any(p.startswith(fig) for p in pngs), f"{fig} missing from {pngs}"
         assert any(p.startswith(fig) for p in (x.name for x in (out / "figures").glob("*.svg")))
+    # the trajectories read as they are, and their sidecar says the demonstrations are generated
+    table = pd.read_csv(out / "trajectories" / "imitation.csv")
+    assert {"t_s", "q_knee_rad", "tau_knee_Nm", "zmp_m", "reward"} <= set(table.columns)
+    sidecar = json.loads((out / "trajectories" / "imitation.json").read_text())
+    assert sidecar["columns"] == list(table.columns)
+    assert sidecar["provenance"]["demonstrations"] == "generated"
 
 
 def test_summary_holds_the_headline_numbers(workspace: dict[str, Path]) -> None:
@@ -130,6 +137,8 @@ def test_a_rerun_reuses_the_cached_stages(workspace: dict[str, Path]) -> None:
     result = run(load_config(workspace["config"]), out, workspace["data"], quiet=True)
     assert all(result.summary["cache"][s] for s in ("ingest", "rtpm", "imitation", "study"))
     assert _without_timings(result.summary) == _without_timings(first)
+    # the report's stage table says "cached" rather than the time of loading the cache
+    assert '<td class="num">cached</td>' in (out / "report.html").read_text()
 
 
 def test_a_bad_trial_is_excluded_and_reported(workspace: dict[str, Path]) -> None:

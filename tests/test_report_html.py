@@ -50,3 +50,32 @@ def test_recorded_data_is_not_called_generated(tmp_path: Path) -> None:
         summary={},
     )
     assert "Generated demonstrations" not in page and "Recorded demonstrations" in page
+
+
+def test_contents_link_every_section_and_raw_blocks_are_collapsed(tmp_path: Path) -> None:
+    import re
+
+    page = render_report(
+        title="t",
+        provenance={"seed": 0},
+        generated=True,
+        headlines=[Headline("e", "0.1")],
+        sections=[("Notes", "a note")],
+        figures=[(_png(tmp_path / "fig.png"), "a figure")],
+        tables=[("Seconds per stage", ["ingest", "rtpm"], [["cached", "1.5"]])],
+        excluded=[],
+        config_toml="seed = 0",
+        summary={"seed": 0},
+    )
+    nav = page.split('<nav id="contents">')[1].split("</nav>")[0]
+    links = re.findall(r'href="#([^"]+)"', nav)
+    sections = re.findall(r'<section id="([^"]+)"><h2>', page)
+    assert links == sections and len(sections) == 8
+    assert "excluded-trials-0" in sections
+    for heading in ("Headline numbers", "Notes", "Seconds per stage", "Figures", "Configuration"):
+        assert heading in nav
+    # the configuration and the raw summary are there, collapsed
+    for block in ("configuration", "summary-json"):
+        body = page.split(f'<section id="{block}">')[1].split("</section>")[0]
+        assert body.count("<details>") == 1 and "<pre>" in body.split("<details>")[1]
+    assert '<td class="num">cached</td>' in page

@@ -213,7 +213,7 @@ def fig16_rtpm_human_robot(
     from rewardlfd.report.fig_human import fig_rtpm_pair
 
     label = "generated" if generated else "recorded"
-    p = "n/a" if p_value is None else f"{p_value:.3g}"
+    p = "n/a" if p_value is None else f"{p_value:.3f}"
     return fig_rtpm_pair(
         [T_human, T_robot],
         [edges, edges],

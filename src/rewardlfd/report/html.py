@@ -8,6 +8,7 @@ from __future__ import annotations
 import base64
 import html
 import json
+import re
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -88,7 +89,7 @@ def _table(
 
 def _slug(text: str, taken: set[str]) -> str:
     """Return a unique HTML id for a heading."""
-    base = "".join(c if c.isalnum() else "-" for c in text.lower()).strip("-") or "section"
+    base = re.sub(r"[^a-z0-9]+", "-", text.lower()).strip("-") or "section"
     slug, n = base, 2
     while slug in taken:
         slug, n = f"{base}-{n}", n + 1

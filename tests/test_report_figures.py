@@ -1,0 +1,60 @@
+"""Figures of the report: one RTPM orientation, PNG-only output, the animation's frames."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+from PIL import Image
+
+from rewardlfd.io import save_figure
+from rewardlfd.model import hoap3_table1, human_chain
+from rewardlfd.report.animation import Motion, write_animation
+from rewardlfd.report.fig_human import fig_rtpm_pair
+from rewardlfd.report.fig_robot import fig16_rtpm_human_robot
+
+
+def _rtpm(n: int, rng: np.random.Generator) -> np.ndarray:
+    counts = rng.random((n, n)) + 5 * np.eye(n)
+    return counts / counts.sum(axis=1, keepdims=True)
+
+
+def test_fig16_is_drawn_the_way_up_of_figs_11_and_17(rng: np.random.Generator) -> None:
+    T_h, T_r, edges = _rtpm(6, rng), _rtpm(6, rng), np.linspace(0.2, 1.0, 7)
+    fig16 = fig16_rtpm_human_robot(T_h, T_r, edges, 0.05, 0.05 / 6, 0.01, generated=True)
+    fig11 = fig_rtpm_pair([T_h, T_r], [edges, edges], ["a", "b"], "Fig. 11")
+    for ours, reference in zip(fig16.axes[:2], fig11.axes[:2], strict=True):
+        assert ours.images[0].origin == reference.images[0].origin == "lower"
+        assert ours.get_ylim() == reference.get_ylim() and ours.get_ylim()[0] < ours.get_ylim()[1]
+        assert ours.get_ylabel() == reference.get_ylabel()
+    assert "generated" in fig16.axes[0].get_title()
+
+
+def test_save_figure_writes_only_the_formats_asked_for(tmp_path: Path) -> None:
+    from matplotlib.figure import Figure
+
+    fig = Figure()
+    fig.subplots().plot([0, 1])
+    assert save_figure(fig, tmp_path, "png_only", ("png",)) == [tmp_path / "png_only.png"]
+    assert not (tmp_path / "png_only.svg").exists()
+    with pytest.raises(ValueError, match="pdf"):
+        save_figure(fig, tmp_path, "bad", ("png", "pdf"))
+
+
+def test_animation_has_every_frame_at_a_readable_size(tmp_path: Path) -> None:
+    t = np.linspace(0.0, 2.0, 201)
+    s = (0.5 - 0.5 * np.cos(np.pi * t / 2.0))[:, None]
+    seated, standing = np.array([0.3, -1.6, 1.3]), np.zeros(3)
+    q = seated + s * (standing - seated)
+    motions = [
+        Motion("human", human_chain(70.0, (0.45, 0.45, 0.35)), t, q, (-0.05, 0.15)),
+        Motion("robot", hoap3_table1(), t, q, (-0.04, 0.08)),
+    ]
+    path = write_animation(tmp_path / "a.gif", motions, n_frames=12, fps=10)
+    with Image.open(path) as gif:
+        assert gif.n_frames == 12
+        # 90 dpi, 3.6 in per panel: labels of 10-11 pt are ~13 px high
+        assert gif.size[0] >= 300 * len(motions)
+    with pytest.raises(ValueError, match="at least one motion"):
+        write_animation(tmp_path / "none.gif", [])
