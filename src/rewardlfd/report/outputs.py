@@ -17,7 +17,8 @@ from __future__ import annotations
 
 import hashlib
 import json
-from collections.abc import Mapping
+import os
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -31,7 +32,7 @@ if TYPE_CHECKING:
     from rewardlfd.hoap3 import Identification
     from rewardlfd.report.html import Headline
 
-__all__ = ["finish_summary", "write_all"]
+__all__ = ["finish_summary", "render_jobs", "write_all"]
 
 _TIMING_KEYS = ("seconds", "elapsed_s")
 
@@ -237,40 +238,13 @@ def write_all(
     list of Path
         Files written.
     """
-    from rewardlfd import behaviour, engine
+    from rewardlfd import engine
 
-    written: list[Path] = []
-    written.append(atomic_write_text(out / "config.toml", config_text))
-    summary["config_sha256"] = hashlib.sha256(config_text.encode("utf-8")).hexdigest()
-    summary["versions"] = dict(versions)
-    summary["demonstrations"].update(
-        {
-            "n_used": len(demo_set.trials),
-            "n_excluded": len(demo_set.excluded),
-            "excluded": [
-                {"file": x.file, "participant": x.participant, "reason": x.reason}
-                for x in demo_set.excluded
-            ],
-            "participants": sorted(int(p) for p in demo_set.participants),
-        }
-    )
-    summary["human"] = behaviour.summary(human, include_matrices=False)
-    summary["identification"] = _identification_summary(identification)
-    limits = imitation.limits
-    summary["robot"] = {
-        "chain": chain_name,
-        "masses_kg": list(imitation.chain.masses),
-        "lengths_m": list(imitation.chain.lengths),
-        "torque_limits_Nm": list(limits.torque_nm),
-        "zmp_limits_m": list(limits.zmp_m),
-        "joint_min_rad": list(limits.joint_min_rad),
-        "joint_max_rad": list(limits.joint_max_rad),
-    }
-    summary["imitation"] = engine.summary(imitation)
-    summary["innovation"] = engine.summary(innovation)
-    summary["innovation_beats_imitation"] = bool(innovation.mean_reward > imitation.mean_reward)
-    summary["study"] = study.summary()
-    summary = json_ready(_strip_timings(summary))
+    written: list[Path] = [atomic_write_text(out / "config.toml", config_text)]
+    summary = _complete_summary(
+        summary, config_text, versions, demo_set, human, identification, chain_name,
+        imitation, innovation, study,
+    )  # fmt: skip
     summary["timings_s"] = {k: round(v, 3) for k, v in timings.items()}
     summary["cache"] = dict(cache_hits)
 
@@ -279,16 +253,12 @@ def write_all(
     written += engine.write_motion(imitation, traj, "imitation", provenance)
     written += engine.write_motion(innovation, traj, "innovation", provenance)
 
-    figures: list[tuple[Path, str]] = []
-    if config.output.figures:
-        formats = ("png", "svg") if config.output.svg else ("png",)
-        paths = _figures(
-            out / "figures", formats, human, identification, imitation, innovation, study
-        )
-        written += paths
-        figures += [(p, _CAPTIONS.get(p.stem, p.stem)) for p in paths if p.suffix == ".png"]
+    rendered = render_jobs(_jobs(out, config, demo_set, human, identification, imitation,
+                                 innovation, study))  # fmt: skip
+    paths = sorted({p for group in rendered for p in group})
+    written += paths
+    figures = [(p, _CAPTIONS.get(p.stem, p.stem)) for p in paths if p.suffix == ".png"]
     if config.output.animation:
-        written.append(_animation(out / "animation.gif", demo_set, imitation, innovation))
         figures.append(
             (
                 out / "animation.gif",
@@ -325,31 +295,122 @@ _CAPTIONS = {
 }
 
 
-def _figures(
-    folder: Path,
-    formats: tuple[str, ...],
+def _complete_summary(
+    summary: dict[str, Any],
+    config_text: str,
+    versions: Mapping[str, str],
+    demo_set: DemoSet,
+    human: BehaviourResult,
+    identification: Identification | None,
+    chain_name: str,
+    imitation: MotionResult,
+    innovation: MotionResult,
+    study: StudyResult,
+) -> dict[str, Any]:
+    """Add every stage's numbers to the pipeline's summary; JSON-ready, without timings."""
+    from rewardlfd import behaviour, engine
+
+    summary["config_sha256"] = hashlib.sha256(config_text.encode("utf-8")).hexdigest()
+    summary["versions"] = dict(versions)
+    summary["demonstrations"].update(
+        {
+            "n_used": len(demo_set.trials),
+            "n_excluded": len(demo_set.excluded),
+            "excluded": [
+                {"file": x.file, "participant": x.participant, "reason": x.reason}
+                for x in demo_set.excluded
+            ],
+            "participants": sorted(int(p) for p in demo_set.participants),
+        }
+    )
+    summary["human"] = behaviour.summary(human, include_matrices=False)
+    summary["identification"] = _identification_summary(identification)
+    limits = imitation.limits
+    summary["robot"] = {
+        "chain": chain_name,
+        "masses_kg": list(imitation.chain.masses),
+        "lengths_m": list(imitation.chain.lengths),
+        "torque_limits_Nm": list(limits.torque_nm),
+        "zmp_limits_m": list(limits.zmp_m),
+        "joint_min_rad": list(limits.joint_min_rad),
+        "joint_max_rad": list(limits.joint_max_rad),
+    }
+    summary["imitation"] = engine.summary(imitation)
+    summary["innovation"] = engine.summary(innovation)
+    summary["innovation_beats_imitation"] = bool(innovation.mean_reward > imitation.mean_reward)
+    summary["study"] = study.summary()
+    ready: dict[str, Any] = json_ready(_strip_timings(summary))
+    return ready
+
+
+Job = tuple[Callable[..., list[Path]], tuple[Any, ...]]
+
+
+def render_jobs(jobs: Sequence[Job], workers: int | None = None) -> list[list[Path]]:
+    """Run independent rendering jobs (figures, animation), in parallel processes if possible.
+
+    Matplotlib renders in one thread per process, so the figures and the animation are drawn by
+    up to ``workers`` forked processes (measured faster than one process on a 2-core machine,
+    side by side in one run). Where ``fork`` is not available, or there is one core, they run
+    one after the other.
+
+    Parameters
+    ----------
+    jobs : sequence of (callable, tuple)
+        Functions returning the paths they wrote, and their arguments; the longest first.
+    workers : int, optional
+        Processes; default the cores this process may use (at most one per job).
+
+    Returns
+    -------
+    list of list of Path
+        The paths of each job, in the order of ``jobs``.
+    """
+    import multiprocessing as mp
+    from concurrent.futures import ProcessPoolExecutor
+
+    if workers is None:
+        workers = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else 1
+    workers = min(workers, len(jobs))
+    if workers < 2 or "fork" not in mp.get_all_start_methods():
+        return [fn(*args) for fn, args in jobs]
+    with ProcessPoolExecutor(workers, mp_context=mp.get_context("fork")) as pool:
+        futures = [pool.submit(fn, *args) for fn, args in jobs]
+        return [f.result() for f in futures]
+
+
+def _jobs(
+    out: Path,
+    config: RunConfig,
+    demo_set: DemoSet,
     human: BehaviourResult,
     identification: Identification | None,
     imitation: MotionResult,
     innovation: MotionResult,
     study: StudyResult,
-) -> list[Path]:
-    """Write every figure of the run; return the files, sorted."""
+) -> list[Job]:
+    """List the rendering jobs the configuration asks for, the longest (measured) first."""
     from rewardlfd.report.fig_human import save_human_figures
     from rewardlfd.report.fig_identify import save_identification_figure
     from rewardlfd.report.fig_robot import save_robot_figures
 
-    paths: list[Path] = []
-    if identification is not None:
-        paths += save_identification_figure(identification, folder, formats)
-    paths += save_human_figures(human, folder, formats=formats)
-    paths += save_robot_figures(imitation, innovation, study, human.generated, folder, formats)
-    return sorted(set(paths))
+    jobs: list[Job] = []
+    if config.output.animation:
+        jobs.append((_animation, (out / "animation.gif", demo_set, imitation, innovation)))
+    if config.output.figures:
+        folder = out / "figures"
+        formats = ("png", "svg") if config.output.svg else ("png",)
+        jobs.append((save_human_figures, (human, folder, None, formats)))
+        robot = (imitation, innovation, study, human.generated, folder, formats)
+        jobs.append((save_robot_figures, robot))
+        if identification is not None:
+            jobs.append((save_identification_figure, (identification, folder, formats)))
+    return jobs
 
 
 def _animation(
     path: Path, demo_set: DemoSet, imitation: MotionResult, innovation: MotionResult
-) -> Path:
+) -> list[Path]:
     from rewardlfd.report.animation import Motion, write_animation
 
     trial = demo_set.trials[0]
@@ -367,7 +428,7 @@ def _animation(
             for m in (imitation, innovation)
         ),
     ]
-    return write_animation(path, motions)
+    return [write_animation(path, motions)]
 
 
 def _report(
