@@ -115,6 +115,38 @@ def _collapsed(summary_text: str, body: str) -> str:
     return f"<details><summary>{_e(summary_text)}</summary>{body}</details>"
 
 
+def _page(title: str, generated: bool, blocks: Sequence[tuple[str, str]]) -> str:
+    """Assemble the document: title, data banner, contents and one section per block."""
+    taken: set[str] = set()
+    ids = [_slug(heading, taken) for heading, _ in blocks]
+    toc = "".join(
+        f'<li><a href="#{i}">{_e(heading)}</a></li>'
+        for i, (heading, _) in zip(ids, blocks, strict=True)
+    )
+    parts = [
+        "<!DOCTYPE html>",
+        '<html lang="en"><head><meta charset="utf-8">',
+        '<meta name="viewport" content="width=device-width, initial-scale=1">',
+        f"<title>{_e(title)}</title><style>{_CSS}</style></head><body>",
+        f"<h1>{_e(title)}</h1>",
+        _banner(generated),
+        f'<nav id="contents"><h2>Contents</h2><ol>{toc}</ol></nav>',
+        *(
+            f'<section id="{i}"><h2>{_e(heading)}</h2>{body}</section>'
+            for i, (heading, body) in zip(ids, blocks, strict=True)
+        ),
+        # Marks the page once every image has decoded, so a headless browser can check them.
+        "<script>window.addEventListener('load', function () {"
+        "var imgs = Array.from(document.images);"
+        "document.body.dataset.images = imgs.length;"
+        "document.body.dataset.imagesRendered = "
+        "imgs.filter(function (i) { return i.complete && i.naturalWidth > 0; }).length;"
+        "});</script>",
+        "</body></html>",
+    ]
+    return "\n".join(parts)
+
+
 def render_report(
     *,
     title: str,
@@ -210,31 +242,4 @@ def render_report(
     raw = json.dumps(summary, indent=2, allow_nan=False)
     blocks.append(("summary.json", _collapsed("the raw summary.json", f"<pre>{_e(raw)}</pre>")))
 
-    taken: set[str] = set()
-    ids = [_slug(heading, taken) for heading, _ in blocks]
-    toc = "".join(
-        f'<li><a href="#{i}">{_e(heading)}</a></li>'
-        for i, (heading, _) in zip(ids, blocks, strict=True)
-    )
-    parts = [
-        "<!DOCTYPE html>",
-        '<html lang="en"><head><meta charset="utf-8">',
-        '<meta name="viewport" content="width=device-width, initial-scale=1">',
-        f"<title>{_e(title)}</title><style>{_CSS}</style></head><body>",
-        f"<h1>{_e(title)}</h1>",
-        _banner(generated),
-        f'<nav id="contents"><h2>Contents</h2><ol>{toc}</ol></nav>',
-        *(
-            f'<section id="{i}"><h2>{_e(heading)}</h2>{body}</section>'
-            for i, (heading, body) in zip(ids, blocks, strict=True)
-        ),
-        # Marks the page once every image has decoded, so a headless browser can check them.
-        "<script>window.addEventListener('load', function () {"
-        "var imgs = Array.from(document.images);"
-        "document.body.dataset.images = imgs.length;"
-        "document.body.dataset.imagesRendered = "
-        "imgs.filter(function (i) { return i.complete && i.naturalWidth > 0; }).length;"
-        "});</script>",
-        "</body></html>",
-    ]
-    return "\n".join(parts)
+    return _page(title, generated, blocks)

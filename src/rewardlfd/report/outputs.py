@@ -67,77 +67,83 @@ def _identification_summary(ident: Identification | None) -> dict[str, Any]:
     }
 
 
+def _f(v: float | None, fmt: str) -> str:
+    return "—" if v is None else format(v, fmt)
+
+
 def _headline_rows(summary: Mapping[str, Any]) -> list[Headline]:
-    from rewardlfd.constants import (
-        PAPER_GROUP_E,
-        PAPER_GROUP_PE_PERCENT,
-        PAPER_HUMAN_ROBOT_E,
-        PAPER_HUMAN_ROBOT_PE_PERCENT,
-    )
+    """Rows of the headline table: each of this run's numbers beside the paper's."""
+    rows = _human_rows(summary)
+    if summary["identification"]["available"]:
+        rows += _identification_rows(summary["identification"])
+    return rows + _robot_rows(summary)
+
+
+def _human_rows(summary: Mapping[str, Any]) -> list[Headline]:
+    from rewardlfd.constants import PAPER_GROUP_E, PAPER_GROUP_PE_PERCENT
     from rewardlfd.demos import N_TRIALS, TABLE2_PARTICIPANTS
+    from rewardlfd.report.html import Headline
+
+    d = summary["demonstrations"]
+    rows = [
+        Headline(
+            "demonstration trials used / excluded",
+            f"{d['n_used']} / {d['n_excluded']}",
+            f"{len(TABLE2_PARTICIPANTS) * N_TRIALS} / —",
+            "generated, not recorded" if d["generated"] else "recorded",
+        )
+    ]
+    g = summary["human"].get("groups")
+    if g:
+        rows += [
+            Headline("group split e (35)", _f(g["e"], ".4f"), _f(PAPER_GROUP_E, ".4f")),
+            Headline(
+                "group split Pe (36)",
+                _f(g["pe_percent"], ".4f") + " %",
+                _f(PAPER_GROUP_PE_PERCENT, ".4f") + " %",
+                f"the paper's Pe is not its e/35 ({100 * PAPER_GROUP_E / 35:.4f} %)",
+            ),
+            Headline(
+                "group split permutation p (trials / participants)",
+                f"{_f(g['p_value'], '.3f')} / {_f(g['p_value_participants'], '.3f')}",
+                "no test",
+                "H0: both groups share one RTPM",
+            ),
+        ]
+    return rows
+
+
+def _identification_rows(ident: Mapping[str, Any]) -> list[Headline]:
     from rewardlfd.model import hoap3_table1
     from rewardlfd.report.html import Headline
 
     table1 = hoap3_table1()
-    paper_trials = len(TABLE2_PARTICIPANTS) * N_TRIALS
+    return [
+        Headline(
+            "identification ZMP RMSE, identified / Table 1",
+            f"{1000 * ident['zmp_rmse_m']:.1f} / {1000 * ident['table1_zmp_rmse_m']:.1f} mm",
+            "—",
+            f"fitted {ident['segment'].replace('_', ' ')}",
+        ),
+        Headline(
+            "identified masses (kg)",
+            ", ".join(f"{m:.3f}" for m in ident["masses_kg"]),
+            ", ".join(f"{m:.3f}" for m in table1.masses),
+            f"mass scale fixed by '{ident['mass_scale']}' ({ident['total_mass_kg']:.3f} kg)",
+        ),
+        Headline(
+            "identified lengths (m)",
+            ", ".join(f"{v:.3f}" for v in ident["lengths_m"]),
+            ", ".join(f"{v:.3f}" for v in table1.lengths),
+        ),
+    ]
 
-    def f(v: float | None, fmt: str) -> str:
-        return "—" if v is None else format(v, fmt)
+
+def _robot_rows(summary: Mapping[str, Any]) -> list[Headline]:
+    from rewardlfd.constants import PAPER_HUMAN_ROBOT_E, PAPER_HUMAN_ROBOT_PE_PERCENT
+    from rewardlfd.report.html import Headline
 
     rows = []
-    d = summary["demonstrations"]
-    rows.append(
-        Headline(
-            "demonstration trials used / excluded",
-            f"{d['n_used']} / {d['n_excluded']}",
-            f"{paper_trials} / —",
-            "generated, not recorded" if d["generated"] else "recorded",
-        )
-    )
-    g = summary["human"].get("groups")
-    if g:
-        rows.append(Headline("group split e (35)", f(g["e"], ".4f"), f(PAPER_GROUP_E, ".4f")))
-        rows.append(
-            Headline(
-                "group split Pe (36)",
-                f(g["pe_percent"], ".4f") + " %",
-                f(PAPER_GROUP_PE_PERCENT, ".4f") + " %",
-                f"the paper's Pe is not its e/35 ({100 * PAPER_GROUP_E / 35:.4f} %)",
-            )
-        )
-        rows.append(
-            Headline(
-                "group split permutation p (trials / participants)",
-                f"{f(g['p_value'], '.3f')} / {f(g['p_value_participants'], '.3f')}",
-                "no test",
-                "H0: both groups share one RTPM",
-            )
-        )
-    ident = summary["identification"]
-    if ident["available"]:
-        rows.append(
-            Headline(
-                "identification ZMP RMSE, identified / Table 1",
-                f"{1000 * ident['zmp_rmse_m']:.1f} / {1000 * ident['table1_zmp_rmse_m']:.1f} mm",
-                "—",
-                f"fitted {ident['segment'].replace('_', ' ')}",
-            )
-        )
-        rows.append(
-            Headline(
-                "identified masses (kg)",
-                ", ".join(f"{m:.3f}" for m in ident["masses_kg"]),
-                ", ".join(f"{m:.3f}" for m in table1.masses),
-                f"mass scale fixed by '{ident['mass_scale']}' ({ident['total_mass_kg']:.3f} kg)",
-            )
-        )
-        rows.append(
-            Headline(
-                "identified lengths (m)",
-                ", ".join(f"{v:.3f}" for v in ident["lengths_m"]),
-                ", ".join(f"{v:.3f}" for v in table1.lengths),
-            )
-        )
     for name in ("imitation", "innovation"):
         m = summary[name]
         state = "feasible" if m["feasible"] else "INFEASIBLE"
@@ -145,46 +151,40 @@ def _headline_rows(summary: Mapping[str, Any]) -> list[Headline]:
         rows.append(
             Headline(
                 f"{name}: mean reward",
-                f(m["mean_reward"], ".4f"),
+                _f(m["mean_reward"], ".4f"),
                 "—",
-                f"{state}; margins ZMP {f(margins.get('zmp_m'), '.4f')} m, torque "
-                f"{f(margins.get('torque_Nm'), '.3f')} N·m, joints "
-                f"{f(margins.get('joint_rad'), '.3f')} rad",
+                f"{state}; margins ZMP {_f(margins.get('zmp_m'), '.4f')} m, torque "
+                f"{_f(margins.get('torque_Nm'), '.3f')} N·m, joints "
+                f"{_f(margins.get('joint_rad'), '.3f')} rad",
             )
         )
     s = summary["study"]
-    rows.append(
+    return [
+        *rows,
         Headline(
             "robot vs human RTPM e (35)",
-            f(s["e"], ".4f"),
-            f(PAPER_HUMAN_ROBOT_E, ".4f"),
+            _f(s["e"], ".4f"),
+            _f(PAPER_HUMAN_ROBOT_E, ".4f"),
             f"{s['n_feasible']} of {s['n_pairs']} posture pairs feasible",
-        )
-    )
-    rows.append(
+        ),
         Headline(
             "robot vs human RTPM e over the states both visit",
-            f(s.get("e_common_states"), ".4f"),
+            _f(s.get("e_common_states"), ".4f"),
             "—",
             "rows only one of them visits are self-loops for the other",
-        )
-    )
-    rows.append(
+        ),
         Headline(
             "robot vs human RTPM Pe (36)",
-            f(s["pe_percent"], ".4f") + " %",
-            f(PAPER_HUMAN_ROBOT_PE_PERCENT, ".4f") + " %",
-        )
-    )
-    rows.append(
+            _f(s["pe_percent"], ".4f") + " %",
+            _f(PAPER_HUMAN_ROBOT_PE_PERCENT, ".4f") + " %",
+        ),
         Headline(
             "robot vs human permutation p",
-            f(s.get("p_value"), ".3f"),
+            _f(s.get("p_value"), ".3f"),
             "no test",
             "H0: robot and humans share one RTPM",
-        )
-    )
-    return rows
+        ),
+    ]
 
 
 def write_all(
