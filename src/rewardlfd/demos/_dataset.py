@@ -1,4 +1,4 @@
-"""Demonstration sets: trials of a folder of C3D files, exclusions, time normalisation, cache."""
+"""Demonstration sets: trials (one per rise), exclusions, time normalisation, generated cache."""
 
 from __future__ import annotations
 
@@ -8,17 +8,15 @@ import tempfile
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
-from rewardlfd.demos._c3d import read_c3d
+from rewardlfd.demos._forces import GroundReaction
 from rewardlfd.demos._generate import GENERATED_MARKER_FILE, GENERATOR_VERSION, generate_dataset
-from rewardlfd.demos._participants import Participant, parse_trial_name, read_participants
-from rewardlfd.demos._process import Kinematics, sagittal_kinematics, segment_motion
-from rewardlfd.demos._settings import DemoSettings
-from rewardlfd.errors import InputError
-from rewardlfd.model import Chain, human_chain
+from rewardlfd.demos._participants import Participant
+from rewardlfd.model import Chain
 
 __all__ = [
     "CACHE_ENV",
@@ -27,9 +25,6 @@ __all__ = [
     "Trial",
     "default_cache_dir",
     "default_dataset",
-    "load_demonstrations",
-    "recording_angles",
-    "scan_demonstrations",
     "time_normalise",
 ]
 
@@ -39,18 +34,18 @@ CACHE_ENV = "REWARDLFD_CACHE_DIR"
 
 @dataclass(frozen=True)
 class Trial:
-    """One usable demonstration, cropped to the movement (SPEC §3).
+    """One usable demonstration: one rise of a recording, cropped to it (SPEC §3).
 
     Parameters
     ----------
     file : str
-        The C3D file.
+        The recording (C3D or TRC file).
     participant : int
         Participant id.
     rate_hz : float
         Frame rate (Hz).
     t : ndarray, shape (n,)
-        Time from the movement onset (s); ``t[0] == 0``.
+        Time from the rise's onset (s); ``t[0] == 0``.
     q, qd, qdd : ndarray, shape (n, 3)
         Relative joint angles (rad), velocities (rad/s), accelerations (rad/s²).
     chain : Chain
@@ -58,16 +53,34 @@ class Trial:
         the participant's usable trials of each trial's median marker distances.
     foot_m : tuple of float
         ``(heel_x, toe_x)`` of the support in the ankle frame (m): toe = metatarsal heads (mean of
-        MT1 and MT5 after seat-off), heel = toe - ``heel_to_metatarsal_fraction`` ·
-        ``foot_length_fraction`` · height (no heel marker; see :class:`DemoSettings`).
+        MT1 and MT5 after seat-off); heel = the heel marker when the marker set has one (median
+        after seat-off), else toe - ``heel_to_metatarsal_fraction`` · ``foot_length_fraction`` ·
+        height (see :class:`DemoSettings`).
     onset_s, end_s : float
-        Movement onset and end in the recording's own time (s).
+        Rise onset and end (standing) in the recording's own time (s).
     seat_off : int
-        Index into ``t`` of the first sample after which the pelvis rises (lift-off).
+        Index into ``t`` of seat-off: from force when the recording has forces, else kinematic
+        (``seat_off_source``); the ZMP limit and the ZMP reward start there.
     trial : int
         Trial number from the file name.
     lengths_m : ndarray, shape (3,)
         This trial's median ankle-knee, knee-hip, hip-chest distances (m).
+    rise : int
+        1-based index of the rise within its recording.
+    markers : dict of str to ndarray, shape (n, 2)
+        Every marker role of the recording in the trial's sagittal frame (``x`` forward, ``z``
+        up, m, origin at the median ankle like the chain), filtered like the angles, on ``t``.
+    grf : GroundReaction or None
+        Measured vertical force and centre of pressure per foot and combined, on ``t``.
+    seat_off_source : {"force", "kinematic"}
+        How ``seat_off`` was found.
+    generated : bool
+        True when the recording is generated data, not recorded from a person.
+    weight_kg, height_m : float
+        The participant's body mass (kg) and height (m) from the participants table.
+    notes : tuple of str
+        What the loader did that the user should know (optional markers not used, forces
+        resampled, seat-off from kinematics although forces exist).
     """
 
     file: str
@@ -84,6 +97,14 @@ class Trial:
     seat_off: int
     trial: int = 0
     lengths_m: Array = field(default_factory=lambda: np.zeros(3))
+    rise: int = 1
+    markers: dict[str, Array] = field(default_factory=dict)
+    grf: GroundReaction | None = None
+    seat_off_source: str = "kinematic"
+    generated: bool = False
+    weight_kg: float = 0.0
+    height_m: float = 0.0
+    notes: tuple[str, ...] = ()
 
     def zmp(self) -> Array:
         """ZMP (16) of the participant's chain along the trial, shape (n,), m (ankle frame)."""
@@ -93,10 +114,18 @@ class Trial:
         """Joint torques (21) of the chain (both legs lumped), shape (n, 3), N·m."""
         return np.asarray(self.chain.inverse_dynamics(self.q, self.qd, self.qdd), dtype=float)
 
+    def __repr__(self) -> str:
+        kind = "generated" if self.generated else "recorded"
+        return (
+            f"Trial({Path(self.file).name!r}, participant={self.participant}, "
+            f"trial={self.trial}, rise={self.rise}, {self.t.size} samples at {self.rate_hz:g} Hz, "
+            f"seat-off {self.t[self.seat_off]:.2f} s ({self.seat_off_source}), {kind})"
+        )
+
 
 @dataclass(frozen=True)
 class Excluded:
-    """A trial that could not be used, and why.
+    """A trial (a recording, or one rise of it) that could not be used, and why.
 
     Parameters
     ----------
@@ -106,11 +135,14 @@ class Excluded:
         Participant id if the file name gave one.
     reason : str
         What was wrong and what was expected.
+    rise : int or None
+        The rise within the recording, when one rise is excluded and not the whole recording.
     """
 
     file: str
     participant: int | None
     reason: str
+    rise: int | None = None
 
 
 @dataclass(frozen=True)
@@ -145,6 +177,67 @@ class DemoSet:
             f"{kind} from {self.source}: {len(self.trials)} usable trials of {n_people} "
             f"participants, {len(self.excluded)} excluded"
         )
+
+    def __repr__(self) -> str:
+        return f"DemoSet({self.describe()})"
+
+    def to_dataframe(self) -> Any:
+        """One row per trial (usable or excluded) as a ``pandas.DataFrame``.
+
+        Returns
+        -------
+        pandas.DataFrame
+            Columns ``file, participant, trial, rise, status, reason, generated, n_samples,
+            rate_hz, duration_s, onset_s, end_s, seat_off_s, seat_off_source, heel_x_m,
+            toe_x_m, has_forces`` (times in s from the rise onset, except onset/end in the
+            recording's clock).
+
+        Raises
+        ------
+        ImportError
+            pandas is not installed (it is an optional dependency).
+        """
+        try:
+            import pandas as pd
+        except ImportError as exc:
+            raise ImportError(
+                "DemoSet.to_dataframe needs pandas: pip install pandas (or rewardlfd[test])"
+            ) from exc
+        rows: list[dict[str, Any]] = []
+        for t in self.trials:
+            rows.append(
+                {
+                    "file": Path(t.file).name,
+                    "participant": t.participant,
+                    "trial": t.trial,
+                    "rise": t.rise,
+                    "status": "ok",
+                    "reason": "",
+                    "generated": t.generated,
+                    "n_samples": int(t.t.size),
+                    "rate_hz": t.rate_hz,
+                    "duration_s": float(t.t[-1]),
+                    "onset_s": t.onset_s,
+                    "end_s": t.end_s,
+                    "seat_off_s": float(t.t[t.seat_off]),
+                    "seat_off_source": t.seat_off_source,
+                    "heel_x_m": t.foot_m[0],
+                    "toe_x_m": t.foot_m[1],
+                    "has_forces": t.grf is not None,
+                }
+            )
+        for x in self.excluded:
+            rows.append(
+                {
+                    "file": Path(x.file).name,
+                    "participant": x.participant,
+                    "rise": x.rise,
+                    "status": "excluded",
+                    "reason": x.reason,
+                    "generated": self.generated,
+                }
+            )
+        return pd.DataFrame(rows)
 
     def by_participant(self) -> dict[int, tuple[Trial, ...]]:
         """Usable trials grouped by participant id."""
@@ -231,164 +324,6 @@ def time_normalise(arrays: Sequence[NDArray[np.float64]]) -> Array:
         out[i, : a.shape[0]] = a
         out[i, a.shape[0] :] = a[-1]
     return out
-
-
-def recording_angles(path: str | Path, settings: DemoSettings | None = None) -> tuple[Array, Array]:
-    """Chain angles of every frame of one C3D recording.
-
-    Parameters
-    ----------
-    path : str or Path
-        The C3D file.
-    settings : DemoSettings, optional
-        Processing settings.
-
-    Returns
-    -------
-    t : ndarray, shape (n,)
-        The recording's own time (s).
-    q : ndarray, shape (n, 3)
-        Relative joint angles ``(ankle, knee, hip)`` (rad).
-    """
-    kin = sagittal_kinematics(read_c3d(path), settings or DemoSettings())
-    return kin.t, kin.q
-
-
-@dataclass(frozen=True)
-class _Processed:
-    file: str
-    participant: int
-    trial: int
-    kin: Kinematics
-    onset: int
-    end: int
-    seat_off: int
-    toe_x: float
-
-
-def _process_file(
-    path: Path, participants: dict[int, Participant], settings: DemoSettings
-) -> _Processed:
-    pid, trial = parse_trial_name(path)
-    if pid not in participants:
-        raise InputError(
-            path,
-            "participant",
-            f"participant {pid} in {settings.participants_file}",
-            f"only ids {sorted(participants)}",
-        )
-    kin = sagittal_kinematics(read_c3d(path), settings)
-    events = segment_motion(kin, settings)
-    toe_rel = kin.points[:, 0, 0] - kin.points[:, 1, 0]
-    toe_x = float(np.median(toe_rel[events.seat_off : events.end + 1]))
-    return _Processed(str(path), pid, trial, kin, events.onset, events.end, events.seat_off, toe_x)
-
-
-def _make_trial(p: _Processed, chain: Chain, heel_x: float) -> Trial:
-    crop = slice(p.onset, p.end + 1)
-    kin = p.kin
-    return Trial(
-        file=p.file,
-        participant=p.participant,
-        rate_hz=kin.rate_hz,
-        t=kin.t[crop] - kin.t[p.onset],
-        q=kin.q[crop],
-        qd=kin.qd[crop],
-        qdd=kin.qdd[crop],
-        chain=chain,
-        foot_m=(heel_x, p.toe_x),
-        onset_s=float(kin.t[p.onset]),
-        end_s=float(kin.t[p.end]),
-        seat_off=p.seat_off - p.onset,
-        trial=p.trial,
-        lengths_m=kin.lengths_m,
-    )
-
-
-def scan_demonstrations(folder: str | Path, settings: DemoSettings | None = None) -> DemoSet:
-    """Process every C3D file of a folder; bad trials are excluded with their reason.
-
-    Parameters
-    ----------
-    folder : str or Path
-        Folder with ``P<id>_T<trial>.c3d`` files and the participants table.
-    settings : DemoSettings, optional
-        Processing settings.
-
-    Returns
-    -------
-    DemoSet
-        Possibly with no usable trial (see :func:`load_demonstrations`).
-
-    Raises
-    ------
-    InputError
-        The folder does not exist, has no C3D file, or the participants table is bad.
-    """
-    settings = settings or DemoSettings()
-    root = Path(folder)
-    if not root.is_dir():
-        raise InputError(root, "folder", "a folder of C3D files", "no such folder")
-    files = sorted(p for p in root.iterdir() if p.suffix.lower() == ".c3d" and p.is_file())
-    if not files:
-        raise InputError(root, "C3D files", "at least one *.c3d file", "none")
-    participants = read_participants(root / settings.participants_file)
-    processed: list[_Processed] = []
-    excluded: list[Excluded] = []
-    for path in files:
-        try:
-            processed.append(_process_file(path, participants, settings))
-        except InputError as exc:
-            try:
-                pid: int | None = parse_trial_name(path)[0]
-            except InputError:
-                pid = None
-            excluded.append(Excluded(str(path), pid, str(exc)))
-    trials: list[Trial] = []
-    for pid in sorted({p.participant for p in processed}):
-        mine = [p for p in processed if p.participant == pid]
-        lengths = np.median([p.kin.lengths_m for p in mine], axis=0)
-        person = participants[pid]
-        chain = human_chain(person.weight_kg, lengths)
-        support = settings.heel_to_metatarsal_fraction * settings.foot_length_fraction
-        for p in sorted(mine, key=lambda item: (item.trial, item.file)):
-            trials.append(_make_trial(p, chain, p.toe_x - support * person.height_m))
-    return DemoSet(
-        trials=tuple(trials),
-        excluded=tuple(excluded),
-        participants=participants,
-        generated=(root / GENERATED_MARKER_FILE).is_file(),
-        source=str(root),
-    )
-
-
-def load_demonstrations(folder: str | Path, settings: DemoSettings | None = None) -> DemoSet:
-    """Load the demonstrations of a folder (SPEC §3).
-
-    Parameters
-    ----------
-    folder : str or Path
-        Folder with ``P<id>_T<trial>.c3d`` files and ``participants.csv``
-        (see :mod:`rewardlfd.demos._participants` for the convention).
-    settings : DemoSettings, optional
-        Processing settings.
-
-    Returns
-    -------
-    DemoSet
-        Usable trials (no NaN) and the excluded ones with their reasons.
-
-    Raises
-    ------
-    InputError
-        No trial is usable (the message lists the reasons), or the folder/table is bad.
-    """
-    demos = scan_demonstrations(folder, settings)
-    if not demos.trials:
-        reasons = "; ".join(e.reason for e in demos.excluded[:5])
-        more = f" (and {len(demos.excluded) - 5} more)" if len(demos.excluded) > 5 else ""
-        raise InputError(folder, "trials", "at least one usable trial", f"none: {reasons}{more}")
-    return demos
 
 
 def default_cache_dir() -> Path:

@@ -1,4 +1,17 @@
-"""Marker roles of the paper's marker set (Sec. 6.1, Fig. 10) and the configurable label map."""
+"""Marker roles of the paper's set (Sec. 6.1, Fig. 10), extra roles, label maps and presets.
+
+The chain needs the paper's roles (:data:`MARKER_ROLES`). Marker sets often carry more: a heel
+marker (the back of the support, which the paper's set lacks), a toe tip, a computed hip joint
+centre, head markers. Those are the optional :data:`EXTRA_ROLES`; a trial carries every role its
+file has (:attr:`rewardlfd.demos.Trial.markers`).
+
+Presets (:data:`MARKER_SETS`, ``[demos] marker_set``) give the label map of a known marker set:
+``"paper"`` (every role is its own label) and ``"opencap"``, the OpenCap/Uhlrich laboratory set
+(51 markers), which has no greater trochanter and no 1st metatarsal: the computed hip joint
+centre (``R_HJC``) stands for the trochanter, the toe tip (``r_toe``) for the 1st metatarsal
+(the front of the support is then the mean of toe tip and 5th metatarsal), and the calcaneus
+marker (``r_calc``) is the heel.
+"""
 
 from __future__ import annotations
 
@@ -8,10 +21,14 @@ from pathlib import Path
 from rewardlfd.errors import InputError
 
 __all__ = [
+    "ALL_ROLES",
     "ANATOMY",
+    "EXTRA_ROLES",
     "MARKER_ROLES",
+    "MARKER_SETS",
     "REQUIRED_ROLES",
     "default_label_map",
+    "marker_set_labels",
     "resolve_labels",
 ]
 
@@ -27,6 +44,10 @@ ANATOMY: dict[str, str] = {
     "ELB": "lateral humeral epicondyle",
     "WRI": "radial styloid (wrist)",
     "C7": "7th cervical vertebra",
+    "HEE": "heel (calcaneus)",
+    "TOE": "toe tip",
+    "HJC": "hip joint centre (computed)",
+    "HEA": "front of the head",
 }
 """Anatomical landmark of each marker role (side prefix ``R_``/``L_`` omitted)."""
 
@@ -44,6 +65,41 @@ REQUIRED_ROLES: tuple[str, ...] = tuple(
 )
 """Roles the chain needs: feet (support), ankle, knee, hip, shoulder (chest point), both sides."""
 
+EXTRA_ROLES: tuple[str, ...] = tuple(
+    f"{side}_{name}" for side in ("R", "L") for name in ("HEE", "TOE", "HJC", "HEA")
+)
+"""Optional roles beyond the paper's set: heel, toe tip, hip joint centre, front of the head."""
+
+ALL_ROLES: tuple[str, ...] = MARKER_ROLES + EXTRA_ROLES
+"""Every role a label map may name."""
+
+_OPENCAP = {
+    "MT1": "toe",
+    "MT5": "5meta",
+    "ANK": "ankle",
+    "KNE": "knee",
+    "HEE": "calc",
+    "TOE": "toe",
+}
+_OPENCAP_UPPER = {
+    "TRO": "HJC",
+    "HJC": "HJC",
+    "ACR": "Shoulder",
+    "ELB": "elbow_lat",
+    "WRI": "wrist_radius",
+}
+
+
+def _opencap_label_map() -> dict[str, str]:
+    labels = {"C7": "C7"}
+    for side, low in (("R", "r"), ("L", "L")):
+        labels.update({f"{side}_{role}": f"{low}_{name}" for role, name in _OPENCAP.items()})
+        labels.update({f"{side}_{role}": f"{side}_{name}" for role, name in _OPENCAP_UPPER.items()})
+        labels[f"{side}_ASI"] = f"{low}.ASIS"
+        labels[f"{side}_PSI"] = f"{low}.PSIS"
+        labels[f"{side}_HEA"] = f"{side}_HEA"  # the OpenCap set has no head marker
+    return labels
+
 
 def default_label_map() -> dict[str, str]:
     """Return the default label map: every role is labelled by its own name (SPEC §3).
@@ -51,9 +107,35 @@ def default_label_map() -> dict[str, str]:
     Returns
     -------
     dict of str to str
-        ``{role: label in the C3D file}`` for the 21 roles of :data:`MARKER_ROLES`.
+        ``{role: label in the file}`` for every role of :data:`ALL_ROLES` (the 21 of
+        :data:`MARKER_ROLES` and the optional :data:`EXTRA_ROLES`).
     """
-    return {role: role for role in MARKER_ROLES}
+    return {role: role for role in ALL_ROLES}
+
+
+def marker_set_labels(name: str) -> dict[str, str]:
+    """Return the label map of a marker-set preset of :data:`MARKER_SETS`.
+
+    Parameters
+    ----------
+    name : str
+        ``"paper"`` or ``"opencap"``.
+
+    Returns
+    -------
+    dict of str to str
+        ``{role: label}`` for every role of :data:`ALL_ROLES`.
+    """
+    if name not in MARKER_SETS:
+        raise ValueError(f"unknown marker set {name!r}; known: {', '.join(MARKER_SETS)}")
+    return {**default_label_map(), **MARKER_SETS[name]}
+
+
+MARKER_SETS: dict[str, dict[str, str]] = {
+    "paper": {role: role for role in ALL_ROLES},
+    "opencap": _opencap_label_map(),
+}
+"""Label maps of the known marker sets (see the module docstring)."""
 
 
 def resolve_labels(
@@ -92,7 +174,7 @@ def resolve_labels(
     normalised = [label.strip().upper() for label in labels]
     bare = [label.rsplit(":", 1)[-1] for label in normalised]
     found: dict[str, int] = {}
-    for role in MARKER_ROLES:
+    for role in ALL_ROLES:
         wanted = label_map.get(role, role).strip().upper()
         if wanted in normalised:
             found[role] = normalised.index(wanted)

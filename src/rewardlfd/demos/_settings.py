@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+from typing import Any, Literal
+
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
-from rewardlfd.demos._labels import MARKER_ROLES, REQUIRED_ROLES, default_label_map
+from rewardlfd.demos._labels import ALL_ROLES, REQUIRED_ROLES, default_label_map, marker_set_labels
 
 __all__ = [
     "DEFAULT_CHEST_FRACTION",
@@ -19,14 +21,20 @@ DEFAULT_HEEL_TO_METATARSAL_FRACTION = 0.73
 
 
 class DemoSettings(BaseModel):
-    """Settings of C3D ingest and processing (SPEC §3), with documented defaults.
+    """Settings of ingest (C3D and TRC) and processing (SPEC §3), with documented defaults.
 
     Attributes
     ----------
+    marker_set : {"paper", "opencap"}
+        Marker-set preset giving the default label map: ``"paper"`` (every role is its own
+        label) or ``"opencap"`` (the OpenCap laboratory set: hip joint centre for the
+        trochanter, toe tip for the 1st metatarsal, calcaneus as the heel); ``labels`` overrides
+        single roles of it.
     labels : dict of str to str
-        Label map ``{role: label in the C3D file}`` for the roles of
-        :data:`~rewardlfd.demos.MARKER_ROLES`; default: every role is its own label
-        (``R_ANK``, ``L_KNE``, ``C7``, ...). Roles left out keep their default label.
+        Label map ``{role: label in the file}`` for the roles of
+        :data:`~rewardlfd.demos.MARKER_ROLES` and the optional extra roles (heel ``R_HEE``, toe
+        tip ``R_TOE``, hip joint centre ``R_HJC``, front of the head ``R_HEA``, and ``L_…``);
+        default: those of ``marker_set``. Roles left out keep the preset's label.
     required : tuple of str
         Roles a trial must have (default: MT1, MT5, ANK, KNE, TRO, ACR on both sides).
     participants_file : str
@@ -45,8 +53,13 @@ class DemoSettings(BaseModel):
         Order of the Butterworth filter before ``filtfilt`` doubles it (default 4, i.e. an
         8th-order zero-lag response with a sharp roll-off above the cut-off).
     onset_fraction : float
-        Movement onset (end) = first (last) sample at which the largest joint speed exceeds this
-        fraction of its peak (default 0.05).
+        A rise starts after the last seated sample, and ends (standing) at the first sample, at
+        which the largest joint speed is at most this fraction of the rise's peak (default 0.05);
+        a rise also ends at the pelvis's highest sample before the next sit-down, since a fast
+        five-times test stands for only about 0.1 s.
+    min_rise_m : float
+        The pelvis must rise at least this much from sitting to standing (default 0.15 m; an
+        adult's rises by 0.3-0.45 m) for the recording to hold a rise.
     min_knee_range_rad : float
         A trial whose knee angle spans less than this (default 0.5 rad ≈ 29°) has no sit-to-stand
         and is excluded.
@@ -56,6 +69,13 @@ class DemoSettings(BaseModel):
         still at rest (vertical speed below ``seat_off_speed_m_s``).
     seat_off_speed_m_s : float
         Vertical pelvis speed regarded as rest (default 0.02 m/s).
+    seat_off_force_fraction : float
+        With forces, seat-off is the first sample of the rise at which the feet's total vertical
+        force reaches this fraction of the body weight (default 1.0: the chair carries nothing
+        any more); without forces, the kinematic rule above.
+    max_marker_speed_m_s : float
+        A marker moving faster than this between two frames is a spike in the data and excludes
+        the trial (default 30 m/s, three times the fastest hand in sport).
     chest_fraction : float
         The "middle of the chest" (Sec. 5.1.1) as a fraction of the way from the greater trochanter
         to the acromion (default 0.66: the mid-chest (nipple) level, 0.720 H in the Drillis-Contini
@@ -75,6 +95,7 @@ class DemoSettings(BaseModel):
 
     model_config = ConfigDict(frozen=True, extra="forbid")
 
+    marker_set: Literal["paper", "opencap"] = "paper"
     labels: dict[str, str] = Field(default_factory=default_label_map)
     required: tuple[str, ...] = REQUIRED_ROLES
     participants_file: str = "participants.csv"
@@ -83,8 +104,11 @@ class DemoSettings(BaseModel):
     filter_order: int = Field(default=4, ge=1, le=8)
     onset_fraction: float = Field(default=0.05, gt=0.0, lt=1.0)
     min_knee_range_rad: float = Field(default=0.5, gt=0.0)
+    min_rise_m: float = Field(default=0.15, gt=0.0)
     seat_off_rise_m: float = Field(default=0.01, gt=0.0)
     seat_off_speed_m_s: float = Field(default=0.02, gt=0.0)
+    seat_off_force_fraction: float = Field(default=1.0, gt=0.0, le=1.5)
+    max_marker_speed_m_s: float = Field(default=30.0, gt=0.0)
     chest_fraction: float = Field(default=DEFAULT_CHEST_FRACTION, gt=0.0, le=1.0)
     foot_length_fraction: float = Field(default=DEFAULT_FOOT_LENGTH_FRACTION, gt=0.0, lt=0.5)
     heel_to_metatarsal_fraction: float = Field(
@@ -92,12 +116,27 @@ class DemoSettings(BaseModel):
     )
     shank_range_m: tuple[float, float] = (0.2, 0.7)
 
+    @model_validator(mode="before")
+    @classmethod
+    def _preset(cls, data: Any) -> Any:
+        if isinstance(data, dict) and data.get("marker_set", "paper") in ("paper", "opencap"):
+            given = data.get("labels") or {}
+            if isinstance(given, dict):
+                data = {
+                    **data,
+                    "labels": {**marker_set_labels(data.get("marker_set", "paper")), **given},
+                }
+        return data
+
     @field_validator("labels")
     @classmethod
     def _known_roles(cls, value: dict[str, str]) -> dict[str, str]:
-        unknown = sorted(set(value) - set(MARKER_ROLES))
+        unknown = sorted(set(value) - set(ALL_ROLES))
         if unknown:
-            raise ValueError(f"unknown marker roles {unknown}; roles are {list(MARKER_ROLES)}")
+            raise ValueError(f"unknown marker roles {unknown}; roles are {list(ALL_ROLES)}")
+        empty = sorted(role for role, label in value.items() if not label.strip())
+        if empty:
+            raise ValueError(f"empty labels for the roles {empty}")
         return {**default_label_map(), **value}
 
     @field_validator("required")
@@ -106,7 +145,7 @@ class DemoSettings(BaseModel):
         needed = set(REQUIRED_ROLES) - set(value)
         if needed:
             raise ValueError(f"the chain needs the roles {sorted(needed)}")
-        unknown = sorted(set(value) - set(MARKER_ROLES))
+        unknown = sorted(set(value) - set(ALL_ROLES))
         if unknown:
             raise ValueError(f"unknown marker roles {unknown}")
         return value
