@@ -201,7 +201,9 @@ def test_figures_and_cli(
 
     demos = _demo_set(n_trials=2)
 
-    def fake_from_folder(folder: Any, settings: RtpmSettings | None = None) -> Any:
+    def fake_from_folder(
+        folder: Any, settings: RtpmSettings | None = None, demo_settings: Any = None
+    ) -> Any:
         assert Path(folder) == tmp_path / "demos"
         return behaviour.human_behaviour(demos, settings)
 
@@ -234,7 +236,8 @@ def test_figures_and_cli(
         assert (out / f"{name}.png").stat().st_size > 0
         assert (out / f"{name}.svg").stat().st_size > 0
     assert json.loads((out / "rtpm_summary.json").read_text())["stage"] == "rtpm"
-    assert (out / "rtpm.csv").read_text().startswith("# RTPM")
+    assert (out / "rtpm.csv").read_text().startswith("p_to_state_01,")
+    assert len(json.loads((out / "rtpm.json").read_text())["provenance"]["bin_edges_reward"]) == 36
     # Text mode prints the plain summary, saying the data is generated.
     assert main(["rtpm", str(tmp_path / "demos"), "--permutations", "20"]) == 0
     assert "GENERATED" in capsys.readouterr().out

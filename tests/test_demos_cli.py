@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 
 import numpy as np
+import pandas as pd
 
 from rewardlfd.cli import main
 from rewardlfd.demos import read_c3d, recording_angles
@@ -29,32 +30,46 @@ def test_generate_check_angles(tmp_path, capsys):
         )
         == 0
     )
-    assert "GENERATED" in capsys.readouterr().out
+    captured = capsys.readouterr()
+    assert "GENERATED" in captured.err and captured.out == ""  # status on stderr
     (out / "P04_T02.c3d").write_bytes(b"broken")
 
     assert main(["demos", "check", str(out)]) == 0
     text = capsys.readouterr().out
     assert "GENERATED" in text
     lines = [line.split("\t") for line in text.splitlines() if not line.startswith("#")]
-    assert lines[0][:3] == ["P04_T01.c3d", "4", "ok"]
-    assert lines[1][:3] == ["P04_T02.c3d", "4", "excluded"] and "P04_T02.c3d" in lines[1][3]
+    assert lines[0][:4] == ["P04_T01.c3d", "4", "1", "ok"] and "kinematic" in lines[0][4]
+    assert lines[1][:4] == ["P04_T02.c3d", "4", "-", "excluded"] and "P04_T02.c3d" in lines[1][4]
 
     assert main(["demos", "check", str(out), "--json"]) == 0
     report = json.loads(capsys.readouterr().out)
     assert (report["n_ok"], report["n_excluded"]) == (1, 1)
-    assert set(report["trials"][0]) >= {"file", "participant", "status", "reason"}
+    assert set(report["trials"][0]) >= {
+        "file",
+        "participant",
+        "rise",
+        "status",
+        "reason",
+        "seat_off_source",
+    }
 
     csv = tmp_path / "angles.csv"
     assert main(["demos", "angles", str(out / "P04_T01.c3d"), "--out", str(csv)]) == 0
-    assert "GENERATED" in capsys.readouterr().out
-    data = np.loadtxt(csv, delimiter=",", skiprows=2)
-    header = csv.read_text().splitlines()[1]
-    assert header == "t,ankle,knee,hip"
+    captured = capsys.readouterr()
+    assert "GENERATED" in captured.err and captured.out == ""
+    table = pd.read_csv(csv)  # as it is: no comment lines, units in the names
+    assert list(table.columns) == ["t_s", "ankle_rad", "knee_rad", "hip_rad"]
+    sidecar = json.loads((tmp_path / "angles.json").read_text())
+    assert (
+        sidecar["provenance"]["data"] == "generated"
+        and "GENERATED" in sidecar["provenance"]["note"]
+    )
     t, q = recording_angles(out / "P04_T01.c3d")
     m = read_c3d(out / "P04_T01.c3d")
-    assert data.shape == (m.points.shape[0], 4)
-    np.testing.assert_allclose(data[:, 0], t, atol=1e-9)
-    np.testing.assert_allclose(data[:, 1:], q, atol=1e-7)
+    assert table.shape == (m.points.shape[0], 4)
+    # 10 significant digits in the file: 1e-9 s and 1e-7 rad are far above that rounding
+    np.testing.assert_allclose(table["t_s"], t, atol=1e-9)
+    np.testing.assert_allclose(table[["ankle_rad", "knee_rad", "hip_rad"]], q, atol=1e-7)
 
 
 def test_check_exits_nonzero_without_usable_trial(tmp_path, capsys):

@@ -751,7 +751,7 @@ def human_behaviour(demos: Any, settings: RtpmSettings | None = None) -> Behavio
 
 
 def human_behaviour_from_folder(
-    folder: str | Path, settings: RtpmSettings | None = None
+    folder: str | Path, settings: RtpmSettings | None = None, demo_settings: Any = None
 ) -> BehaviourResult:
     """Load the demonstrations of a folder (:func:`rewardlfd.demos.load_demonstrations`) and run.
 
@@ -761,6 +761,8 @@ def human_behaviour_from_folder(
         Folder with C3D trials and the participants table.
     settings : RtpmSettings, optional
         Parameters of this stage.
+    demo_settings : rewardlfd.demos.DemoSettings, optional
+        Ingest settings (label map, marker set).
 
     Returns
     -------
@@ -769,7 +771,7 @@ def human_behaviour_from_folder(
     """
     from rewardlfd.demos import load_demonstrations
 
-    return human_behaviour(load_demonstrations(folder), settings)
+    return human_behaviour(load_demonstrations(folder, demo_settings), settings)
 
 
 def _floats(a: Array) -> list[Any]:

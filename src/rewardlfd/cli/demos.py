@@ -1,17 +1,19 @@
 """``rewardlfd demos``: generate, check and inspect human demonstrations (SPEC §3).
 
-Handlers only parse arguments and call :mod:`rewardlfd.demos`.
+Handlers only parse arguments and call :mod:`rewardlfd.demos`. Results go to stdout (the
+listing of ``check``, JSON), status messages to stderr.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import sys
 import time
 from pathlib import Path
 from typing import Any
 
-__all__ = ["register"]
+__all__ = ["add_config_option", "demo_settings", "register"]
 
 _GENERATED_NOTE = "GENERATED data (synthesised by rewardlfd, not recorded from people)"
 
@@ -28,8 +30,8 @@ def register(subparsers: Any) -> None:
         "generate",
         help="write the generated default dataset (C3D + participants.csv); it is not recorded",
     )
-    gen.add_argument("--out", required=True, type=Path, help="folder to write into")
-    gen.add_argument("--seed", type=int, default=0, help="generator seed (default 0)")
+    gen.add_argument("--out", metavar="DIR", required=True, type=Path, help="folder to write into")
+    gen.add_argument("--seed", metavar="N", type=int, default=0, help="generator seed (default 0)")
     gen.add_argument(
         "--participants",
         type=int,
@@ -38,20 +40,55 @@ def register(subparsers: Any) -> None:
         metavar="ID",
         help="only these participants of Table 2 (default all 8)",
     )
-    gen.add_argument("--trials", type=int, default=20, help="trials per participant (default 20)")
+    gen.add_argument(
+        "--trials", metavar="N", type=int, default=20, help="trials per participant (default 20)"
+    )
     gen.set_defaults(handler=_generate)
 
-    check = sub.add_parser("check", help="process every trial of a folder and list its status")
-    check.add_argument("folder", type=Path, help="folder with P<id>_T<n>.c3d and participants.csv")
+    check = sub.add_parser(
+        "check", help="process every recording of a folder and list the status of every rise"
+    )
+    check.add_argument(
+        "folder",
+        metavar="DIR",
+        type=Path,
+        help="folder with P<id>_T<n>.c3d/.trc (forces P<id>_T<n>_grf.mot) and participants.csv",
+    )
+    add_config_option(check)
     check.add_argument("--json", action="store_true", help="print JSON to stdout")
     check.set_defaults(handler=_check)
 
-    angles = sub.add_parser("angles", help="chain angles (rad) of every frame of one C3D file")
-    angles.add_argument("file", type=Path, help="the C3D file")
-    angles.add_argument(
-        "--out", required=True, type=Path, help="CSV to write (t, ankle, knee, hip)"
+    angles = sub.add_parser(
+        "angles", help="chain angles (rad) of every frame of one C3D or TRC recording"
     )
+    angles.add_argument("file", metavar="FILE", type=Path, help="the C3D or TRC file")
+    angles.add_argument(
+        "--out",
+        metavar="FILE",
+        required=True,
+        type=Path,
+        help="CSV to write (t_s, ankle_rad, knee_rad, hip_rad) and its JSON sidecar",
+    )
+    add_config_option(angles)
     angles.set_defaults(handler=_angles)
+
+
+def add_config_option(parser: argparse.ArgumentParser) -> None:
+    """Add ``--config FILE`` (the run's TOML configuration) to a command's parser."""
+    parser.add_argument(
+        "--config",
+        metavar="FILE",
+        type=Path,
+        default=None,
+        help="TOML configuration (see 'rewardlfd config'): label map, marker set, settings",
+    )
+
+
+def demo_settings(args: argparse.Namespace) -> Any:
+    """Return the :class:`~rewardlfd.demos.DemoSettings` of ``--config`` (defaults without it)."""
+    from rewardlfd.config import load_config
+
+    return load_config(args.config).demos
 
 
 def _generate(args: argparse.Namespace) -> int:
@@ -65,7 +102,8 @@ def _generate(args: argparse.Namespace) -> int:
     n_files = len(list(out.glob("*.c3d")))
     print(
         f"{_GENERATED_NOTE}: wrote {n_files} C3D files, participants.csv and GENERATED.txt "
-        f"to {out} (seed {args.seed}) in {elapsed:.1f} s"
+        f"to {out} (seed {args.seed}) in {elapsed:.1f} s",
+        file=sys.stderr,
     )
     return 0
 
@@ -73,15 +111,24 @@ def _generate(args: argparse.Namespace) -> int:
 def _check(args: argparse.Namespace) -> int:
     from rewardlfd.demos import scan_demonstrations
 
-    demos = scan_demonstrations(args.folder)
+    demos = scan_demonstrations(args.folder, demo_settings(args))
     rows: list[dict[str, Any]] = []
     for trial in demos.trials:
         rows.append(
             {
                 "file": Path(trial.file).name,
                 "participant": trial.participant,
+                "rise": trial.rise,
                 "status": "ok",
                 "reason": "",
+                "seat_off_s": round(float(trial.t[trial.seat_off]), 4),
+                "seat_off_source": trial.seat_off_source,
+                "onset_s": round(trial.onset_s, 4),
+                "end_s": round(trial.end_s, 4),
+                "generated": trial.generated,
+                "marker_set": trial.marker_set,
+                "forces": trial.grf is not None,
+                "notes": list(trial.notes),
             }
         )
     for bad in demos.excluded:
@@ -89,11 +136,12 @@ def _check(args: argparse.Namespace) -> int:
             {
                 "file": Path(bad.file).name,
                 "participant": bad.participant,
+                "rise": bad.rise,
                 "status": "excluded",
                 "reason": bad.reason,
             }
         )
-    rows.sort(key=lambda row: row["file"])
+    rows.sort(key=lambda row: (row["file"], row["rise"] or 0))
     n_ok, n_excluded = len(demos.trials), len(demos.excluded)
     if args.json:
         payload: dict[str, Any] = {
@@ -111,11 +159,18 @@ def _check(args: argparse.Namespace) -> int:
             print(f"# {_GENERATED_NOTE}")
         for row in rows:
             participant = "-" if row["participant"] is None else row["participant"]
-            print(f"{row['file']}\t{participant}\t{row['status']}\t{row['reason']}")
+            rise = "-" if row["rise"] is None else row["rise"]
+            detail = row["reason"]
+            if row["status"] == "ok":
+                detail = (
+                    f"onset {row['onset_s']:.2f} s, seat-off +{row['seat_off_s']:.2f} s "
+                    f"({row['seat_off_source']}), standing {row['end_s']:.2f} s, "
+                    f"{row['marker_set']} marker set"
+                )
+                detail += "".join(f"; {note}" for note in row["notes"])
+            print(f"{row['file']}\t{participant}\t{rise}\t{row['status']}\t{detail}")
         print(f"# {demos.describe()}")
     if n_ok == 0:
-        import sys
-
         print(
             f"rewardlfd: error: no usable trial in {args.folder} ({n_excluded} excluded)",
             file=sys.stderr,
@@ -127,18 +182,37 @@ def _check(args: argparse.Namespace) -> int:
 def _angles(args: argparse.Namespace) -> int:
     import numpy as np
 
-    from rewardlfd.demos import GENERATED_MARKER_FILE, read_c3d, recording_angles
-    from rewardlfd.io import atomic_write_text
+    from rewardlfd.demos import GENERATED_MARKER_FILE, read_recording, sagittal_kinematics
+    from rewardlfd.errors import InputError
+    from rewardlfd.io import write_table
 
-    t, q = recording_angles(args.file)
+    if args.out.is_dir():
+        raise InputError(args.out, "--out", "a CSV file to write", "a folder")
+    settings = demo_settings(args)
+    markers = read_recording(args.file)
+    kin = sagittal_kinematics(markers, settings)
     generated = (args.file.parent / GENERATED_MARKER_FILE).is_file() or any(
-        d.lower().startswith("generated") for d in read_c3d(args.file).descriptions
+        d.lower().startswith("generated") for d in markers.descriptions
     )
-    lines = [f"# {_GENERATED_NOTE}"] if generated else []
-    lines.append("t,ankle,knee,hip")
-    body = np.column_stack([t, q])
-    lines.extend(",".join(f"{v:.9g}" for v in row) for row in body)
-    atomic_write_text(args.out, "\n".join(lines) + "\n")
+    provenance = {
+        "source": str(args.file),
+        "data": "generated" if generated else "recorded",
+        "what": "chain angles (SPEC §1): ankle from the vertical, knee and hip relative",
+        "rate_hz": kin.rate_hz,
+        "marker_set": settings.marker_set,
+    }
+    if generated:
+        provenance["note"] = _GENERATED_NOTE
+    write_table(
+        args.out,
+        ("t_s", "ankle_rad", "knee_rad", "hip_rad"),
+        np.column_stack([kin.t, kin.q]),
+        provenance=provenance,
+    )
     kind = f"{_GENERATED_NOTE}: " if generated else ""
-    print(f"{kind}wrote the chain angles (rad) of {len(t)} frames of {args.file} to {args.out}")
+    print(
+        f"{kind}wrote the chain angles (rad) of {kin.t.size} frames of {args.file} to "
+        f"{args.out} (provenance in {args.out.with_suffix('.json')})",
+        file=sys.stderr,
+    )
     return 0

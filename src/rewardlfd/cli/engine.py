@@ -12,6 +12,8 @@ __all__ = ["register"]
 
 def register(subparsers: Any) -> None:
     """Register the engine's subcommands on subparsers."""
+    from rewardlfd.cli.demos import add_config_option
+
     for name, help_text, handler in (
         ("imitate", "imitation (Alg. 2): a HOAP-3 stand-up that behaves like the humans", _imitate),
         ("innovate", "innovation (Alg. 3): a better stand-up near the imitation", _innovate),
@@ -20,14 +22,18 @@ def register(subparsers: Any) -> None:
         parser = subparsers.add_parser(name, help=help_text, description=help_text)
         parser.add_argument("--out", metavar="DIR", type=Path, required=True, help="output folder")
         parser.add_argument(
-            "--demos",
+            "--data",
             metavar="DIR",
             type=Path,
             default=None,
-            help="demonstrations folder (default: the generated default dataset)",
+            help="demonstrations folder (default: --config's [data] folder, else the generated "
+            "default dataset)",
         )
-        parser.add_argument("--seed", type=int, default=None, help="seed of differential evolution")
-        parser.add_argument("--maxiter", type=int, default=None, help="DE generations")
+        add_config_option(parser)
+        parser.add_argument(
+            "--seed", metavar="N", type=int, default=None, help="seed of differential evolution"
+        )
+        parser.add_argument("--maxiter", metavar="N", type=int, default=None, help="DE generations")
         parser.add_argument("--json", action="store_true", help="print the summary as JSON")
         parser.set_defaults(handler=handler)
     bench = subparsers.add_parser(
@@ -49,9 +55,14 @@ def register(subparsers: Any) -> None:
 
 def _settings(args: argparse.Namespace) -> Any:
     from rewardlfd.cli import settings_from_options
+    from rewardlfd.config import load_config
     from rewardlfd.engine import EngineSettings
 
-    given = {"seed": args.seed, "maxiter": args.maxiter}
+    options = {"seed": args.seed, "maxiter": args.maxiter}
+    given = {
+        **load_config(args.config).engine.model_dump(),
+        **{k: v for k, v in options.items() if v is not None},
+    }
     return settings_from_options(EngineSettings, given)
 
 
@@ -74,9 +85,12 @@ def _print(args: argparse.Namespace, payload: dict[str, Any], lines: list[str]) 
 
 
 def _human(args: argparse.Namespace) -> Any:
+    from rewardlfd.config import load_config
     from rewardlfd.engine import human_template
 
-    return human_template(args.demos)
+    config = load_config(args.config)
+    folder = args.data if args.data is not None else (config.data.folder or None)
+    return human_template(folder, config.rtpm, demo_settings=config.demos)
 
 
 def _imitate(args: argparse.Namespace) -> int:

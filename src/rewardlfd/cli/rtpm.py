@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 from pathlib import Path
 from typing import Any
 
@@ -21,33 +22,55 @@ def register(subparsers: Any) -> None:
             "compare the two participant groups of the paper's Appendix A with a permutation test."
         ),
     )
+    from rewardlfd.cli.demos import add_config_option
+
     parser.add_argument("folder", metavar="DIR", type=Path, help="demonstrations folder")
+    add_config_option(parser)
     parser.add_argument("--json", action="store_true", help="print the summary as JSON")
     parser.add_argument(
-        "--out", metavar="DIR", type=Path, help="write figures, rtpm_summary.json and rtpm.csv"
+        "--out",
+        metavar="DIR",
+        type=Path,
+        help="write figures, rtpm_summary.json, rtpm.csv and rtpm_states.csv (with JSON sidecars)",
     )
-    parser.add_argument("--n-states", type=int, default=None, help="RTPM states (default 35)")
     parser.add_argument(
-        "--n-steps", type=int, default=None, help="resampled steps per profile (default 100)"
+        "--n-states", metavar="N", type=int, default=None, help="RTPM states (default 35)"
     )
     parser.add_argument(
-        "--permutations", type=int, default=None, help="relabellings of the test (default 1000)"
+        "--n-steps",
+        metavar="N",
+        type=int,
+        default=None,
+        help="resampled steps per profile (default 100)",
     )
-    parser.add_argument("--seed", type=int, default=None, help="seed of the permutation test")
+    parser.add_argument(
+        "--permutations",
+        metavar="N",
+        type=int,
+        default=None,
+        help="relabellings of the test (default 1000)",
+    )
+    parser.add_argument(
+        "--seed", metavar="N", type=int, default=None, help="seed of the permutation test"
+    )
     parser.set_defaults(handler=run)
 
 
-def _settings(args: argparse.Namespace) -> Any:
+def _settings(args: argparse.Namespace) -> tuple[Any, Any]:
+    """Return the behaviour settings (``--config``, then the options) and the demo settings."""
     from rewardlfd.behaviour import RtpmSettings
     from rewardlfd.cli import settings_from_options
+    from rewardlfd.config import load_config
 
-    given = {
+    config = load_config(args.config)
+    options = {
         "n_states": args.n_states,
         "n_steps": args.n_steps,
         "n_permutations": args.permutations,
         "seed": args.seed,
     }
-    return settings_from_options(RtpmSettings, given)
+    given = {**config.rtpm.model_dump(), **{k: v for k, v in options.items() if v is not None}}
+    return settings_from_options(RtpmSettings, given), config.demos
 
 
 def _text(data: dict[str, Any]) -> str:
@@ -101,9 +124,10 @@ def _text(data: dict[str, Any]) -> str:
 def run(args: argparse.Namespace) -> int:
     """Run the stage on ``args.folder``; print a summary; write results under ``args.out``."""
     from rewardlfd.behaviour import human_behaviour_from_folder, summary
-    from rewardlfd.io import atomic_write_json, atomic_write_text
+    from rewardlfd.io import atomic_write_json
 
-    result = human_behaviour_from_folder(args.folder, _settings(args))
+    settings, demo_settings = _settings(args)
+    result = human_behaviour_from_folder(args.folder, settings, demo_settings=demo_settings)
     data = summary(result, include_matrices=True)
     if args.out is not None:
         from rewardlfd.report.fig_human import save_human_figures
@@ -111,15 +135,47 @@ def run(args: argparse.Namespace) -> int:
         out = Path(args.out)
         save_human_figures(result, out)
         atomic_write_json(out / "rtpm_summary.json", data)
-        header = "# RTPM rows: reward state at k, columns: at k + 1; " + (
-            "generated demonstrations\n" if result.generated else "recorded demonstrations\n"
-        )
-        rows = "\n".join(",".join(f"{v:.10g}" for v in row) for row in result.T)
-        atomic_write_text(out / "rtpm.csv", header + rows + "\n")
+        _write_rtpm_tables(result, out, str(args.folder))
     if args.json:
         print(json.dumps(data, indent=2, allow_nan=False))
     else:
         print(_text(data))
-        if args.out is not None:
-            print(f"Written to {args.out}")
+    if args.out is not None:
+        print(f"Written to {args.out}", file=sys.stderr)
     return 0
+
+
+def _write_rtpm_tables(result: Any, out: Path, source: str) -> None:
+    """``rtpm.csv`` (row: state at k, column: state at k + 1) and ``rtpm_states.csv`` (bins)."""
+    import numpy as np
+
+    from rewardlfd.io import write_table
+
+    model = result.rtpm
+    edges = np.asarray(model.edges, dtype=float)
+    n = edges.size - 1
+    provenance = {
+        "source": source,
+        "data": "generated" if result.generated else "recorded",
+        "reward": f"{model.spec.kind} reward, {model.spec.weights} weights",
+        "n_states": n,
+        "n_steps": int(model.n_steps),
+        "rows": "reward state at step k (state_i, low to high reward)",
+        "columns": "probability of each state at step k + 1",
+        "bin_edges_reward": edges.tolist(),
+        "states_table": "rtpm_states.csv",
+    }
+    write_table(
+        out / "rtpm.csv",
+        [f"p_to_state_{j + 1:02d}" for j in range(n)],
+        np.asarray(result.T, dtype=float),
+        provenance=provenance,
+    )
+    write_table(
+        out / "rtpm_states.csv",
+        ("state", "reward_low", "reward_high", "reward_centre"),
+        np.column_stack(
+            [np.arange(1, n + 1), edges[:-1], edges[1:], 0.5 * (edges[:-1] + edges[1:])]
+        ),
+        provenance={**provenance, "what": "the RTPM's reward bins (Algorithm 1)"},
+    )

@@ -81,6 +81,8 @@ class Trial:
     notes : tuple of str
         What the loader did that the user should know (optional markers not used, forces
         resampled, seat-off from kinematics although forces exist).
+    marker_set : str
+        The marker set whose labels were used (``"paper"`` or ``"opencap"``).
     """
 
     file: str
@@ -105,6 +107,7 @@ class Trial:
     weight_kg: float = 0.0
     height_m: float = 0.0
     notes: tuple[str, ...] = ()
+    marker_set: str = "paper"
 
     def zmp(self) -> Array:
         """ZMP (16) of the participant's chain along the trial, shape (n,), m (ankle frame)."""

@@ -94,6 +94,8 @@ class Kinematics:
         Mean lab position of the right and left ankle markers (m), to match force plates.
     notes : tuple of str
         Optional markers that could not be used, and why.
+    marker_set : str
+        The marker set whose labels were used (``"paper"`` or ``"opencap"``).
     """
 
     file: str
@@ -110,6 +112,7 @@ class Kinematics:
     markers: dict[str, Array] = field(default_factory=dict)
     ankles_lab: Array = field(default_factory=lambda: np.zeros((2, 3)))
     notes: tuple[str, ...] = ()
+    marker_set: str = "paper"
 
 
 @dataclass(frozen=True)
@@ -346,6 +349,27 @@ def _check_spikes(
             )
 
 
+def _resolve(
+    file: str, labels: tuple[str, ...], settings: DemoSettings
+) -> tuple[str, dict[str, int]]:
+    """Resolve the columns with the first of the settings' label maps the file fits."""
+    errors: list[InputError] = []
+    for name, label_map in settings.label_maps():
+        try:
+            return name, resolve_labels(file, labels, label_map, settings.required)
+        except InputError as exc:
+            errors.append(exc)
+    first = errors[0]
+    if settings.marker_set == "auto":
+        raise InputError(
+            file,
+            first.field,
+            f"{first.expected}; nor the labels of the OpenCap marker set",
+            first.found,
+        )
+    raise first
+
+
 def sagittal_kinematics(markers: C3DMarkers, settings: DemoSettings) -> Kinematics:
     """Turn one recording's markers into chain kinematics for every frame.
 
@@ -372,7 +396,7 @@ def sagittal_kinematics(markers: C3DMarkers, settings: DemoSettings) -> Kinemati
     n = markers.points.shape[0]
     if n < _MIN_FRAMES:
         raise InputError(file, "frames", f"at least {_MIN_FRAMES} frames", str(n))
-    columns = resolve_labels(file, markers.labels, settings.labels, settings.required)
+    marker_set, columns = _resolve(file, markers.labels, settings)
     roles = tuple(settings.required)
     optional = tuple(r for r in ALL_ROLES if r in columns and r not in roles)
     every = roles + optional
@@ -465,6 +489,7 @@ def sagittal_kinematics(markers: C3DMarkers, settings: DemoSettings) -> Kinemati
         markers=sag_markers,
         ankles_lab=ankles_lab,
         notes=tuple(notes),
+        marker_set=marker_set,
     )
 
 
@@ -503,8 +528,9 @@ def segment_rises(kin: Kinematics, settings: DemoSettings) -> tuple[Rise, ...]:
     - onset: the frame after the last one of the seated period before it (since the previous
       sit-down) at which the largest joint speed was at most ``onset_fraction · peak`` while the
       pelvis was still within ``seat_off_rise_m`` of its seated height, for at least 0.05 s
-      (the joints can pause for a few frames between trunk flexion and extension); a seated
-      period that is never that quiet (a fast test) starts at its slowest frame;
+      (the joints can pause for a few frames between trunk flexion and extension); else after
+      the quiet frames the seated period starts with (a recording that starts just before the
+      rise); a seated period that is never quiet (a fast test) starts at its slowest frame;
     - end (standing, before the next sit-down starts): the first frame after the upper level at
       which the speed is back at ``onset_fraction · peak``, or the pelvis's highest frame before
       the next sit-down, whichever comes first — a fast clinical test stands for about 0.1 s,
@@ -586,7 +612,10 @@ def segment_rises(kin: Kinematics, settings: DemoSettings) -> tuple[Rise, ...]:
         # quiet and still seated: a pause of the joints once the pelvis rises is not the onset
         seated_z = float(np.median(z[seat_start : a + 1]))
         still = z[seat_start : a + 1] <= seated_z + settings.seat_off_rise_m
-        rest = _quiet_end(((speed[seat_start : a + 1] <= quiet) & still), min_run)
+        calm = (speed[seat_start : a + 1] <= quiet) & still
+        rest = _quiet_end(calm, min_run)
+        if rest is None and calm[0]:
+            rest = _quiet_end(calm, 1) if calm.all() else int(np.argmin(calm))
         if rest is None and seat_start == 0:
             rises.append(Rise(number, None, "the rise already under way at the first frame"))
             continue

@@ -303,6 +303,7 @@ def _make_trial(p: _Rise, chain: Chain, person: Participant, heel_x: float) -> T
         weight_kg=person.weight_kg,
         height_m=person.height_m,
         notes=p.notes,
+        marker_set=kin.marker_set,
     )
 
 

@@ -8,6 +8,8 @@ from pydantic import BaseModel, ConfigDict, Field, field_validator, model_valida
 
 from rewardlfd.demos._labels import ALL_ROLES, REQUIRED_ROLES, default_label_map, marker_set_labels
 
+MARKER_SET_NAMES = ("auto", "paper", "opencap")
+
 __all__ = [
     "DEFAULT_CHEST_FRACTION",
     "DEFAULT_FOOT_LENGTH_FRACTION",
@@ -25,11 +27,12 @@ class DemoSettings(BaseModel):
 
     Attributes
     ----------
-    marker_set : {"paper", "opencap"}
+    marker_set : {"auto", "paper", "opencap"}
         Marker-set preset giving the default label map: ``"paper"`` (every role is its own
-        label) or ``"opencap"`` (the OpenCap laboratory set: hip joint centre for the
-        trochanter, toe tip for the 1st metatarsal, calcaneus as the heel); ``labels`` overrides
-        single roles of it.
+        label), ``"opencap"`` (the OpenCap laboratory set: hip joint centre for the trochanter,
+        toe tip for the 1st metatarsal, calcaneus as the heel) or ``"auto"`` (default: per file,
+        the first of ``paper``, ``opencap`` whose required labels the file has; each trial
+        says which); ``labels`` overrides single roles of it.
     labels : dict of str to str
         Label map ``{role: label in the file}`` for the roles of
         :data:`~rewardlfd.demos.MARKER_ROLES` and the optional extra roles (heel ``R_HEE``, toe
@@ -95,7 +98,7 @@ class DemoSettings(BaseModel):
 
     model_config = ConfigDict(frozen=True, extra="forbid")
 
-    marker_set: Literal["paper", "opencap"] = "paper"
+    marker_set: Literal["auto", "paper", "opencap"] = "auto"
     labels: dict[str, str] = Field(default_factory=default_label_map)
     required: tuple[str, ...] = REQUIRED_ROLES
     participants_file: str = "participants.csv"
@@ -119,14 +122,32 @@ class DemoSettings(BaseModel):
     @model_validator(mode="before")
     @classmethod
     def _preset(cls, data: Any) -> Any:
-        if isinstance(data, dict) and data.get("marker_set", "paper") in ("paper", "opencap"):
+        if isinstance(data, dict) and data.get("marker_set", "auto") in MARKER_SET_NAMES:
             given = data.get("labels") or {}
+            preset = data.get("marker_set", "auto")
             if isinstance(given, dict):
-                data = {
-                    **data,
-                    "labels": {**marker_set_labels(data.get("marker_set", "paper")), **given},
-                }
+                base = marker_set_labels("paper" if preset == "auto" else preset)
+                data = {**data, "labels": {**base, **given}}
         return data
+
+    def label_maps(self) -> tuple[tuple[str, dict[str, str]], ...]:
+        """Return the label maps to try on a file, in order, with their marker-set names.
+
+        Returns
+        -------
+        tuple of (str, dict of str to str)
+            ``(("paper", labels),)`` or ``(("opencap", labels),)`` for an explicit preset; for
+            ``"auto"``, the paper's set then the OpenCap set, each with the roles that
+            ``labels`` maps differently from the paper's set.
+        """
+        if self.marker_set != "auto":
+            return ((self.marker_set, self.labels),)
+        paper = marker_set_labels("paper")
+        overrides = {r: label for r, label in self.labels.items() if paper.get(r) != label}
+        return (
+            ("paper", self.labels),
+            ("opencap", {**marker_set_labels("opencap"), **overrides}),
+        )
 
     @field_validator("labels")
     @classmethod

@@ -79,7 +79,9 @@ class HumanSource:
         return "generated" if self.generated else "recorded"
 
 
-def human_template(folder: str | Path | None = None, rtpm_settings: Any = None) -> HumanSource:
+def human_template(
+    folder: str | Path | None = None, rtpm_settings: Any = None, demo_settings: Any = None
+) -> HumanSource:
     """Build the human RTPM from demonstrations (the behaviour stage's rewards and RTPM).
 
     Parameters
@@ -89,6 +91,8 @@ def human_template(folder: str | Path | None = None, rtpm_settings: Any = None) 
         (:func:`rewardlfd.demos.default_dataset`).
     rtpm_settings : rewardlfd.behaviour.RtpmSettings, optional
         States, steps and reward definition.
+    demo_settings : rewardlfd.demos.DemoSettings, optional
+        Ingest settings (label map, marker set).
 
     Returns
     -------
@@ -100,7 +104,7 @@ def human_template(folder: str | Path | None = None, rtpm_settings: Any = None) 
 
     settings = RtpmSettings() if rtpm_settings is None else rtpm_settings
     path = default_dataset() if folder is None else Path(folder)
-    demos = load_demonstrations(path)
+    demos = load_demonstrations(path, demo_settings)
     signals = human_signals(demos, settings.zmp_limits)
     spec = settings.spec
     model = build_rtpm(reward_profiles(signals, spec), spec, settings.n_states, settings.n_steps)
