@@ -279,7 +279,8 @@ def _on_grid(plates: ForcePlates, t: Array) -> tuple[Array, Array, str]:
         f"forces resampled from {tf.size} samples at {rate_f:.4g} Hz onto the markers' "
         f"{t.size} frames (linear interpolation)"
     )
-    return force.reshape(plates.force.shape), cop.reshape(plates.cop.shape), note
+    shape = (t.size, *plates.force.shape[1:])
+    return force.reshape(shape), cop.reshape(shape), note
 
 
 def ground_reaction(

@@ -45,6 +45,24 @@ def _meta(table: Any, key: str) -> str | None:
     return str(table.getTableMetaDataAsString(key)).strip() if key in keys else None
 
 
+def _check_header(path: Path) -> None:
+    """Name a missing header value before OpenSim reports only "keys and values do not match"."""
+    with path.open("rb") as handle:
+        head = [handle.readline() for _ in range(3)]
+    try:
+        lines = [line.decode("utf-8").rstrip("\r\n") for line in head]
+    except UnicodeDecodeError:
+        raise InputError(path, "TRC header", "text lines", "binary data") from None
+    if len(lines) < 3 or not lines[1].startswith("DataRate"):
+        raise InputError(
+            path, "TRC header", "a second line 'DataRate CameraRate NumFrames ...'", lines[1:2]
+        )
+    keys, values = lines[1].split("\t"), lines[2].split("\t")
+    for key, value in zip(keys, values + [""] * len(keys), strict=False):
+        if key.strip() in ("DataRate", "NumFrames", "NumMarkers", "Units") and not value.strip():
+            raise InputError(path, f"header {key.strip()}", "a value", "an empty field")
+
+
 def read_trc(path: str | Path) -> Markers:
     """Read an OpenSim TRC marker file and convert it to metres.
 
@@ -71,6 +89,7 @@ def read_trc(path: str | Path) -> Markers:
         raise InputError(path, "file", "an existing TRC file", "no such file")
     if path.stat().st_size == 0:
         raise InputError(path, "file", "an OpenSim TRC marker file", "an empty file")
+    _check_header(path)
     osim = _opensim()
     try:
         table = osim.TimeSeriesTableVec3(str(path))
