@@ -713,7 +713,12 @@ def human_behaviour(demos: Any, settings: RtpmSettings | None = None) -> Behavio
     rows: tuple[SensitivityRow, ...] = ()
     present = set(signals.participant_ids())
     missing = [g for g in settings.groups if not present.intersection(g)]
-    if missing:
+    if len(present) < 2:
+        notes.append(
+            f"group comparison skipped: a single participant ({', '.join(map(str, present))}); "
+            "it compares two groups of participants"
+        )
+    elif missing:
         notes.append(f"group comparison skipped: no trials of participants {missing}")
     else:
         rng = np.random.default_rng([settings.seed, 0])
