@@ -436,3 +436,83 @@ def test_demo_set_repr_and_dataframe(five_rise_folder):
     table = demos.to_dataframe()
     assert list(table["rise"]) == [1, 2, 3, 4, 5] and set(table["status"]) == {"ok"}
     assert (table["seat_off_source"] == "kinematic").all()
+
+
+# ---------------------------------------------------------------------- C3D force platforms
+def _int_parameter(c3d, name: str, values, shape) -> None:
+    import ezc3d
+
+    param = ezc3d.ezc3d.Parameter(name, "")
+    param.set(
+        ezc3d.ezc3d.VecInt([int(v) for v in values]), ezc3d.ezc3d.VecUInt([int(k) for k in shape])
+    )
+    c3d._storage["parameters"].add_parameter("FORCE_PLATFORM", param)
+
+
+def _write_c3d_with_plates(
+    path: Path, markers_m: np.ndarray, fz: list[np.ndarray], centres_m: list[np.ndarray]
+) -> Path:
+    """A Z-up C3D (mm) with type-2 platforms centred at ``centres_m``, analogs at 1 kHz."""
+    import ezc3d
+
+    c3d = ezc3d.c3d()
+    n = markers_m.shape[0]
+    c3d["parameters"]["POINT"]["RATE"]["value"] = [RATE]
+    c3d["parameters"]["POINT"]["LABELS"]["value"] = list(REQUIRED_ROLES)
+    c3d["parameters"]["POINT"]["UNITS"]["value"] = ["mm"]
+    points = np.ones((4, markers_m.shape[1], n))
+    points[:3] = markers_m.transpose(2, 1, 0) * 1000.0
+    c3d["data"]["points"] = points
+    per_frame = 10
+    c3d["parameters"]["ANALOG"]["RATE"]["value"] = [RATE * per_frame]
+    labels, analogs, corners = [], [], []
+    for k, (load, centre) in enumerate(zip(fz, centres_m, strict=True)):
+        labels += [f"{c}{k + 1}" for c in ("Fx", "Fy", "Fz", "Mx", "My", "Mz")]
+        channels = np.zeros((6, n * per_frame))
+        channels[2] = np.repeat(load, per_frame)
+        analogs.append(channels)
+        x, y = 1000.0 * centre[:2]
+        corners.append(
+            [
+                [x + 250, y - 200, 0],
+                [x + 250, y + 200, 0],
+                [x - 250, y + 200, 0],
+                [x - 250, y - 200, 0],
+            ]
+        )
+    c3d["parameters"]["ANALOG"]["LABELS"]["value"] = labels
+    c3d["parameters"]["ANALOG"]["UNITS"]["value"] = ["N", "N", "N", "Nmm", "Nmm", "Nmm"] * len(fz)
+    c3d["data"]["analogs"] = np.concatenate(analogs)[None]
+    _int_parameter(c3d, "USED", [len(fz)], [1])
+    _int_parameter(c3d, "TYPE", [2] * len(fz), [len(fz)])
+    _int_parameter(c3d, "CHANNEL", range(1, 6 * len(fz) + 1), [6, len(fz)])
+    _int_parameter(c3d, "ZERO", [0, 0], [2])
+    c3d.add_parameter(
+        "FORCE_PLATFORM", "CORNERS", np.array(corners, dtype=float).transpose(2, 1, 0)
+    )
+    c3d.add_parameter("FORCE_PLATFORM", "ORIGIN", np.zeros((3, len(fz))))
+    c3d.write(str(path))
+    return path
+
+
+def test_c3d_force_platforms_through_ezc3d(tmp_path, five_rise_folder):
+    folder, starts, markers_y_up = five_rise_folder
+    (folder / "P01_T01.trc").unlink()
+    markers = markers_y_up[..., [0, 2, 1]] * np.array([1.0, -1.0, 1.0])  # a Z-up lab
+    n = markers.shape[0]
+    load = np.full(n, 0.3)
+    seat_offs = [round((s + 0.6) * RATE) for s in starts]
+    for k, so in enumerate(seat_offs):
+        load[so : round((starts[k] + 1.9) * RATE)] = 1.0
+    half = 0.5 * WEIGHT_KG * 9.81 * load
+    feet = [np.median(markers[:, REQUIRED_ROLES.index(f"{s}_ANK")], axis=0) for s in ("L", "R")]
+    _write_c3d_with_plates(folder / "P01_T01.c3d", markers, [half, half], feet)
+    demos = scan_demonstrations(folder)
+    assert not demos.excluded and len(demos.trials) == 5
+    for trial, so in zip(demos.trials, seat_offs, strict=True):
+        assert trial.seat_off_source == "force"
+        assert trial.onset_s + trial.t[trial.seat_off] == pytest.approx(so / RATE)
+        # plate 1 is under the left foot, found from the ankle markers
+        assert trial.grf.plates == ("platform_2", "platform_1")
+        # each plate's centre of pressure is at its ankle (x = 0), to float32 storage
+        np.testing.assert_allclose(trial.grf.cop_x_right, 0.0, atol=1e-4)

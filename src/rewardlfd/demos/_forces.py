@@ -99,6 +99,8 @@ class GroundReaction:
         (then the per-foot arrays are NaN and only the totals are measured).
     resampled : str
         Empty when the force file shares the markers' time base, else what was done.
+    notes : tuple of str
+        What was done to the forces (resampling, a plate's sign flipped).
     """
 
     file: str
@@ -110,6 +112,7 @@ class GroundReaction:
     cop_x: Array
     plates: tuple[str, str]
     resampled: str = ""
+    notes: tuple[str, ...] = ()
 
 
 def _plates_from_columns(
@@ -296,7 +299,8 @@ def ground_reaction(
     Each loaded plate (more than :data:`LOADED_N` on at least a tenth of the samples) is matched
     to the foot whose ankle marker is nearest (horizontally) to its mean loaded centre of pressure;
     a plate nearer than 0.25 m to both ankles, and at least as near to their midpoint, carries
-    both feet. Unloaded plates (all zeros) are ignored.
+    both feet. Unloaded plates (all zeros) are ignored. A plate whose vertical force only ever
+    points down gives the force on the plate (a common C3D convention) and is negated.
 
     Parameters
     ----------
@@ -319,22 +323,28 @@ def ground_reaction(
     Raises
     ------
     InputError
-        The forces do not cover the recording, the vertical force points down, or the loaded
-        plates cannot be matched to the two feet.
+        The forces do not cover the recording, no plate is loaded, or the loaded plates cannot
+        be matched to the two feet.
     """
     force, cop, note = _on_grid(plates, t)
     fz_plate = force @ up  # (n, k)
+    notes = [note] if note else []
+    for k in range(fz_plate.shape[1]):
+        # C3D platforms often give the force the subject exerts on the plate: flip it
+        if (-fz_plate[:, k] > LOADED_N).mean() >= 0.1 and (fz_plate[:, k] > LOADED_N).mean() == 0:
+            fz_plate[:, k] *= -1.0
+            notes.append(
+                f"{plates.names[k]}: vertical force pointing down (the force on the plate): "
+                "taken with the opposite sign, as the reaction on the body"
+            )
     loaded = fz_plate > LOADED_N
     active = [k for k in range(fz_plate.shape[1]) if loaded[:, k].mean() >= 0.1]
     if not active:
-        down = np.flatnonzero((-fz_plate > LOADED_N).mean(axis=0) >= 0.1)
-        found = (
-            f"plate {plates.names[down[0]]} pushing down (force on the plate, not on the body?)"
-            if down.size
-            else "no plate loaded"
-        )
         raise InputError(
-            plates.file, "vertical force", "plates carrying the body weight upwards", found
+            plates.file,
+            "vertical force",
+            f"plates carrying more than {LOADED_N:g} N on a tenth of the samples",
+            "no plate loaded",
         )
 
     def horizontal(v: Array) -> Array:
@@ -389,4 +399,4 @@ def ground_reaction(
         fz, x = cop_of([k])
         fz_r, x_r, fz_l, x_l = nan, nan, nan, nan
         names = (plates.names[k], plates.names[k])
-    return GroundReaction(plates.file, fz_r, fz_l, fz, x_r, x_l, x, names, note)
+    return GroundReaction(plates.file, fz_r, fz_l, fz, x_r, x_l, x, names, note, tuple(notes))

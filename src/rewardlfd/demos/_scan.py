@@ -228,8 +228,7 @@ def _process_file(
         notes = list(kin.notes)
         seat_off, source = ev.seat_off, "kinematic"
         if grf is not None:
-            if grf.resampled:
-                notes.append(grf.resampled)
+            notes.extend(grf.notes)
             rise_fz = grf.fz[ev.onset : ev.end + 1]
             reached = np.flatnonzero(rise_fz >= settings.seat_off_force_fraction * weight_n)
             if reached.size:
