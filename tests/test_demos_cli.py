@@ -6,6 +6,7 @@ import json
 
 import numpy as np
 import pandas as pd
+import pytest
 
 from rewardlfd.cli import main
 from rewardlfd.demos import read_c3d, recording_angles
@@ -87,3 +88,35 @@ def test_angles_of_a_missing_file(tmp_path, capsys):
         main(["demos", "angles", str(tmp_path / "nope.c3d"), "--out", str(tmp_path / "a.csv")]) == 1
     )
     assert "nope.c3d" in capsys.readouterr().err
+
+
+def test_commands_reading_demonstrations_take_config_and_data(tmp_path, monkeypatch, capsys):
+    import rewardlfd.engine as engine
+    from rewardlfd.cli import build_parser
+
+    parser = build_parser()
+    config = tmp_path / "lab.toml"
+    config.write_text('[demos]\nmarker_set = "opencap"\n[demos.labels]\nR_ANK = "RANK"\n')
+    for argv in (
+        ["demos", "check", "D"],
+        ["demos", "angles", "F.trc", "--out", "a.csv"],
+        ["rtpm", "D"],
+        ["imitate", "--out", "O", "--data", "D"],
+        ["innovate", "--out", "O", "--data", "D"],
+        ["study", "--out", "O", "--data", "D"],
+    ):
+        args = parser.parse_args([*argv, "--config", str(config)])
+        assert args.config == config
+    seen = {}
+
+    def fake_template(folder, rtpm_settings=None, demo_settings=None):
+        seen.update(folder=folder, demo_settings=demo_settings)
+        raise SystemExit(7)
+
+    monkeypatch.setattr(engine, "human_template", fake_template)
+    with pytest.raises(SystemExit):
+        main(["imitate", "--out", str(tmp_path / "o"), "--data", "D", "--config", str(config)])
+    assert str(seen["folder"]) == "D"
+    assert seen["demo_settings"].marker_set == "opencap"
+    assert seen["demo_settings"].labels["R_ANK"] == "RANK"
+    assert seen["demo_settings"].labels["L_ANK"] == "L_ankle"  # the rest from the preset

@@ -333,7 +333,7 @@ def test_duplicate_identities_ascii_digits_and_symlinks(tmp_path, five_rise_fold
     phi = np.vstack([_hold(SEATED, 0.5), _rise(), _hold(STANDING, 0.8)])
     single = _markers(phi)
     labels = REQUIRED_ROLES
-    for name in ("P02_T01.c3d", "P2_T1.C3D"):
+    for name in ("P02_T01.c3d", "P02_T01.C3D", "P2_T1.C3D"):
         write_c3d(folder / name, labels, single, RATE)
     write_c3d(folder / "P03_T01.c3d", labels, single, RATE)
     write_c3d(folder / "P０３_T02.c3d", labels, single, RATE)  # full-width digits
@@ -349,6 +349,7 @@ def test_duplicate_identities_ascii_digits_and_symlinks(tmp_path, five_rise_fold
         and "P2_T1.C3D" in reasons["P02_T01.c3d"]
     )
     assert "duplicate trial identity" in reasons["P2_T1.C3D"]
+    assert "duplicate trial identity" in reasons["P02_T01.C3D"]
     assert "ASCII" in reasons["P０３_T02.c3d"]
     assert "broken symbolic link" in reasons["P03_T03.trc"]
     assert "symbolic link loop" in reasons["P03_T04.trc"]
@@ -358,6 +359,7 @@ def test_duplicate_identities_ascii_digits_and_symlinks(tmp_path, five_rise_fold
     assert listed == {
         "P01_T01.trc",
         "P02_T01.c3d",
+        "P02_T01.C3D",
         "P2_T1.C3D",
         "P03_T01.c3d",
         "P０３_T02.c3d",

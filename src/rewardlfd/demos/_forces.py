@@ -209,6 +209,15 @@ def read_forces(path: str | Path) -> ForcePlates:
     return ForcePlates(str(path), names, time, force, cop)
 
 
+def _has_analogs(path: Path) -> bool:
+    """Whether the C3D header announces analog channels (no analogs: no force platform)."""
+    with path.open("rb") as handle:
+        header = handle.read(6)
+    if len(header) < 6:
+        return True  # let ezc3d report the broken file
+    return header[4:6] != b"\x00\x00"
+
+
 def read_c3d_forces(path: str | Path) -> ForcePlates | None:
     """Read the force platforms of a C3D file with ezc3d's force-platform extraction.
 
@@ -231,6 +240,8 @@ def read_c3d_forces(path: str | Path) -> ForcePlates | None:
     import ezc3d
 
     path = Path(path)
+    if not _has_analogs(path):
+        return None
     try:
         c3d: Any = ezc3d.c3d(str(path), extract_forceplat_data=True)
     except Exception as exc:  # ezc3d raises OSError/RuntimeError/... for bad files
