@@ -119,10 +119,12 @@ class Trial:
 
     def __repr__(self) -> str:
         kind = "generated" if self.generated else "recorded"
+        inside = 0 <= self.seat_off < self.t.size
+        seat_off = f"{self.t[self.seat_off]:.2f} s" if inside else f"index {self.seat_off}"
         return (
             f"Trial({Path(self.file).name!r}, participant={self.participant}, "
             f"trial={self.trial}, rise={self.rise}, {self.t.size} samples at {self.rate_hz:g} Hz, "
-            f"seat-off {self.t[self.seat_off]:.2f} s ({self.seat_off_source}), {kind})"
+            f"seat-off {seat_off} ({self.seat_off_source}), {kind})"
         )
 
 

@@ -55,7 +55,10 @@ def _check_header(path: Path) -> None:
         raise InputError(path, "TRC header", "text lines", "binary data") from None
     if len(lines) < 3 or not lines[1].startswith("DataRate"):
         raise InputError(
-            path, "TRC header", "a second line 'DataRate CameraRate NumFrames ...'", lines[1:2]
+            path,
+            "TRC header",
+            "a second line 'DataRate CameraRate NumFrames ...'",
+            repr(lines[1]) if len(lines) > 1 else "fewer than two lines",
         )
     keys, values = lines[1].split("\t"), lines[2].split("\t")
     for key, value in zip(keys, values + [""] * len(keys), strict=False):
