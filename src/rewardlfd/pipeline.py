@@ -129,7 +129,9 @@ def _fingerprint(folder: Path, patterns: tuple[str, ...]) -> list[tuple[str, str
     return rows
 
 
-def _cached(log: _Log, cache_dir: Path | None, stage: str, key: str, compute: Callable[[], T]) -> T:
+def _cached(
+    log: _Log, cache_dir: Path | None, stage: str, key: str, compute: Callable[[], T]
+) -> T:
     result, hit = cached(cache_dir, stage, key, compute)
     log.cache_hits[stage] = hit
     return result
@@ -359,3 +361,4 @@ def run(
     final = outputs.finish_summary(out, log.timings, log.cache_hits)
     log.info(f"wrote {len(files)} files into {out}")
     return RunResult(out, final, tuple(files))
+
