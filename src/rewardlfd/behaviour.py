@@ -734,7 +734,12 @@ def human_behaviour(demos: DemoSet, settings: RtpmSettings | None = None) -> Beh
     rows: tuple[SensitivityRow, ...] = ()
     present = set(signals.participant_ids())
     missing = [g for g in settings.groups if not present.intersection(g)]
-    if missing:
+    if len(present) < 2:
+        notes.append(
+            f"group comparison skipped: a single participant ({', '.join(map(str, present))}); "
+            "it compares two groups of participants"
+        )
+    elif missing:
         notes.append(f"group comparison skipped: no trials of participants {missing}")
     else:
         rng = np.random.default_rng([settings.seed, 0])
@@ -768,7 +773,7 @@ def human_behaviour(demos: DemoSet, settings: RtpmSettings | None = None) -> Beh
 
 
 def human_behaviour_from_folder(
-    folder: str | Path, settings: RtpmSettings | None = None
+    folder: str | Path, settings: RtpmSettings | None = None, demo_settings: Any = None
 ) -> BehaviourResult:
     """Load the demonstrations of a folder (:func:`rewardlfd.demos.load_demonstrations`) and run.
 
@@ -778,6 +783,8 @@ def human_behaviour_from_folder(
         Folder with C3D trials and the participants table.
     settings : RtpmSettings, optional
         Parameters of this stage.
+    demo_settings : rewardlfd.demos.DemoSettings, optional
+        Ingest settings (label map, marker set).
 
     Returns
     -------
@@ -786,7 +793,7 @@ def human_behaviour_from_folder(
     """
     from rewardlfd.demos import load_demonstrations
 
-    return human_behaviour(load_demonstrations(folder), settings)
+    return human_behaviour(load_demonstrations(folder, demo_settings), settings)
 
 
 def _floats(a: Array) -> list[Any]:

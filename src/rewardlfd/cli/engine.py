@@ -8,7 +8,6 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
-    from rewardlfd.config import RunConfig
     from rewardlfd.engine import EngineSettings, HumanSource
 
 __all__ = ["register"]
@@ -16,6 +15,8 @@ __all__ = ["register"]
 
 def register(subparsers: Any) -> None:
     """Register the engine's subcommands on subparsers."""
+    from rewardlfd.cli.demos import add_config_option
+
     for name, help_text, handler in (
         ("imitate", "imitation (Alg. 2): a HOAP-3 stand-up that behaves like the humans", _imitate),
         ("innovate", "innovation (Alg. 3): a better stand-up near the imitation", _innovate),
@@ -24,22 +25,18 @@ def register(subparsers: Any) -> None:
         parser = subparsers.add_parser(name, help=help_text, description=help_text)
         parser.add_argument("--out", metavar="DIR", type=Path, required=True, help="output folder")
         parser.add_argument(
-            "--demos",
+            "--data",
             metavar="DIR",
             type=Path,
             default=None,
-            help="demonstrations folder (default: the generated default dataset)",
+            help="demonstrations folder (default: --config's [data] folder, else the generated "
+            "default dataset)",
         )
+        add_config_option(parser)
         parser.add_argument(
-            "--config",
-            metavar="FILE",
-            type=Path,
-            default=None,
-            help="TOML configuration of 'rewardlfd run': its [data], [demos], [rtpm] and "
-            "[engine] settings (default: the defaults)",
+            "--seed", metavar="N", type=int, default=None, help="seed of differential evolution"
         )
-        parser.add_argument("--seed", type=int, default=None, help="seed of differential evolution")
-        parser.add_argument("--maxiter", type=int, default=None, help="DE generations")
+        parser.add_argument("--maxiter", metavar="N", type=int, default=None, help="DE generations")
         parser.add_argument("--json", action="store_true", help="print the summary as JSON")
         parser.set_defaults(handler=handler)
     bench = subparsers.add_parser(
@@ -67,20 +64,16 @@ def register(subparsers: Any) -> None:
     bench.set_defaults(handler=_bench)
 
 
-def _config(args: argparse.Namespace) -> RunConfig | None:
-    from rewardlfd.config import load_config
-
-    return None if args.config is None else load_config(args.config)
-
-
 def _settings(args: argparse.Namespace) -> EngineSettings:
     from rewardlfd.cli import settings_from_options
+    from rewardlfd.config import load_config
     from rewardlfd.engine import EngineSettings
 
-    config = _config(args)
-    given = {"seed": args.seed, "maxiter": args.maxiter}
-    if config is not None:  # the options given override the file
-        given = {**config.engine.model_dump(), **{k: v for k, v in given.items() if v is not None}}
+    options = {"seed": args.seed, "maxiter": args.maxiter}
+    given = {
+        **load_config(args.config).engine.model_dump(),
+        **{k: v for k, v in options.items() if v is not None},
+    }
     settings: EngineSettings = settings_from_options(EngineSettings, given)
     return settings
 
@@ -104,13 +97,12 @@ def _print(args: argparse.Namespace, payload: dict[str, Any], lines: list[str]) 
 
 
 def _human(args: argparse.Namespace) -> HumanSource:
+    from rewardlfd.config import load_config
     from rewardlfd.demos import default_dataset
     from rewardlfd.engine import human_template
 
-    config = _config(args)
-    if config is None:
-        return human_template(args.demos)
-    folder = args.demos or config.data.folder or None
+    config = load_config(args.config)
+    folder = args.data or config.data.folder or None
     if folder is None:
         folder = default_dataset(config.data.cache_dir or None, seed=config.data.generator_seed)
     return human_template(folder, config.rtpm, config.demos)
