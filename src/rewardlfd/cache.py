@@ -57,6 +57,7 @@ def allowed_classes() -> dict[str, type]:
         demos.Kinematics,
         demos.MotionEvents,
         demos.DemoSettings,
+        demos.GroundReaction,
         behaviour.BehaviourResult,
         behaviour.HumanSignals,
         behaviour.RtpmModel,
