@@ -4,6 +4,11 @@ ezc3d does the parsing. Two checks are added around it: a truncated file (ezc3d 
 frames that are there and rewrites its header to match) is detected by comparing the frame count
 and data size announced in the file's own 512-byte header with the file's size, and any ezc3d
 failure becomes an :class:`~rewardlfd.errors.InputError` naming the file.
+
+Generated data carries its label inside the file: the parameter group ``REWARDLFD``
+(:data:`LABEL_GROUP`) with ``GENERATED = 1`` and the generator's name, version and seed as
+strings. :func:`read_c3d` reads back only these parameters (:data:`LABEL_FIELDS`), as text; a file
+without the group, or with ``GENERATED`` other than 1, is a recording.
 """
 
 from __future__ import annotations
@@ -11,8 +16,8 @@ from __future__ import annotations
 import os
 import struct
 import tempfile
-from collections.abc import Sequence
-from dataclasses import dataclass
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -21,10 +26,16 @@ from numpy.typing import NDArray
 
 from rewardlfd.errors import InputError
 
-__all__ = ["UNIT_SCALES", "C3DMarkers", "read_c3d", "write_c3d"]
+__all__ = ["LABEL_FIELDS", "LABEL_GROUP", "UNIT_SCALES", "C3DMarkers", "read_c3d", "write_c3d"]
 
 UNIT_SCALES: dict[str, float] = {"mm": 1e-3, "cm": 1e-2, "dm": 1e-1, "m": 1.0}
 """Metres per unit of ``POINT:UNITS``."""
+
+LABEL_GROUP = "REWARDLFD"
+"""C3D parameter group that labels a file as generated (``GENERATED = 1``)."""
+
+LABEL_FIELDS = ("GENERATOR", "VERSION", "SEED", "NOTE")
+"""Text parameters of :data:`LABEL_GROUP` describing the generator; nothing else is read."""
 
 _BLOCK = 512
 _INTEL, _DEC = 84, 85
@@ -50,6 +61,11 @@ class C3DMarkers:
         ``POINT:UNITS`` as written in the file.
     descriptions : tuple of str
         ``POINT:DESCRIPTIONS`` (may be empty).
+    generated : bool
+        True when the file carries the generated-data label (``REWARDLFD:GENERATED = 1``).
+    generator : dict of str to str
+        The label's :data:`LABEL_FIELDS` that the file has (e.g. ``{"VERSION": "2", "SEED":
+        "0"}``); empty for a recording.
     """
 
     file: str
@@ -59,6 +75,8 @@ class C3DMarkers:
     first_frame: int
     units: str
     descriptions: tuple[str, ...] = ()
+    generated: bool = False
+    generator: dict[str, str] = field(default_factory=dict)
 
     @property
     def time(self) -> NDArray[np.float64]:
@@ -105,6 +123,24 @@ def _param(c3d: Any, group: str, name: str, default: Any) -> Any:
     return value
 
 
+def _generated_label(c3d: Any) -> tuple[bool, dict[str, str]]:
+    """Read the generated-data label (:data:`LABEL_GROUP`) as plain text, nothing else."""
+    group = c3d["parameters"].get(LABEL_GROUP)
+    if not isinstance(group, dict):
+        return False, {}
+    flag = np.asarray(group.get("GENERATED", {}).get("value", []), dtype=object).ravel()
+    try:
+        generated = flag.size == 1 and float(flag[0]) == 1.0
+    except (TypeError, ValueError):
+        generated = False
+    generator: dict[str, str] = {}
+    for name in LABEL_FIELDS:
+        value = group.get(name, {}).get("value")
+        if value is not None and len(value):
+            generator[name] = " ".join(str(v).strip() for v in np.ravel(value))
+    return generated, generator
+
+
 def read_c3d(path: str | Path) -> C3DMarkers:
     """Read the marker trajectories of a C3D file with ezc3d and convert them to metres.
 
@@ -116,7 +152,8 @@ def read_c3d(path: str | Path) -> C3DMarkers:
     Returns
     -------
     C3DMarkers
-        Labels, points (m, NaN where missing), rate and timing.
+        Labels, points (m, NaN where missing), rate and timing, and whether the file carries
+        the generated-data label.
 
     Raises
     ------
@@ -157,6 +194,7 @@ def read_c3d(path: str | Path) -> C3DMarkers:
         bad = np.asarray(residuals, dtype=float)[0].T < 0
         points[bad] = np.nan
     first_frame = int(c3d["header"]["points"].get("first_frame", 0))
+    generated, generator = _generated_label(c3d)
     return C3DMarkers(
         file=str(path),
         labels=labels[: raw.shape[1]],
@@ -165,6 +203,8 @@ def read_c3d(path: str | Path) -> C3DMarkers:
         first_frame=first_frame,
         units=units,
         descriptions=descriptions,
+        generated=generated,
+        generator=generator,
     )
 
 
@@ -175,6 +215,7 @@ def write_c3d(
     rate_hz: float,
     units: str = "mm",
     descriptions: Sequence[str] | None = None,
+    generator: Mapping[str, str] | None = None,
 ) -> Path:
     """Write marker trajectories to a C3D file with ezc3d, atomically.
 
@@ -192,6 +233,9 @@ def write_c3d(
         ``POINT:UNITS`` of the file; coordinates are converted from metres.
     descriptions : sequence of str, optional
         ``POINT:DESCRIPTIONS``.
+    generator : mapping of str to str, optional
+        Marks the file as generated data: writes ``REWARDLFD:GENERATED = 1`` and these
+        :data:`LABEL_FIELDS` as text parameters. None (default) writes no label.
 
     Returns
     -------
@@ -213,6 +257,13 @@ def write_c3d(
     data = np.ones((4, n_markers, n_frames))
     data[:3] = points_m.transpose(2, 1, 0) / UNIT_SCALES[units.lower()]
     c3d["data"]["points"] = data
+    if generator is not None:
+        unknown = set(generator) - set(LABEL_FIELDS)
+        if unknown:
+            raise ValueError(f"generator label fields {sorted(unknown)}; expected {LABEL_FIELDS}")
+        c3d.add_parameter(LABEL_GROUP, "GENERATED", [1], "1: generated data, not recorded")
+        for name, value in generator.items():
+            c3d.add_parameter(LABEL_GROUP, name, [str(value)])
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp.c3d", dir=path.parent)
     os.close(fd)

@@ -37,8 +37,8 @@ same random stream (deterministic).
 
 from __future__ import annotations
 
-from collections.abc import Sequence
-from dataclasses import dataclass
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -49,11 +49,10 @@ from rewardlfd.demos._labels import ANATOMY, MARKER_ROLES
 from rewardlfd.demos._participants import Participant, trial_file_name, write_participants
 from rewardlfd.demos._settings import (
     DEFAULT_CHEST_FRACTION,
-    DEFAULT_FOOT_LENGTH_FRACTION,
     DEFAULT_HEEL_TO_METATARSAL_FRACTION,
 )
 from rewardlfd.io import atomic_write_text
-from rewardlfd.model import Chain, human_chain
+from rewardlfd.model import GRAVITY, Chain, human_chain
 
 __all__ = [
     "GENERATED_MARKER_FILE",
@@ -73,7 +72,7 @@ __all__ = [
 
 Array = NDArray[np.float64]
 
-GENERATOR_VERSION = "1"
+GENERATOR_VERSION = "2"
 """Changes whenever the generated data would change (it keys the cache)."""
 
 GENERATED_MARKER_FILE = "GENERATED.txt"
@@ -122,8 +121,6 @@ _UPPER_ARM = 0.186
 _FOREARM = 0.146
 _MALLEOLUS_FROM_HEEL = 0.25  # fraction of foot length
 
-_ZMP_MARGIN_M = 0.02
-_MAX_ATTEMPTS = 500
 
 
 @dataclass(frozen=True)
@@ -142,6 +139,9 @@ class GeneratedBody:
         Direction the participant faces, angle of forward from the lab x axis about z (rad).
     origin_m : tuple of float
         Lab ``(x, y)`` of the midpoint between the ankles (m).
+    seated_thigh_ratio : float, optional
+        Seated to standing ratio of the sagittal knee-hip marker distance
+        (:func:`sagittal_thigh_length`; default 1, a rigid thigh).
     """
 
     participant: Participant
@@ -152,6 +152,7 @@ class GeneratedBody:
     ankle_height: float
     heading_rad: float
     origin_m: tuple[float, float]
+    seated_thigh_ratio: float = 1.0
 
     def chain(self, chest_fraction: float = DEFAULT_CHEST_FRACTION) -> Chain:
         """Return the participant's 3-link chain (point masses, NASA fractions)."""
@@ -168,29 +169,33 @@ class GeneratedBody:
 
 @dataclass(frozen=True)
 class StandUpParams:
-    """Parameters of one generated stand-up (angles in rad, times in s).
+    """Parameters of one generated stand-up (angles are absolute link angles in rad, times in s).
 
     Parameters
     ----------
     quiet_before, flexion_s, extension_s, quiet_after : float
-        Durations of the seated rest, the trunk flexion up to seat-off, the extension and the
-        standing rest.
+        Durations of the seated rest, the trunk flexion up to seat-off, the leg extension from
+        seat-off to standing still, and the standing rest.
+    lift_before_s : float
+        How long before seat-off the pelvis starts to rise (the chair still carrying weight).
     shank0, thigh0, trunk0 : float
-        Absolute link angles when seated.
+        Link angles when seated (the thigh nearly horizontal on the chair).
     trunk_seat_off, trunk_rate, trunk_accel : float
         Trunk angle (rad), angular velocity (rad/s) and acceleration (rad/s²) at seat-off.
     com_fraction : float
         Fraction of the extension over which the centre of mass reaches its standing position.
-    shank_bump, bump_at : float
-        Extra forward shank rotation after seat-off (rad) and when it peaks (fraction).
-    shank_end, knee_end, trunk_end : float
-        Standing posture: shank angle, relative knee angle, trunk angle.
+    shank_peak, shank_peak_at : float
+        Largest forward shank rotation (knees over the toes) and when it is reached (fraction of
+        the extension).
+    shank_end, thigh_end, trunk_end : float
+        Standing posture: shank, thigh (hip slightly behind the knee, negative) and trunk angles.
     """
 
     quiet_before: float
     flexion_s: float
     extension_s: float
     quiet_after: float
+    lift_before_s: float
     shank0: float
     thigh0: float
     trunk0: float
@@ -198,10 +203,10 @@ class StandUpParams:
     trunk_rate: float
     trunk_accel: float
     com_fraction: float
-    shank_bump: float
-    bump_at: float
+    shank_peak: float
+    shank_peak_at: float
     shank_end: float
-    knee_end: float
+    thigh_end: float
     trunk_end: float
 
     @property
@@ -215,97 +220,202 @@ class StandUpParams:
         return self.seat_off_s + self.extension_s + self.quiet_after
 
 
+_d = np.radians
 _STYLE_RANGES: dict[str, tuple[float, float]] = {
-    "flexion_s": (0.5, 0.75),
-    "extension_s": (1.2, 1.7),
-    "shank0": (np.radians(15.0), np.radians(20.0)),
-    "thigh0": (np.radians(-88.0), np.radians(-82.0)),
-    "trunk0": (np.radians(4.0), np.radians(12.0)),
-    "trunk_seat_off": (np.radians(45.0), np.radians(58.0)),
-    "trunk_rate": (0.8, 1.5),
-    "trunk_accel": (-5.0, -2.0),
-    "com_fraction": (0.6, 0.9),
-    "shank_bump": (np.radians(2.0), np.radians(6.0)),
-    "bump_at": (0.25, 0.4),
-    "shank_end": (np.radians(1.0), np.radians(4.0)),
-    "knee_end": (np.radians(-3.0), 0.0),
-    "trunk_end": (np.radians(1.0), np.radians(5.0)),
+    # Calibrated against the shared OpenCap recordings (README, "Generated and recorded data").
+    "shank0": (_d(1.0), _d(8.0)),
+    "thigh0": (_d(-90.0), _d(-85.0)),
+    "trunk_seat_off": (_d(33.0), _d(50.0)),
+    "trunk_rate": (0.8, 2.0),
+    "trunk_accel": (-6.0, -1.0),
+    "com_fraction": (0.5, 0.8),
+    "shank_peak": (_d(13.0), _d(18.0)),
+    "shank_end": (_d(3.0), _d(9.0)),
+    "thigh_end": (_d(-6.0), _d(-1.5)),
+    "trunk_end": (_d(-2.0), _d(6.0)),
+    "extension_s": (0.55, 0.95),
+    "lift_before_s": (0.10, 0.22),
+    # Literature and judgement (README): seated trunk, flexion phase, shank timing.
+    "trunk0": (_d(-5.0), _d(10.0)),
+    "flexion_s": (0.35, 0.70),
+    "shank_peak_at": (0.30, 0.50),
 }
+MIN_FOOT_LOAD = 0.45
+"""Smallest vertical foot force after seat-off, fraction of body weight. On the shared rises of
+``subject4_STSweakLegs1`` the force plates never read less than 0.54 of the body weight after
+seat-off, and the chain's centre of mass, computed from the markers, decelerated downwards at
+most 0.55 g. (The fast five-times test of ``subject2_STS1`` turns round at the top at up to
+0.89 g to sit down again at once, which a rise to quiet standing does not.)"""
+
+_SEATED_THIGH_RATIO = (0.83, 0.89)  # both shared recordings: 0.86
+_TRUNK_REACH = np.radians(76.0)  # the trunk leans at most this far from the vertical
 _TRIAL_SPREAD = 0.15  # trial-to-trial standard deviation, fraction of each style range
 
 
-def _quintic(t: Array, knots: Sequence[float], values: Sequence[Sequence[float]]) -> Array:
+def _quintic(
+    knots: Sequence[float], values: Sequence[Sequence[float]], hold: bool = True
+) -> Callable[[Array], Array]:
+    """Piecewise polynomial through values and derivatives at the knots.
+
+    Outside the knots it is held at its end values (``hold``) or extrapolated.
+    """
     from scipy.interpolate import BPoly
 
     poly = BPoly.from_derivatives(np.asarray(knots, float), [list(v) for v in values])
-    return np.asarray(poly(np.clip(t, knots[0], knots[-1])), dtype=float)
+    lo, hi = (knots[0], knots[-1]) if hold else (-np.inf, np.inf)
+    return lambda t: np.asarray(poly(np.clip(t, lo, hi)), dtype=float)
 
 
-def stand_up_angles(params: StandUpParams, chain: Chain, rate_hz: float = RATE_HZ) -> Array:
+def sagittal_thigh_length(thigh: Array, length: float, seated_ratio: float) -> Array:
+    """Knee-hip marker distance in the sagittal plane at a thigh angle.
+
+    On recorded rises the sagittal distance between the knee and hip markers is shorter when
+    seated than standing (0.86 of it on both shared recordings: soft tissue, hip-joint-centre
+    regression and knees apart on the chair); it is modelled as shrinking with ``sin²`` of the
+    thigh angle, so a horizontal thigh has ``seated_ratio · length``.
+
+    Parameters
+    ----------
+    thigh : ndarray, shape (n,)
+        Absolute thigh angle (rad).
+    length : float
+        Standing knee-hip distance (m).
+    seated_ratio : float
+        Ratio of the seated to the standing distance.
+
+    Returns
+    -------
+    ndarray, shape (n,)
+        The distance (m).
+    """
+    return np.asarray(length * (1.0 - (1.0 - seated_ratio) * np.sin(thigh) ** 2), dtype=float)
+
+
+def stand_up_angles(
+    params: StandUpParams, chain: Chain, rate_hz: float = RATE_HZ, seated_thigh_ratio: float = 1.0
+) -> Array:
     """Joint-angle trajectory of one generated stand-up on the chain.
+
+    The trunk flexes from its seated angle (a quintic from rest to its seat-off angle, rate and
+    acceleration), which carries the body's momentum forward. The pelvis starts to rise
+    ``lift_before_s`` before seat-off, while the chair still carries part of the weight, as on
+    recorded rises: the hip rises along a quintic in height (rest to rest), the shank rotates
+    forward and back, and the thigh angle follows from the hip height. From seat-off (the chair
+    carries nothing) the trunk angle is solved in closed form so that the whole-body centre of
+    mass follows a smooth quintic from its seat-off position, velocity and acceleration to the
+    standing posture; where that path would need the trunk beyond ±76° from the vertical the
+    trunk stops there. Nothing else is enforced: the chain's ZMP (16) is what these kinematics
+    give, and may leave the feet after seat-off as on recorded rises; before seat-off the
+    chair carries weight and the chain's ZMP is not a foot ZMP (it lies behind the heels).
 
     Parameters
     ----------
     params : StandUpParams
         Postures and timing.
     chain : Chain
-        The participant's chain (its masses and lengths shape the centre-of-mass constraint).
+        The participant's chain (its lengths place the joints; its masses shape the centre of
+        mass path).
     rate_hz : float, optional
         Sampling rate (Hz).
+    seated_thigh_ratio : float, optional
+        See :func:`sagittal_thigh_length` (default 1: a rigid thigh).
 
     Returns
     -------
     ndarray, shape (n, 3)
         Relative joint angles ``q`` (rad) at ``t = arange(n) / rate_hz``.
-
-    Raises
-    ------
-    ValueError
-        The centre-of-mass path cannot be reached by the trunk (the parameters are redrawn).
     """
     p = params
     n = round(p.duration_s * rate_hz)
     t = np.arange(n) / rate_hz
     t_on, t_so = p.quiet_before, p.seat_off_s
-    t_end = t_so + p.extension_s
+    t_lift, t_end = t_so - p.lift_before_s, t_so + p.extension_s
     m1, m2, m3 = chain.masses
     l1, l2, l3 = chain.lengths
     mass = chain.total_mass
-    shank_end = p.shank_end
-    thigh_end = p.shank_end + p.knee_end
-    trunk = _quintic(
-        t, [t_on, t_so], [[p.trunk0, 0, 0], [p.trunk_seat_off, p.trunk_rate, p.trunk_accel]]
-    )
+    flexion_values = [[p.trunk0, 0, 0], [p.trunk_seat_off, p.trunk_rate, p.trunk_accel]]
+    flexion = _quintic([t_on, t_so], flexion_values)
     shank = _quintic(
-        t,
-        [t_so, t_so + p.bump_at * p.extension_s, t_end],
-        [[p.shank0, 0, 0], [p.shank0 + p.shank_bump, 0], [shank_end, 0, 0]],
+        [t_lift, t_lift + p.shank_peak_at * (t_end - t_lift), t_end],
+        [[p.shank0, 0.0, 0.0], [p.shank_peak, 0.0], [p.shank_end, 0.0, 0.0]],
     )
-    thigh = _quintic(t, [t_so, t_end], [[p.thigh0, 0, 0], [thigh_end, 0, 0]])
-    x_knee = l1 * np.sin(shank)
-    x_hip = x_knee + l2 * np.sin(thigh)
-    # Whole-body COM x at seat-off from the seated trunk motion (legs at rest):
-    # M x = m1 xk + (m2 + m3) xh + m3 l3 sin(trunk).
-    k3 = m3 * l3 / mass
-    s, c = np.sin(p.trunk_seat_off), np.cos(p.trunk_seat_off)
-    w, a = p.trunk_rate, p.trunk_accel
-    x_so = (m1 * x_knee[0] + (m2 + m3) * x_hip[0]) / mass + k3 * s
-    v_so = k3 * c * w
-    a_so = k3 * (c * a - s * w * w)
-    x_standing = (
-        m1 * l1 * np.sin(shank_end)
-        + (m2 + m3) * (l1 * np.sin(shank_end) + l2 * np.sin(thigh_end))
-        + m3 * l3 * np.sin(p.trunk_end)
-    ) / mass
+    thigh_of = _quintic([t_lift, t_end], [[p.thigh0, 0.0, 0.0], [p.thigh_end, 0.0, 0.0]])
+
+    def legs(tt: Array) -> tuple[Array, Array, Array]:
+        sh, th = shank(tt), thigh_of(tt)
+        x_knee = l1 * np.sin(sh)
+        return sh, th, x_knee + sagittal_thigh_length(th, l2, seated_thigh_ratio) * np.sin(th)
+
+    def com_x(tt: Array, trunk: Array) -> Array:
+        sh, _, x_hip = legs(tt)
+        return (m1 * l1 * np.sin(sh) + (m2 + m3) * x_hip + m3 * l3 * np.sin(trunk)) / mass
+
+    # Position, velocity and acceleration of the COM at seat-off, by central differences of the
+    # smooth pre-seat-off motion (step 0.1 ms: truncation and rounding errors below 1e-6).
+    h = 1e-4
+    around = np.array([t_so - h, t_so, t_so + h])
+    x_m, x_0, x_p = com_x(around, _quintic([t_on, t_so], flexion_values, hold=False)(around))
+    seat_off_state = [x_0, (x_p - x_m) / (2 * h), (x_p - 2 * x_0 + x_m) / h**2]
+    x_standing = com_x(np.array([t_end]), np.array([p.trunk_end]))[0]
     com = _quintic(
-        t, [t_so, t_so + p.com_fraction * p.extension_s], [[x_so, v_so, a_so], [x_standing, 0, 0]]
+        [t_so, t_so + p.com_fraction * p.extension_s], [seat_off_state, [x_standing, 0, 0]]
     )
-    sin_trunk = (mass * com - m1 * x_knee - (m2 + m3) * x_hip) / (m3 * l3)
-    after = t >= t_so
-    if np.max(np.abs(sin_trunk[after])) > 0.97:
-        raise ValueError("centre-of-mass path out of the trunk's reach")
-    trunk = np.where(after, np.arcsin(np.clip(sin_trunk, -1.0, 1.0)), trunk)
-    return np.stack([shank, thigh - shank, trunk - thigh], axis=-1)
+    sh, th, x_hip = legs(t)
+    sin_trunk = (mass * com(t) - m1 * l1 * np.sin(sh) - (m2 + m3) * x_hip) / (m3 * l3)
+    reach = np.sin(_TRUNK_REACH)
+    trunk = np.where(t >= t_so, np.arcsin(np.clip(sin_trunk, -reach, reach)), flexion(t))
+    return np.stack([sh, th - sh, trunk - th], axis=-1)
+
+
+def _com_height_acceleration(q: Array, chain: Chain, seated_thigh_ratio: float) -> Array:
+    """Vertical acceleration of the chain's centre of mass along a trajectory (m/s²)."""
+    phi = np.cumsum(q, axis=1)
+    l1, l2, l3 = chain.lengths
+    z_knee = l1 * np.cos(phi[:, 0])
+    z_hip = z_knee + sagittal_thigh_length(phi[:, 1], l2, seated_thigh_ratio) * np.cos(phi[:, 1])
+    z_chest = z_hip + l3 * np.cos(phi[:, 2])
+    m1, m2, m3 = chain.masses
+    z_com = (m1 * z_knee + m2 * z_hip + m3 * z_chest) / chain.total_mass
+    dt = 1.0 / RATE_HZ
+    return np.asarray(np.gradient(np.gradient(z_com, dt), dt), dtype=float)
+
+
+def feet_loaded_stand_up(
+    params: StandUpParams, chain: Chain, seated_thigh_ratio: float = 1.0
+) -> tuple[StandUpParams, Array]:
+    """Stand-up whose feet carry at least :data:`MIN_FOOT_LOAD` of the body weight after seat-off.
+
+    A person standing up keeps their feet on the floor: the vertical ground force after
+    seat-off never fell below 0.54 of the body weight on the shared force plates. Where the drawn
+    extension is so fast that the chain's centre of mass would decelerate downwards faster than
+    ``(1 - MIN_FOOT_LOAD) g``, the extension is lengthened (accelerations scale with the inverse
+    square of its duration) until it does not.
+
+    Parameters
+    ----------
+    params : StandUpParams
+        Drawn postures and timing.
+    chain : Chain
+        The participant's chain.
+    seated_thigh_ratio : float, optional
+        See :func:`sagittal_thigh_length`.
+
+    Returns
+    -------
+    params : StandUpParams
+        ``params`` with ``extension_s`` lengthened where needed.
+    q : ndarray, shape (n, 3)
+        :func:`stand_up_angles` of those parameters (rad).
+    """
+    floor = -(1.0 - MIN_FOOT_LOAD) * GRAVITY
+    for _ in range(8):
+        q = stand_up_angles(params, chain, seated_thigh_ratio=seated_thigh_ratio)
+        seat_off = round(params.seat_off_s * RATE_HZ)
+        worst = float(np.min(_com_height_acceleration(q, chain, seated_thigh_ratio)[seat_off:]))
+        if worst >= floor:
+            break
+        params = replace(params, extension_s=params.extension_s * 1.02 * np.sqrt(worst / floor))
+    return params, q
 
 
 def peak_torques_per_leg_kg(tau: Array, weight_kg: float) -> Array:
@@ -324,31 +434,6 @@ def peak_torques_per_leg_kg(tau: Array, weight_kg: float) -> Array:
         Ankle, knee, hip (N·m/kg per leg), comparable with :data:`PUBLISHED_PEAK_MOMENTS_PER_LEG`.
     """
     return np.asarray(np.max(np.abs(tau), axis=0) / 2.0 / weight_kg, dtype=float)
-
-
-def _physically_sensible(q: Array, body: GeneratedBody, seat_off: int, rate_hz: float) -> bool:
-    chain = body.chain()
-    dt = 1.0 / rate_hz
-    qd = np.gradient(q, dt, axis=0)
-    qdd = np.gradient(qd, dt, axis=0)
-    after = slice(seat_off, None)
-    zmp = chain.zmp(q[after], qd[after], qdd[after])
-    toe = body.toe_x
-    heel = (
-        toe
-        - DEFAULT_HEEL_TO_METATARSAL_FRACTION
-        * DEFAULT_FOOT_LENGTH_FRACTION
-        * body.participant.height_m
-    )
-    if zmp.min() < heel + _ZMP_MARGIN_M or zmp.max() > toe - _ZMP_MARGIN_M:
-        return False
-    peaks = peak_torques_per_leg_kg(
-        chain.inverse_dynamics(q[after], qd[after], qdd[after]), body.participant.weight_kg
-    )
-    for peak, (lo, hi) in zip(peaks, PUBLISHED_PEAK_MOMENTS_PER_LEG.values(), strict=True):
-        if not max(lo, 0.0) <= peak <= 0.95 * hi:
-            return False
-    return bool(np.degrees(np.max(np.cumsum(q, axis=1)[:, 2])) < 75.0)
 
 
 def markers_from_angles(q: Array, body: GeneratedBody) -> Array:
@@ -382,7 +467,8 @@ def markers_from_angles(q: Array, body: GeneratedBody) -> Array:
         return np.stack([np.sin(angle), np.cos(angle)], axis=-1)
 
     knee = body.shank * along(phi[:, 0])
-    hip = knee + body.thigh * along(phi[:, 1])
+    thigh = sagittal_thigh_length(phi[:, 1], body.thigh, body.seated_thigh_ratio)
+    hip = knee + thigh[:, None] * along(phi[:, 1])
     axis = along(phi[:, 2])
     normal = np.stack([axis[:, 1], -axis[:, 0]], axis=-1)  # forward, perpendicular to the trunk
     shoulder = hip + body.trunk * axis
@@ -445,51 +531,23 @@ def _draw_body(participant: Participant, rng: np.random.Generator) -> GeneratedB
         ankle_height=_ANKLE_HEIGHT * h,
         heading_rad=float(heading),
         origin_m=(float(rng.uniform(-1.0, 1.0)), float(rng.uniform(-1.0, 1.0))),
+        seated_thigh_ratio=float(rng.uniform(*_SEATED_THIGH_RATIO)),
     )
 
 
-def _draw_style(body: GeneratedBody, rng: np.random.Generator) -> dict[str, float]:
-    """Draw a participant's style whose own nominal trial is physically sensible."""
-    chain = body.chain()
-    for _ in range(_MAX_ATTEMPTS):
-        style = {name: float(rng.uniform(lo, hi)) for name, (lo, hi) in _STYLE_RANGES.items()}
-        nominal = StandUpParams(quiet_before=1.0, quiet_after=1.0, **style)
-        try:
-            q = stand_up_angles(nominal, chain)
-        except ValueError:
-            continue
-        if _physically_sensible(q, body, round(nominal.seat_off_s * RATE_HZ), RATE_HZ):
-            return style
-    raise RuntimeError(f"generator: no sensible style for participant {body.participant.id}")
+def _draw_style(rng: np.random.Generator) -> dict[str, float]:
+    """Draw a participant's style: one value per parameter, uniform within its range."""
+    return {name: float(rng.uniform(lo, hi)) for name, (lo, hi) in _STYLE_RANGES.items()}
 
 
 def _draw_trial(style: dict[str, float], rng: np.random.Generator) -> StandUpParams:
-    values = {}
+    """Draw one trial around the participant's style (normal, clipped to the style ranges)."""
+    v = {}
     for name, (lo, hi) in _STYLE_RANGES.items():
         spread = _TRIAL_SPREAD * (hi - lo)
-        values[name] = float(np.clip(style[name] + spread * rng.standard_normal(), lo, hi))
+        v[name] = float(np.clip(style[name] + spread * rng.standard_normal(), lo, hi))
     return StandUpParams(
-        quiet_before=float(rng.uniform(0.8, 1.4)),
-        quiet_after=float(rng.uniform(1.0, 1.5)),
-        **values,
-    )
-
-
-def _generate_trial(
-    body: GeneratedBody, style: dict[str, float], rng: np.random.Generator
-) -> tuple[StandUpParams, Array]:
-    chain = body.chain()
-    for _ in range(_MAX_ATTEMPTS):
-        params = _draw_trial(style, rng)
-        try:
-            q = stand_up_angles(params, chain)
-        except ValueError:
-            continue
-        if _physically_sensible(q, body, round(params.seat_off_s * RATE_HZ), RATE_HZ):
-            return params, q
-    raise RuntimeError(
-        f"generator: no physically sensible trial for participant {body.participant.id} "
-        f"in {_MAX_ATTEMPTS} attempts"
+        quiet_before=float(rng.uniform(0.8, 1.4)), quiet_after=float(rng.uniform(1.0, 1.5)), **v
     )
 
 
@@ -502,6 +560,28 @@ def _add_noise_and_gaps(points: Array, rng: np.random.Generator) -> Array:
         marker = int(rng.integers(0, points.shape[1]))
         noisy[start : start + length, marker] = np.nan
     return noisy
+
+
+def generator_label(seed: int) -> dict[str, str]:
+    """Return the label every generated C3D file carries (group ``REWARDLFD``, text fields).
+
+    Parameters
+    ----------
+    seed : int
+        Seed of the generator.
+
+    Returns
+    -------
+    dict of str to str
+        ``GENERATOR``, ``VERSION``, ``SEED`` and ``NOTE``; :func:`~rewardlfd.demos.write_c3d`
+        adds ``GENERATED = 1``.
+    """
+    return {
+        "GENERATOR": "rewardlfd demos generator",
+        "VERSION": GENERATOR_VERSION,
+        "SEED": str(seed),
+        "NOTE": "GENERATED DATA - NOT RECORDED",
+    }
 
 
 def generate_dataset(
@@ -541,12 +621,16 @@ def generate_dataset(
     descriptions = [
         f"generated (not recorded): {ANATOMY[role.rpartition('_')[2]]}" for role in MARKER_ROLES
     ]
+    label = generator_label(seed)
     for participant in chosen:
         rng = np.random.default_rng(streams[participant.id - 1])
         body = _draw_body(participant, rng)
-        style = _draw_style(body, rng)
+        style = _draw_style(rng)
+        chain = body.chain()
         for trial in range(1, n_trials + 1):
-            _, q = _generate_trial(body, style, rng)
+            _, q = feet_loaded_stand_up(
+                _draw_trial(style, rng), chain, seated_thigh_ratio=body.seated_thigh_ratio
+            )
             points = _add_noise_and_gaps(markers_from_angles(q, body), rng)
             write_c3d(
                 out / trial_file_name(participant.id, trial),
@@ -555,6 +639,7 @@ def generate_dataset(
                 RATE_HZ,
                 units="mm",
                 descriptions=descriptions,
+                generator=label,
             )
     write_participants(out / "participants.csv", {p.id: p for p in chosen})
     atomic_write_text(
