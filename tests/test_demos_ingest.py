@@ -50,7 +50,7 @@ def _params() -> StandUpParams:
     return StandUpParams(
         quiet_before=1.0,
         flexion_s=0.6,
-        extension_s=1.0,
+        extension_s=1.4,
         quiet_after=1.2,
         lift_before_s=0.15,
         shank0=d(5),
@@ -147,7 +147,7 @@ def test_loaded_trials_are_cropped_and_finite(small_set):
         assert trial.t[0] == 0.0 and trial.q.shape == trial.qd.shape == trial.qdd.shape == (n, 3)
         assert 0 < trial.seat_off < n
         assert trial.onset_s > 0.5 and trial.end_s > trial.onset_s
-        assert 1.5 <= trial.t[-1] <= 3.0
+        assert 0.8 <= trial.t[-1] <= 2.5  # generator v2: recorded rise timing (README)
         assert trial.foot_m[0] < 0 < trial.foot_m[1]
         for array in (trial.q, trial.qd, trial.qdd):
             assert np.all(np.isfinite(array))

@@ -37,7 +37,7 @@ same random stream (deterministic).
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
 
@@ -58,15 +58,21 @@ __all__ = [
     "GENERATED_MARKER_FILE",
     "GENERATOR_VERSION",
     "MARKER_NOISE_M",
+    "MIN_FOOT_LOAD",
     "N_TRIALS",
     "PUBLISHED_PEAK_MOMENTS_PER_LEG",
     "RATE_HZ",
     "TABLE2_PARTICIPANTS",
     "GeneratedBody",
+    "GeneratedTrial",
     "StandUpParams",
+    "feet_loaded_stand_up",
     "generate_dataset",
+    "generated_trials",
+    "generator_label",
     "markers_from_angles",
     "peak_torques_per_leg_kg",
+    "sagittal_thigh_length",
     "stand_up_angles",
 ]
 
@@ -120,7 +126,6 @@ _SHOULDER_WIDTH = 0.259
 _UPPER_ARM = 0.186
 _FOREARM = 0.146
 _MALLEOLUS_FROM_HEEL = 0.25  # fraction of foot length
-
 
 
 @dataclass(frozen=True)
@@ -225,7 +230,7 @@ _STYLE_RANGES: dict[str, tuple[float, float]] = {
     # Calibrated against the shared OpenCap recordings (README, "Generated and recorded data").
     "shank0": (_d(1.0), _d(8.0)),
     "thigh0": (_d(-90.0), _d(-85.0)),
-    "trunk_seat_off": (_d(33.0), _d(50.0)),
+    "trunk_seat_off": (_d(25.0), _d(50.0)),
     "trunk_rate": (0.8, 2.0),
     "trunk_accel": (-6.0, -1.0),
     "com_fraction": (0.5, 0.8),
@@ -233,7 +238,7 @@ _STYLE_RANGES: dict[str, tuple[float, float]] = {
     "shank_end": (_d(3.0), _d(9.0)),
     "thigh_end": (_d(-6.0), _d(-1.5)),
     "trunk_end": (_d(-2.0), _d(6.0)),
-    "extension_s": (0.55, 0.95),
+    "extension_s": (0.55, 1.05),
     "lift_before_s": (0.10, 0.22),
     # Literature and judgement (README): seated trunk, flexion phase, shank timing.
     "trunk0": (_d(-5.0), _d(10.0)),
@@ -562,6 +567,70 @@ def _add_noise_and_gaps(points: Array, rng: np.random.Generator) -> Array:
     return noisy
 
 
+@dataclass(frozen=True)
+class GeneratedTrial:
+    """One generated trial before it is written (GENERATED, not recorded).
+
+    Parameters
+    ----------
+    body : GeneratedBody
+        The participant's geometry.
+    trial : int
+        Trial number (1-based).
+    params : StandUpParams
+        Postures and timing (after :func:`feet_loaded_stand_up`); ``params.seat_off_s`` is the
+        true seat-off.
+    q : ndarray, shape (n, 3)
+        Relative joint angles (rad).
+    points : ndarray, shape (n, 21, 3)
+        Lab marker positions with noise and occlusions (m, NaN where occluded).
+    """
+
+    body: GeneratedBody
+    trial: int
+    params: StandUpParams
+    q: Array
+    points: Array
+
+
+def generated_trials(
+    seed: int = 0, participants: Sequence[int] | None = None, n_trials: int = N_TRIALS
+) -> Iterator[GeneratedTrial]:
+    """Generate the trials of the default dataset one by one (what :func:`generate_dataset` writes).
+
+    Each participant has their own random stream, so a subset of participants, or the first
+    trials of each, are identical to those of the full dataset.
+
+    Parameters
+    ----------
+    seed : int, optional
+        Seed of the generator.
+    participants : sequence of int, optional
+        Ids of Table 2 (default all eight).
+    n_trials : int, optional
+        Trials per participant.
+
+    Yields
+    ------
+    GeneratedTrial
+        In the order of participants, then trials.
+    """
+    streams = np.random.SeedSequence(seed).spawn(len(TABLE2_PARTICIPANTS))
+    for participant in TABLE2_PARTICIPANTS:
+        if participants is not None and participant.id not in participants:
+            continue
+        rng = np.random.default_rng(streams[participant.id - 1])
+        body = _draw_body(participant, rng)
+        style = _draw_style(rng)
+        chain = body.chain()
+        for trial in range(1, n_trials + 1):
+            params, q = feet_loaded_stand_up(
+                _draw_trial(style, rng), chain, seated_thigh_ratio=body.seated_thigh_ratio
+            )
+            points = _add_noise_and_gaps(markers_from_angles(q, body), rng)
+            yield GeneratedTrial(body, trial, params, q, points)
+
+
 def generator_label(seed: int) -> dict[str, str]:
     """Return the label every generated C3D file carries (group ``REWARDLFD``, text fields).
 
@@ -617,30 +686,20 @@ def generate_dataset(
     chosen = [p for p in TABLE2_PARTICIPANTS if participants is None or p.id in participants]
     if not chosen:
         raise ValueError(f"no participant of Table 2 among {participants}")
-    streams = np.random.SeedSequence(seed).spawn(len(TABLE2_PARTICIPANTS))
     descriptions = [
         f"generated (not recorded): {ANATOMY[role.rpartition('_')[2]]}" for role in MARKER_ROLES
     ]
     label = generator_label(seed)
-    for participant in chosen:
-        rng = np.random.default_rng(streams[participant.id - 1])
-        body = _draw_body(participant, rng)
-        style = _draw_style(rng)
-        chain = body.chain()
-        for trial in range(1, n_trials + 1):
-            _, q = feet_loaded_stand_up(
-                _draw_trial(style, rng), chain, seated_thigh_ratio=body.seated_thigh_ratio
-            )
-            points = _add_noise_and_gaps(markers_from_angles(q, body), rng)
-            write_c3d(
-                out / trial_file_name(participant.id, trial),
-                MARKER_ROLES,
-                points,
-                RATE_HZ,
-                units="mm",
-                descriptions=descriptions,
-                generator=label,
-            )
+    for trial in generated_trials(seed, [p.id for p in chosen], n_trials):
+        write_c3d(
+            out / trial_file_name(trial.body.participant.id, trial.trial),
+            MARKER_ROLES,
+            trial.points,
+            RATE_HZ,
+            units="mm",
+            descriptions=descriptions,
+            generator=label,
+        )
     write_participants(out / "participants.csv", {p.id: p for p in chosen})
     atomic_write_text(
         out / GENERATED_MARKER_FILE,
