@@ -5,34 +5,47 @@ demonstrations that look like them: 8 participants with the weights and heights 
 Table 2, 20 trials each, 240 Hz, the 21 markers of Sec. 6.1, written as real C3D files (ezc3d) with
 ``participants.csv`` and a ``GENERATED.txt`` marker file that says the data is generated.
 
+Every C3D file carries the label (parameter group ``REWARDLFD``, ``GENERATED = 1``, generator
+version and seed; see :func:`generator_label`), so a copied file stays labelled.
+
 How a trial is made
 -------------------
-The motion is defined on the 3-link chain itself, so that it is consistent with the model
-(SPEC §2), and the markers are computed from the segment geometry:
+The motion is defined on the 3-link chain (SPEC §2), and the markers are computed from the
+segment geometry (:func:`markers_from_angles`). :func:`stand_up_angles` has the phases
 
-* seated (quiet 0.8-1.4 s): shank inclined forward (θ1 ≈ 15-20°), thigh horizontal
-  (θ2 ≈ -82..-88°), trunk nearly upright; legs at rest on the chair;
-* trunk flexion (0.5-0.75 s): the trunk link rotates forward (quintic from rest), reaching
-  45-58° at seat-off while already decelerating, which carries the body's momentum forward;
-* seat-off and extension (1.2-1.7 s): thigh and shank follow quintics from rest to standing, and
-  the trunk angle is solved in closed form so that the whole-body centre of mass follows a smooth
-  quintic from its seat-off position, velocity and acceleration to the standing posture, which
-  keeps the ZMP (16) of the chain inside the feet from seat-off on;
+* seated (quiet 0.8-1.4 s), the chair carrying the body: shank near vertical, thigh horizontal,
+  trunk upright;
+* trunk flexion up to seat-off, carrying the body's momentum forward; the pelvis starts to rise
+  0.10-0.22 s before seat-off while the chair still carries part of the weight;
+* from seat-off: hip height and shank follow quintics to standing, and the trunk angle is solved
+  so that the whole-body centre of mass follows a smooth path to its standing position;
 * quiet standing (1.0-1.5 s).
 
-Subject style (postures, timing, speed) is drawn per participant, trial-to-trial variability
-around it per trial. Segment lengths follow body height with the Drillis-Contini proportions
-(Winter 2009, Fig. 4.1) and ±2 % individual deviations. Marker noise is 1 mm (Gaussian, each
-coordinate), and about a quarter of the trials have one short occlusion (4-20 frames, NaN in
-the file, which C3D stores as an invalid sample).
+Nothing is enforced on the chain's ZMP (16) and no trial is discarded: before seat-off the
+chain's ZMP lies behind the heels (the chair carries weight); after seat-off it leaves the
+feet on part of every trial, as it does on recorded rises. The one physical constraint
+is what a body can do: :func:`physical_stand_up` slows a centre-of-mass path that the trunk
+cannot follow and lengthens an extension whose centre of mass would decelerate downwards
+faster than :data:`MIN_FOOT_LOAD` allows.
 
-Physical sense
---------------
-A trial is kept only if, for the chain of its participant, after seat-off the ZMP lies at least
-2 cm inside the support estimated by :mod:`rewardlfd.demos` (metatarsal heads to the heel
-estimate) and the peak joint torques per kg lie in the published ranges of
-:data:`PUBLISHED_PEAK_MOMENTS_PER_LEG`; otherwise the trial's parameters are drawn again from the
-same random stream (deterministic).
+Where the distributions come from
+---------------------------------
+* body sizes: weights and heights of Table 2; segment lengths from height with the
+  Drillis-Contini proportions (Winter 2009, Fig. 4.1), ±2 % individual deviations;
+* postures at seat-off and standing, the forward shank rotation, the pelvis rising before
+  seat-off, the seated shortening of the knee-hip marker distance and :data:`MIN_FOOT_LOAD`:
+  measured on the shared OpenCap recordings (README, "Generated and recorded data");
+* the trunk's seat-off angle, rate and acceleration, the centre-of-mass timing and the
+  extension duration: chosen so that the trunk flexion peak, the knee at seat-off and the
+  seat-off → standing time of every recorded rise lie within the generated ranges
+  (:mod:`rewardlfd.demos._rise` defines them; ``tests/test_demos_generate.py`` checks it);
+* seated trunk angle, trunk flexion duration and timing of the shank's forward rotation:
+  judgement, bracketing the recorded rises;
+* marker noise 1 mm (Gaussian, each coordinate) and about a quarter of the trials with one
+  short occlusion (4-20 frames, NaN in the file): judgement.
+
+Subject style is drawn per participant (uniform within each range), trial-to-trial variability
+around it per trial (normal, 0.15 of the range, clipped to the range).
 """
 
 from __future__ import annotations
@@ -66,12 +79,12 @@ __all__ = [
     "GeneratedBody",
     "GeneratedTrial",
     "StandUpParams",
-    "feet_loaded_stand_up",
     "generate_dataset",
     "generated_trials",
     "generator_label",
     "markers_from_angles",
     "peak_torques_per_leg_kg",
+    "physical_stand_up",
     "sagittal_thigh_length",
     "stand_up_angles",
 ]
@@ -227,20 +240,21 @@ class StandUpParams:
 
 _d = np.radians
 _STYLE_RANGES: dict[str, tuple[float, float]] = {
-    # Calibrated against the shared OpenCap recordings (README, "Generated and recorded data").
+    # Measured on the shared OpenCap rises (README, "Generated and recorded data").
     "shank0": (_d(1.0), _d(8.0)),
     "thigh0": (_d(-90.0), _d(-85.0)),
-    "trunk_seat_off": (_d(25.0), _d(50.0)),
-    "trunk_rate": (0.8, 2.0),
-    "trunk_accel": (-6.0, -1.0),
-    "com_fraction": (0.5, 0.8),
     "shank_peak": (_d(13.0), _d(18.0)),
     "shank_end": (_d(3.0), _d(9.0)),
     "thigh_end": (_d(-6.0), _d(-1.5)),
     "trunk_end": (_d(-2.0), _d(6.0)),
-    "extension_s": (0.55, 1.05),
-    "lift_before_s": (0.10, 0.22),
-    # Literature and judgement (README): seated trunk, flexion phase, shank timing.
+    "lift_before_s": (0.10, 0.25),
+    # Chosen so that the recorded rises' statistics lie within the generated ranges.
+    "trunk_seat_off": (_d(25.0), _d(50.0)),
+    "trunk_rate": (0.8, 2.0),
+    "trunk_accel": (-6.0, -1.0),
+    "com_fraction": (0.5, 0.8),
+    "extension_s": (0.5, 1.05),
+    # Judgement, bracketing the recorded rises.
     "trunk0": (_d(-5.0), _d(10.0)),
     "flexion_s": (0.35, 0.70),
     "shank_peak_at": (0.30, 0.50),
@@ -254,6 +268,7 @@ most 0.55 g. (The fast five-times test of ``subject2_STS1`` turns round at the t
 
 _SEATED_THIGH_RATIO = (0.83, 0.89)  # both shared recordings: 0.86
 _TRUNK_REACH = np.radians(76.0)  # the trunk leans at most this far from the vertical
+_MAX_REPAIRS = 30
 _TRIAL_SPREAD = 0.15  # trial-to-trial standard deviation, fraction of each style range
 
 
@@ -385,16 +400,18 @@ def _com_height_acceleration(q: Array, chain: Chain, seated_thigh_ratio: float) 
     return np.asarray(np.gradient(np.gradient(z_com, dt), dt), dtype=float)
 
 
-def feet_loaded_stand_up(
+def physical_stand_up(
     params: StandUpParams, chain: Chain, seated_thigh_ratio: float = 1.0
 ) -> tuple[StandUpParams, Array]:
-    """Stand-up whose feet carry at least :data:`MIN_FOOT_LOAD` of the body weight after seat-off.
+    """Stand-up that a body can do: trunk within reach, feet loaded after seat-off.
 
-    A person standing up keeps their feet on the floor: the vertical ground force after
-    seat-off never fell below 0.54 of the body weight on the shared force plates. Where the drawn
-    extension is so fast that the chain's centre of mass would decelerate downwards faster than
-    ``(1 - MIN_FOOT_LOAD) g``, the extension is lengthened (accelerations scale with the inverse
-    square of its duration) until it does not.
+    Two things a person standing up cannot do are repaired, deterministically, rather than
+    the trial being discarded. (1) Where the centre-of-mass path would need the trunk beyond
+    76° from the vertical, the path is slowed (``com_fraction`` up to 1, then a longer
+    extension). (2) A person keeps their feet on the floor: the vertical ground force after
+    seat-off never fell below 0.54 of the body weight on the shared force plates; where the
+    chain's centre of mass would decelerate downwards faster than ``(1 - MIN_FOOT_LOAD) g``,
+    the extension is lengthened (accelerations scale with the inverse square of its duration).
 
     Parameters
     ----------
@@ -408,19 +425,26 @@ def feet_loaded_stand_up(
     Returns
     -------
     params : StandUpParams
-        ``params`` with ``extension_s`` lengthened where needed.
+        ``params`` with ``com_fraction`` and ``extension_s`` changed where needed.
     q : ndarray, shape (n, 3)
         :func:`stand_up_angles` of those parameters (rad).
     """
     floor = -(1.0 - MIN_FOOT_LOAD) * GRAVITY
-    for _ in range(8):
+    for _ in range(_MAX_REPAIRS):
         q = stand_up_angles(params, chain, seated_thigh_ratio=seated_thigh_ratio)
         seat_off = round(params.seat_off_s * RATE_HZ)
+        trunk = np.cumsum(q, axis=1)[seat_off:, 2]
+        if np.max(np.abs(trunk)) >= _TRUNK_REACH - 1e-9:
+            if params.com_fraction < 1.0:
+                params = replace(params, com_fraction=min(1.0, params.com_fraction + 0.1))
+            else:
+                params = replace(params, extension_s=1.1 * params.extension_s)
+            continue
         worst = float(np.min(_com_height_acceleration(q, chain, seated_thigh_ratio)[seat_off:]))
         if worst >= floor:
-            break
+            return params, q
         params = replace(params, extension_s=params.extension_s * 1.02 * np.sqrt(worst / floor))
-    return params, q
+    raise RuntimeError(f"generator: no physical stand-up near {params}")
 
 
 def peak_torques_per_leg_kg(tau: Array, weight_kg: float) -> Array:
@@ -578,7 +602,7 @@ class GeneratedTrial:
     trial : int
         Trial number (1-based).
     params : StandUpParams
-        Postures and timing (after :func:`feet_loaded_stand_up`); ``params.seat_off_s`` is the
+        Postures and timing (after :func:`physical_stand_up`); ``params.seat_off_s`` is the
         true seat-off.
     q : ndarray, shape (n, 3)
         Relative joint angles (rad).
@@ -624,7 +648,7 @@ def generated_trials(
         style = _draw_style(rng)
         chain = body.chain()
         for trial in range(1, n_trials + 1):
-            params, q = feet_loaded_stand_up(
+            params, q = physical_stand_up(
                 _draw_trial(style, rng), chain, seated_thigh_ratio=body.seated_thigh_ratio
             )
             points = _add_noise_and_gaps(markers_from_angles(q, body), rng)
