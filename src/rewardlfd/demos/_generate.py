@@ -21,12 +21,13 @@ segment geometry (:func:`markers_from_angles`). :func:`stand_up_angles` has the 
   so that the whole-body centre of mass follows a smooth path to its standing position;
 * quiet standing (1.0-1.5 s).
 
-Nothing is enforced on the chain's ZMP (16) and no trial is discarded: before seat-off the
-chain's ZMP lies behind the heels (the chair carries weight); after seat-off it leaves the
-feet on part of every trial, as it does on recorded rises. The one physical constraint
-is what a body can do: :func:`physical_stand_up` slows a centre-of-mass path that the trunk
-cannot follow and lengthens an extension whose centre of mass would decelerate downwards
-faster than :data:`MIN_FOOT_LOAD` allows.
+Nothing is enforced on the chain's ZMP (16) or its torques, and no trial is discarded for
+anything the tool checks: before seat-off the chain's ZMP lies behind the heels (the chair
+carries weight); after seat-off it leaves the feet on part of every trial, as it does on
+recorded rises. The one constraint is what a body can do: :func:`physical_stand_up` slows a
+centre-of-mass path that the trunk cannot follow and lengthens an extension whose centre of
+mass would decelerate downwards faster than :data:`MIN_FOOT_LOAD` allows; a drawn stand-up it
+cannot repair is drawn again (none for seed 0; at most 1 of 160 for seeds 1-10).
 
 Where the distributions come from
 ---------------------------------
@@ -269,6 +270,7 @@ most 0.55 g. (The fast five-times test of ``subject2_STS1`` turns round at the t
 _SEATED_THIGH_RATIO = (0.83, 0.89)  # both shared recordings: 0.86
 _TRUNK_REACH = np.radians(76.0)  # the trunk leans at most this far from the vertical
 _MAX_REPAIRS = 30
+_MAX_REDRAWS = 50
 _TRIAL_SPREAD = 0.15  # trial-to-trial standard deviation, fraction of each style range
 
 
@@ -405,13 +407,14 @@ def physical_stand_up(
 ) -> tuple[StandUpParams, Array]:
     """Stand-up that a body can do: trunk within reach, feet loaded after seat-off.
 
-    Two things a person standing up cannot do are repaired, deterministically, rather than
-    the trial being discarded. (1) Where the centre-of-mass path would need the trunk beyond
-    76° from the vertical, the path is slowed (``com_fraction`` up to 1, then a longer
-    extension). (2) A person keeps their feet on the floor: the vertical ground force after
-    seat-off never fell below 0.54 of the body weight on the shared force plates; where the
-    chain's centre of mass would decelerate downwards faster than ``(1 - MIN_FOOT_LOAD) g``,
-    the extension is lengthened (accelerations scale with the inverse square of its duration).
+    Two things a person standing up cannot do are repaired, deterministically. (1) Where the
+    centre-of-mass path would need the trunk beyond 76° from the vertical, the path is slowed
+    (``com_fraction`` up to 1), then the trunk's seat-off rate lowered (less momentum to
+    overshoot the standing position). (2) A person keeps their feet on the floor: the vertical
+    ground force after seat-off never fell below 0.54 of the body weight on the shared force
+    plates; where the chain's centre of mass would decelerate downwards faster than
+    ``(1 - MIN_FOOT_LOAD) g``, the extension is lengthened (accelerations scale with the
+    inverse square of its duration).
 
     Parameters
     ----------
@@ -425,9 +428,16 @@ def physical_stand_up(
     Returns
     -------
     params : StandUpParams
-        ``params`` with ``com_fraction`` and ``extension_s`` changed where needed.
+        ``params`` with ``com_fraction``, ``trunk_rate`` and ``extension_s`` changed where
+        needed.
     q : ndarray, shape (n, 3)
         :func:`stand_up_angles` of those parameters (rad).
+
+    Raises
+    ------
+    ValueError
+        No repair within a few steps (the trunk cannot follow any centre-of-mass path from
+        that seat-off state); :func:`generated_trials` then draws the trial again.
     """
     floor = -(1.0 - MIN_FOOT_LOAD) * GRAVITY
     for _ in range(_MAX_REPAIRS):
@@ -437,14 +447,14 @@ def physical_stand_up(
         if np.max(np.abs(trunk)) >= _TRUNK_REACH - 1e-9:
             if params.com_fraction < 1.0:
                 params = replace(params, com_fraction=min(1.0, params.com_fraction + 0.1))
-            else:
-                params = replace(params, extension_s=1.1 * params.extension_s)
+            else:  # the seat-off momentum overshoots the standing position: less of it
+                params = replace(params, trunk_rate=0.8 * params.trunk_rate)
             continue
         worst = float(np.min(_com_height_acceleration(q, chain, seated_thigh_ratio)[seat_off:]))
         if worst >= floor:
             return params, q
         params = replace(params, extension_s=params.extension_s * 1.02 * np.sqrt(worst / floor))
-    raise RuntimeError(f"generator: no physical stand-up near {params}")
+    raise ValueError(f"no physical stand-up near {params}")
 
 
 def peak_torques_per_leg_kg(tau: Array, weight_kg: float) -> Array:
@@ -608,6 +618,8 @@ class GeneratedTrial:
         Relative joint angles (rad).
     points : ndarray, shape (n, 21, 3)
         Lab marker positions with noise and occlusions (m, NaN where occluded).
+    redraws : int
+        How many drawn stand-ups :func:`physical_stand_up` could not repair before this one.
     """
 
     body: GeneratedBody
@@ -615,6 +627,7 @@ class GeneratedTrial:
     params: StandUpParams
     q: Array
     points: Array
+    redraws: int = 0
 
 
 def generated_trials(
@@ -648,11 +661,21 @@ def generated_trials(
         style = _draw_style(rng)
         chain = body.chain()
         for trial in range(1, n_trials + 1):
-            params, q = physical_stand_up(
-                _draw_trial(style, rng), chain, seated_thigh_ratio=body.seated_thigh_ratio
-            )
+            redraws = 0
+            while True:
+                try:
+                    params, q = physical_stand_up(
+                        _draw_trial(style, rng), chain, body.seated_thigh_ratio
+                    )
+                    break
+                except ValueError:
+                    redraws += 1
+                    if redraws == _MAX_REDRAWS:
+                        raise RuntimeError(
+                            f"generator: no stand-up for participant {participant.id}"
+                        ) from None
             points = _add_noise_and_gaps(markers_from_angles(q, body), rng)
-            yield GeneratedTrial(body, trial, params, q, points)
+            yield GeneratedTrial(body, trial, params, q, points, redraws)
 
 
 def generator_label(seed: int) -> dict[str, str]:
