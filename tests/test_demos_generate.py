@@ -213,7 +213,7 @@ def _recorded_statistics(name: str, mass_kg: float) -> np.ndarray:
 @pytest.mark.slow
 def test_generated_kinematics_cover_the_recorded_rises():
     if not OPENCAP.is_dir():
-        pytest.skip(f"the OpenCap recordings are not in {OPENCAP} (see DEVELOPERS.md)")
+        pytest.skip(f"the OpenCap recordings are not in {OPENCAP} (shared data, not committed)")
     generated = _generated_statistics(n_trials=20)
     fast = _recorded_statistics("subject2_STS1", 78.2)  # README there: 78.2 kg
     weak = _recorded_statistics("subject4_STSweakLegs1", 62.6)

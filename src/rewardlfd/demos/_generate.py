@@ -16,9 +16,10 @@ segment geometry (:func:`markers_from_angles`). :func:`stand_up_angles` has the 
 * seated (quiet 0.8-1.4 s), the chair carrying the body: shank near vertical, thigh horizontal,
   trunk upright;
 * trunk flexion up to seat-off, carrying the body's momentum forward; the pelvis starts to rise
-  0.10-0.22 s before seat-off while the chair still carries part of the weight;
-* from seat-off: hip height and shank follow quintics to standing, and the trunk angle is solved
-  so that the whole-body centre of mass follows a smooth path to its standing position;
+  0.10-0.25 s before seat-off while the chair still carries part of the weight;
+* from that lift: thigh and shank angles follow quintics to standing (the shank forward, then
+  back); from seat-off the trunk angle is solved so that the whole-body centre of mass follows
+  a smooth path to its standing position;
 * quiet standing (1.0-1.5 s).
 
 Nothing is enforced on the chain's ZMP (16) or its torques, and no trial is discarded for
@@ -321,12 +322,12 @@ def stand_up_angles(
     The trunk flexes from its seated angle (a quintic from rest to its seat-off angle, rate and
     acceleration), which carries the body's momentum forward. The pelvis starts to rise
     ``lift_before_s`` before seat-off, while the chair still carries part of the weight, as on
-    recorded rises: the hip rises along a quintic in height (rest to rest), the shank rotates
-    forward and back, and the thigh angle follows from the hip height. From seat-off (the chair
-    carries nothing) the trunk angle is solved in closed form so that the whole-body centre of
-    mass follows a smooth quintic from its seat-off position, velocity and acceleration to the
-    standing posture; where that path would need the trunk beyond ±76° from the vertical the
-    trunk stops there. Nothing else is enforced: the chain's ZMP (16) is what these kinematics
+    recorded rises: the thigh rotates to standing along a quintic (rest to rest) and the shank
+    rotates forward and back. From seat-off (the chair carries nothing) the trunk angle is
+    solved in closed form so that the whole-body centre of mass follows a smooth quintic from
+    its seat-off position, velocity and acceleration to the standing posture; where that path
+    would need the trunk beyond ±76° from the vertical the trunk stops there
+    (:func:`physical_stand_up` repairs such trials). Nothing else is enforced: the chain's ZMP (16) is what these kinematics
     give, and may leave the feet after seat-off as on recorded rises; before seat-off the
     chair carries weight and the chain's ZMP is not a foot ZMP (it lies behind the heels).
 
