@@ -327,9 +327,10 @@ def stand_up_angles(
     solved in closed form so that the whole-body centre of mass follows a smooth quintic from
     its seat-off position, velocity and acceleration to the standing posture; where that path
     would need the trunk beyond ±76° from the vertical the trunk stops there
-    (:func:`physical_stand_up` repairs such trials). Nothing else is enforced: the chain's ZMP (16) is what these kinematics
-    give, and may leave the feet after seat-off as on recorded rises; before seat-off the
-    chair carries weight and the chain's ZMP is not a foot ZMP (it lies behind the heels).
+    (:func:`physical_stand_up` repairs such trials). Nothing else is enforced: the chain's ZMP
+    (16) is what these kinematics give, and may leave the feet after seat-off as on recorded
+    rises; before seat-off the chair carries weight and the chain's ZMP is not a foot ZMP (it
+    lies behind the heels).
 
     Parameters
     ----------
