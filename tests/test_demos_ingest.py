@@ -52,18 +52,19 @@ def _params() -> StandUpParams:
         flexion_s=0.6,
         extension_s=1.4,
         quiet_after=1.2,
-        shank0=d(18),
-        thigh0=d(-85),
-        trunk0=d(8),
-        trunk_seat_off=d(50),
-        trunk_rate=1.0,
+        lift_before_s=0.15,
+        shank0=d(5),
+        thigh0=d(-87),
+        trunk0=d(5),
+        trunk_seat_off=d(45),
+        trunk_rate=1.5,
         trunk_accel=-3.0,
         com_fraction=0.8,
-        shank_bump=d(4),
-        bump_at=0.3,
-        shank_end=d(3),
-        knee_end=d(-1),
-        trunk_end=d(3),
+        shank_peak=d(15),
+        shank_peak_at=0.4,
+        shank_end=d(5),
+        thigh_end=d(-3),
+        trunk_end=d(2),
     )
 
 
@@ -146,7 +147,7 @@ def test_loaded_trials_are_cropped_and_finite(small_set):
         assert trial.t[0] == 0.0 and trial.q.shape == trial.qd.shape == trial.qdd.shape == (n, 3)
         assert 0 < trial.seat_off < n
         assert trial.onset_s > 0.5 and trial.end_s > trial.onset_s
-        assert 1.5 <= trial.t[-1] <= 3.0
+        assert 0.8 <= trial.t[-1] <= 2.5  # generator v2: recorded rise timing (README)
         assert trial.foot_m[0] < 0 < trial.foot_m[1]
         for array in (trial.q, trial.qd, trial.qdd):
             assert np.all(np.isfinite(array))
