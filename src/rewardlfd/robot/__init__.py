@@ -10,19 +10,58 @@ name            meaning (units)
 ``cop``         sagittal centre of pressure of a foot's sensors, ankle frame, shape (n,), m
 ``com``         whole-body centre of mass, world frame (x forward, z up), shape (n, 3), m
 ==============  =========================================================================
+
+Model: :func:`read_mass_properties`, :func:`build_model` (MJCF from the data at run time).
+Running: :func:`simulate`, :func:`execute_log` (a joint log), :func:`execute_plans` (3-link
+plans through the log format), :func:`replay_recording` (the recording against its force
+sensors), :func:`classify` (stood, or how it failed), :func:`first_standing` (verification of
+optimiser candidates), :func:`summary` (the ``summary.json`` block).
 """
 
+from rewardlfd.robot._execute import (
+    Execution,
+    Outcome,
+    OutcomeThresholds,
+    Plan,
+    Replay,
+    check_log,
+    classify,
+    execute_log,
+    execute_plans,
+    first_standing,
+    replay_recording,
+    summary,
+)
+from rewardlfd.robot._files import execution_record, plan_zmp
 from rewardlfd.robot._mass import LinkInertial, MassProperties, read_mass_properties
-from rewardlfd.robot._model import RobotModel, RobotSettings, build_model
+from rewardlfd.robot._model import RobotModel, RobotSettings, build_model, kinematic_pose
+from rewardlfd.robot._simulate import Simulation, simulate
 from rewardlfd.robot._tree import JointSpec, hoap3_tree
 
 __all__ = [
+    "Execution",
     "JointSpec",
     "LinkInertial",
     "MassProperties",
+    "Outcome",
+    "OutcomeThresholds",
+    "Plan",
+    "Replay",
     "RobotModel",
     "RobotSettings",
+    "Simulation",
     "build_model",
+    "check_log",
+    "classify",
+    "execute_log",
+    "execute_plans",
+    "execution_record",
+    "first_standing",
     "hoap3_tree",
+    "kinematic_pose",
+    "plan_zmp",
     "read_mass_properties",
+    "replay_recording",
+    "simulate",
+    "summary",
 ]

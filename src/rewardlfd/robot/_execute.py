@@ -655,7 +655,9 @@ def replay_recording(
     if chain_zmp is None:
         chain_zmp = {"table1": _table1_zmp(record)}
     props = _props(mass_properties)
-    run = execute_log(record, props, settings, name="levantate (replay)")
+    # The chain the plans are optimised on is compared with the simulated COP as for a plan.
+    first_chain = next(iter(chain_zmp.values()))
+    run = execute_log(record, props, settings, first_chain, name="levantate_replay")
     lift = liftoff_index(measured)
     sim_cop = run.simulation.cop_mean
     n = len(sim_cop)

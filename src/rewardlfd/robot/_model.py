@@ -169,9 +169,9 @@ class RobotModel:
         mujoco.MjModel
             The model.
         """
-        import mujoco
+        from rewardlfd.robot._gl import import_mujoco
 
-        return mujoco.MjModel.from_xml_string(self.xml)
+        return import_mujoco().MjModel.from_xml_string(self.xml)
 
 
 def joint_values_from_counts(joints: tuple[JointSpec, ...], counts: NDArray[Any]) -> FloatArray:

@@ -111,7 +111,9 @@ def simulate(
         Rows up to the last sample, or up to divergence (a physically unstable run is stopped
         and reported, not raised).
     """
-    import mujoco
+    from rewardlfd.robot._gl import import_mujoco
+
+    mujoco = import_mujoco()
 
     m = mj_model if mj_model is not None else model.compile()
     d = mujoco.MjData(m)

@@ -1,0 +1,127 @@
+"""``rewardlfd execute``: play HOAP-3 joint logs on the full-body robot in MuJoCo."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+from typing import Any
+
+__all__ = ["register"]
+
+
+def register(subparsers: Any) -> None:
+    """Register the ``execute`` subcommand on subparsers."""
+    parser = subparsers.add_parser(
+        "execute",
+        help="execute HOAP-3 joint logs (the recording or *_hoap3.csv plans) in full-body physics",
+        description=(
+            "Drive the 20 servos of a full-body HOAP-3 model (MuJoCo, built from "
+            "mass_properties.json, seated on a chair fitted to the log's first row) with a "
+            "HOAP-3 joint log, and report whether it stood up or how it failed, the sole COP "
+            "margin after lift-off, the peak motor torque against the limit and the 3-link ZMP "
+            "against the simulated COP. A log with its foot ZMP files beside it (the recording "
+            "levantate.csv) is replayed against the measured ZMP."
+        ),
+    )
+    parser.add_argument(
+        "--log",
+        metavar="FILE",
+        type=Path,
+        nargs="+",
+        required=True,
+        help="HOAP-3 joint logs (levantate.csv, trajectories/*_hoap3.csv)",
+    )
+    parser.add_argument("--zmp-left", metavar="FILE", type=Path, help="ZMP_left_leg (replay)")
+    parser.add_argument("--zmp-right", metavar="FILE", type=Path, help="ZMP_right_leg (replay)")
+    parser.add_argument(
+        "--mass-properties",
+        metavar="FILE",
+        type=Path,
+        help="mass_properties.json (default: the HOAP-3 recordings' folder)",
+    )
+    parser.add_argument(
+        "--identify",
+        action="store_true",
+        help="replay: also identify the 3-link chain for its RMSE on the same samples (~25 s)",
+    )
+    parser.add_argument("--json", action="store_true", help="print the results as JSON")
+    parser.add_argument(
+        "--out",
+        metavar="DIR",
+        type=Path,
+        help="write execution.json and the figures (COP vs measured ZMP, frames) there",
+    )
+    parser.set_defaults(handler=run)
+
+
+def _mm(value: float | None) -> str:
+    return "n/a" if value is None else f"{1000 * value:.1f} mm"
+
+
+def _row(o: dict[str, Any]) -> str:
+    return (
+        f"  {o['name']:<22s} {o['outcome']:<16s} lift-off "
+        f"{'-' if o['liftoff_s'] is None else format(o['liftoff_s'], '.2f') + ' s':>7s}  "
+        f"COP margin {_mm(o['cop_margin_m']):>8s}  peak torque {o['peak_torque_nm']:.2f}/"
+        f"{o['torque_limit_nm']:.1f} N·m ({o['peak_torque_joint']})  3-link ZMP − COP RMSE "
+        f"{_mm(o['zmp_cop_rmse_m'])}, max {_mm(o['zmp_cop_max_m'])}  {o['seconds']:.2f} s"
+    )
+
+
+def _text(results: list[dict[str, Any]]) -> str:
+    lines = ["Full-body HOAP-3 in MuJoCo (model built from mass_properties.json)"]
+    for r in results:
+        if r.get("replay") is not None:
+            rp = r["replay"]
+            chains = ", ".join(f"{k} {_mm(v)}" for k, v in rp["chain_rmse_m"].items())
+            lines += [
+                f"Replay of the recording {rp['log']} against the foot force sensors after "
+                f"lift-off ({rp['samples_after_liftoff']} samples from sample "
+                f"{rp['liftoff_index']}):",
+                f"  simulated COP − measured ZMP: RMSE {_mm(rp['cop_rmse_m'])}, max "
+                f"{_mm(rp['cop_max_m'])}, mean {_mm(rp['cop_bias_m'])} (RMSE about the mean "
+                f"{_mm(rp['cop_rmse_without_bias_m'])}); 3-link chain on the same samples: "
+                f"{chains}",
+                f"  final COM height {_mm(rp['final_com_z_m'])} (recorded kinematics "
+                f"{_mm(rp['reference_com_z_m'])}), trunk lean "
+                f"{rp['final_trunk_pitch_deg']:.1f}° (recorded "
+                f"{rp['reference_trunk_pitch_deg']:.1f}°), slip "
+                f"{_mm(rp['outcome']['max_slip_m'])}, largest sole tilt "
+                f"{rp['outcome']['max_sole_tilt_deg']:.1f}°",
+            ]
+        if r.get("note"):
+            lines.append(f"  ({r['note']})")
+        lines.append(_row(r["outcome"]))
+    return "\n".join(lines)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Execute every log; print a table or JSON; write results under ``args.out``."""
+    from rewardlfd.io import atomic_write_json, json_ready
+    from rewardlfd.robot import execution_record
+
+    results = []
+    figures: list[Path] = []
+    for path in args.log:
+        record, made = execution_record(
+            path,
+            args.zmp_left,
+            args.zmp_right,
+            args.mass_properties,
+            identify=args.identify,
+            figures_dir=args.out,
+        )
+        results.append(record)
+        figures.extend(made)
+    if args.out is not None:
+        atomic_write_json(Path(args.out) / "execution.json", json_ready({"executions": results}))
+    if args.json:
+        print(json.dumps(json_ready({"executions": results}), indent=2, allow_nan=False))
+    else:
+        print(_text(results))
+        if args.out is not None:
+            print(
+                f"Written to {args.out}: execution.json" + "".join(f", {f.name}" for f in figures)
+            )
+    return 0

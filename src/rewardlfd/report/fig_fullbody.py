@@ -1,0 +1,238 @@
+"""Figures of the full-body execution in MuJoCo.
+
+The replay's COP against the force sensors (like the paper's Fig. 12 with its measured curve)
+and frames of the simulated robot standing up.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
+
+    from rewardlfd.robot import Execution, Replay
+
+__all__ = [
+    "FRAMES_PREFIX",
+    "REPLAY_FIGURE",
+    "fig_replay_cop",
+    "frames_image",
+    "save_frames",
+    "save_replay_figure",
+]
+
+REPLAY_FIGURE = "fig12_fullbody_replay_cop"
+"""File stem of the replay figure."""
+
+FRAMES_PREFIX = "fullbody_frames_"
+"""File stem prefix of the frames of one execution."""
+
+
+def fig_replay_cop(replay: Replay) -> Figure:
+    """Plot the simulated sole COP against the measured ZMP of the recording, and the loads.
+
+    Parameters
+    ----------
+    replay : Replay
+        From :func:`rewardlfd.robot.replay_recording`.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Top: sagittal ZMP/COP (mm, ankle frame) of the force sensors, the simulated sensors and
+        the 3-link chains, with the sole's edges; bottom: seat and foot loads of the simulation.
+    """
+    from matplotlib.figure import Figure
+
+    sim = replay.execution.simulation
+    t = sim.t
+    n = len(t)
+    lo, hi = replay.execution.model.settings.sole_x_m
+    fig = Figure(figsize=(7.5, 5.6), layout="constrained")
+    ax, ax2 = fig.subplots(2, 1, sharex=True, height_ratios=(2.2, 1.0))
+    ax.plot(
+        t,
+        1000 * replay.zmp_measured[:n],
+        color="black",
+        lw=1.5,
+        label="measured (force sensors, mean of feet)",
+    )
+    ax.plot(
+        t,
+        1000 * sim.cop_mean,
+        color="tab:blue",
+        lw=1.5,
+        label=f"full-body MuJoCo (RMSE {1000 * replay.cop_rmse_m:.1f} mm after lift-off)",
+    )
+    styles = {"identified": "tab:green", "table1": "tab:olive"}
+    for name, z in replay.chain_zmp.items():
+        ax.plot(
+            t,
+            1000 * np.asarray(z)[:n],
+            ls="--",
+            lw=1.1,
+            color=styles.get(name, "tab:gray"),
+            label=f"3-link {name} (RMSE {1000 * replay.chain_rmse_m[name]:.1f} mm)",
+        )
+    for k, edge in enumerate((lo, hi)):
+        ax.axhline(1000 * edge, color="red", ls=":", lw=1.2, label="sole edges" if k == 0 else None)
+    lift_t = t[min(replay.liftoff_index, n - 1)]
+    for a in (ax, ax2):
+        a.axvline(lift_t, color="grey", lw=0.8, ls="-.")
+        a.grid(alpha=0.3)
+    ax.set_ylabel("sagittal ZMP / COP (mm)")
+    ax.set_title("HOAP-3 stand-up replayed in full-body physics (recorded data)")
+    ax.legend(loc="lower right", fontsize=7)
+    ax2.plot(t, sim.seat_force, color="tab:brown", label="seat")
+    ax2.plot(t, sim.pad_forces[:, 0].sum(axis=1), color="tab:red", label="right sole")
+    ax2.plot(t, sim.pad_forces[:, 1].sum(axis=1), color="tab:purple", ls="--", label="left sole")
+    ax2.set_xlabel("time (s)")
+    ax2.set_ylabel("load (N)")
+    ax2.legend(loc="upper right", fontsize=7)
+    return fig
+
+
+def save_replay_figure(replay: Replay, out_dir: str | Path) -> list[Path]:
+    """Write :func:`fig_replay_cop` as PNG and SVG.
+
+    Parameters
+    ----------
+    replay : Replay
+        The replay.
+    out_dir : str or Path
+        Destination folder.
+
+    Returns
+    -------
+    list of Path
+        The files.
+    """
+    from rewardlfd.io import save_figure
+
+    return save_figure(fig_replay_cop(replay), out_dir, REPLAY_FIGURE)
+
+
+def _render(execution: Execution, samples: NDArray[np.int64], size: tuple[int, int]) -> Any:
+    from rewardlfd.robot._gl import import_mujoco
+
+    mujoco = import_mujoco()
+    m = execution.model.compile()
+    d = mujoco.MjData(m)
+    cam = mujoco.MjvCamera()
+    cam.lookat[:] = (0.0, 0.0, 0.2)
+    cam.distance, cam.azimuth, cam.elevation = 1.0, 90.0, -8.0
+    frames = []
+    with mujoco.Renderer(m, size[1], size[0]) as renderer:
+        for k in samples:
+            d.qpos[:] = execution.simulation.qpos[k]
+            mujoco.mj_forward(m, d)
+            renderer.update_scene(d, camera=cam)
+            frames.append(renderer.render().copy())
+    return np.concatenate(frames, axis=1)
+
+
+def _draw(execution: Execution, samples: NDArray[np.int64], size: tuple[int, int]) -> Any:
+    """Draw the robot from its geometry in side view: every capsule and box of the model."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    from rewardlfd.robot._gl import import_mujoco
+
+    mujoco = import_mujoco()
+    m = execution.model.compile()
+    d = mujoco.MjData(m)
+    width, height = size
+    fig = Figure(figsize=(width * len(samples) / 100, height / 100), dpi=100)
+    canvas = FigureCanvasAgg(fig)
+    axes = fig.subplots(1, len(samples), squeeze=False)[0]
+    for ax, k in zip(axes, samples, strict=True):
+        d.qpos[:] = execution.simulation.qpos[k]
+        mujoco.mj_forward(m, d)
+        for g in range(m.ngeom):
+            kind, pos, rot = m.geom_type[g], d.geom_xpos[g], d.geom_xmat[g].reshape(3, 3)
+            if kind == mujoco.mjtGeom.mjGEOM_CAPSULE:
+                half = m.geom_size[g, 1] * rot[:, 2]
+                ends = np.array([pos - half, pos + half])
+                ax.plot(ends[:, 0], ends[:, 2], color="0.4", lw=4, solid_capstyle="round")
+            elif kind == mujoco.mjtGeom.mjGEOM_BOX:
+                corners = (
+                    np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)])
+                    * m.geom_size[g]
+                )
+                world = corners @ rot.T + pos
+                order = [0, 1, 3, 2, 0, 4, 5, 7, 6, 4]
+                ax.plot(world[order, 0], world[order, 2], color="0.2", lw=0.8)
+        ax.axhline(0.0, color="black", lw=1)
+        ax.set_xlim(-0.25, 0.25)
+        ax.set_ylim(-0.02, 0.6)
+        ax.set_aspect("equal")
+        ax.set_title(f"{execution.simulation.t[k]:.2f} s", fontsize=8)
+        ax.axis("off")
+    canvas.draw()
+    return np.asarray(canvas.buffer_rgba())[..., :3].copy()
+
+
+def frames_image(
+    execution: Execution, n_frames: int = 6, size: tuple[int, int] = (240, 320)
+) -> tuple[NDArray[np.uint8], str]:
+    """Frames of a simulated execution side by side.
+
+    MuJoCo's offscreen renderer is used when the machine offers an OpenGL backend (EGL or
+    OSMesa, :func:`rewardlfd.robot._gl.import_mujoco`); otherwise the model's capsules and
+    boxes are drawn in side view with matplotlib.
+
+    Parameters
+    ----------
+    execution : Execution
+        The run (its recorded ``qpos``).
+    n_frames : int, optional
+        Frames, evenly spaced from the first to the last sample.
+    size : (int, int), optional
+        Width and height of one frame (pixels).
+
+    Returns
+    -------
+    image : ndarray of uint8, shape (height, width × n_frames, 3)
+        The frames.
+    method : str
+        ``"mujoco renderer"`` or ``"geometry drawing"``.
+    """
+    n = len(execution.simulation.t)
+    samples = np.unique(np.linspace(0, n - 1, n_frames).round().astype(np.int64))
+    try:
+        return np.asarray(_render(execution, samples, size), dtype=np.uint8), "mujoco renderer"
+    except Exception:  # any missing or broken OpenGL stack means: draw instead
+        return np.asarray(_draw(execution, samples, size), dtype=np.uint8), "geometry drawing"
+
+
+def save_frames(execution: Execution, out_dir: str | Path, name: str) -> Path:
+    """Write the frames of an execution as ``fullbody_frames_<name>.png``.
+
+    Parameters
+    ----------
+    execution : Execution
+        The run.
+    out_dir : str or Path
+        Destination folder.
+    name : str
+        Label in the file name.
+
+    Returns
+    -------
+    Path
+        The PNG.
+    """
+    from PIL import Image
+
+    from rewardlfd.io import atomic_open
+
+    image, _ = frames_image(execution)
+    path = Path(out_dir) / f"{FRAMES_PREFIX}{name}.png"
+    with atomic_open(path, "wb") as handle:
+        Image.fromarray(image).save(handle, format="PNG")
+    return path
