@@ -10,6 +10,13 @@ import pytest
 from rewardlfd.paths import hoap3_dir
 
 
+def pytest_configure(config: pytest.Config) -> None:
+    """Choose MuJoCo's offscreen OpenGL backend before any test module imports it."""
+    from rewardlfd.robot._gl import choose_gl_backend
+
+    choose_gl_backend()
+
+
 @pytest.fixture
 def rng() -> np.random.Generator:
     """A seeded generator, so that every random test is repeatable."""

@@ -35,11 +35,13 @@ from rewardlfd.robot._execute import (
 from rewardlfd.robot._files import execution_record, plan_zmp
 from rewardlfd.robot._mass import LinkInertial, MassProperties, read_mass_properties
 from rewardlfd.robot._model import RobotModel, RobotSettings, build_model, kinematic_pose
+from rewardlfd.robot._run import FullBodyResult, execute_run, plan_from_motion
 from rewardlfd.robot._simulate import Simulation, simulate
 from rewardlfd.robot._tree import JointSpec, hoap3_tree
 
 __all__ = [
     "Execution",
+    "FullBodyResult",
     "JointSpec",
     "LinkInertial",
     "MassProperties",
@@ -55,10 +57,12 @@ __all__ = [
     "classify",
     "execute_log",
     "execute_plans",
+    "execute_run",
     "execution_record",
     "first_standing",
     "hoap3_tree",
     "kinematic_pose",
+    "plan_from_motion",
     "plan_zmp",
     "read_mass_properties",
     "replay_recording",

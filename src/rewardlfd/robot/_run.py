@@ -1,0 +1,172 @@
+"""The full-body stage of a run: replay the recording, execute every plan, summarise."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Protocol
+
+import numpy as np
+from numpy.typing import NDArray
+
+from rewardlfd.robot._execute import (
+    Outcome,
+    Plan,
+    Replay,
+    _props,
+    execute_plans,
+    replay_recording,
+    summary,
+)
+from rewardlfd.robot._mass import MassProperties
+from rewardlfd.robot._model import RobotSettings
+
+__all__ = ["FullBodyResult", "execute_run", "plan_from_motion"]
+
+
+class _Motion(Protocol):
+    t: NDArray[np.float64]
+    q: NDArray[np.float64]
+    zmp: NDArray[np.float64]
+
+    @property
+    def feasible(self) -> bool: ...
+
+
+@dataclass(frozen=True)
+class FullBodyResult:
+    """Everything the full-body stage produced.
+
+    Parameters
+    ----------
+    replay : Replay or None
+        The recording replayed against its sensors (None without the recordings).
+    outcomes : tuple of Outcome
+        ``imitation``, ``innovation``, then ``posture_01`` … in the study's order.
+    chain_feasible : dict of str to bool
+        The 3-link model's verdict on each plan, by name.
+    seconds : float
+        Wall-clock time of the whole stage (s).
+    """
+
+    replay: Replay | None
+    outcomes: tuple[Outcome, ...]
+    chain_feasible: dict[str, bool]
+    seconds: float
+
+    def table(self) -> list[dict[str, Any]]:
+        """One row per plan: outcome, margins, torque, ZMP–COP difference, both verdicts.
+
+        Returns
+        -------
+        list of dict
+            Rows in the order of :attr:`outcomes`.
+        """
+        rows = []
+        for o in self.outcomes:
+            row = o.to_dict()
+            row["feasible_chain"] = self.chain_feasible.get(o.name)
+            rows.append(row)
+        return rows
+
+    def summary(self) -> dict[str, Any]:
+        """Build the ``summary.json`` block (:func:`rewardlfd.robot.summary`).
+
+        Returns
+        -------
+        dict
+            With the stage's seconds under ``seconds``.
+        """
+        study = [o for o in self.outcomes if o.name.startswith("posture_")]
+        feasible = [bool(self.chain_feasible.get(o.name)) for o in study] if study else None
+        block = summary(self.replay, self.outcomes, feasible)
+        block["plans"] = self.table()
+        block["seconds"] = self.seconds
+        return block
+
+
+def plan_from_motion(name: str, motion: _Motion) -> Plan:
+    """Wrap an engine result (anything with ``t``, ``q``, ``zmp``) as a plan.
+
+    Parameters
+    ----------
+    name : str
+        Its label.
+    motion : MotionResult
+        E.g. :class:`rewardlfd.engine.MotionResult`.
+
+    Returns
+    -------
+    Plan
+        The chain's angles and ZMP.
+    """
+    return Plan(
+        name=name, t=np.asarray(motion.t), q=np.asarray(motion.q), zmp=np.asarray(motion.zmp)
+    )
+
+
+def execute_run(
+    imitation: _Motion | None,
+    innovation: _Motion | None,
+    study: Sequence[_Motion] = (),
+    *,
+    chain_zmp: dict[str, NDArray[np.float64]] | None = None,
+    mass_properties: MassProperties | str | Path | None = None,
+    recordings: Path | None = None,
+    settings: RobotSettings | None = None,
+) -> FullBodyResult:
+    """Replay the recording and execute imitation, innovation and the study's postures.
+
+    Parameters
+    ----------
+    imitation, innovation : MotionResult or None
+        The run's two motions.
+    study : sequence of MotionResult, optional
+        The posture study's motions (``StudyResult.results``), named ``posture_01`` ….
+    chain_zmp : dict of str to ndarray, optional
+        The 3-link chains' ZMP of the recording for the replay's comparison, e.g.
+        ``{"identified": ident.zmp_identified, "table1": ident.zmp_table1}``.
+    mass_properties : MassProperties or str or Path, optional
+        Defaults to the recordings' ``mass_properties.json``.
+    recordings : Path, optional
+        Folder with ``levantate.csv`` and the ZMP files; the replay is skipped without it.
+    settings : RobotSettings, optional
+        Model parameters.
+
+    Returns
+    -------
+    FullBodyResult
+        Replay, outcomes and the feasibility both ways.
+    """
+    start = time.perf_counter()
+    props = _props(mass_properties)
+    replay = None
+    template = None
+    if recordings is not None and (recordings / "levantate.csv").is_file():
+        from rewardlfd.hoap3 import read_log
+
+        replay = replay_recording(
+            recordings / "levantate.csv",
+            recordings / "ZMP_left_leg",
+            recordings / "ZMP_right_leg",
+            props,
+            settings,
+            chain_zmp,
+        )
+        template = read_log(recordings / "levantate.csv")
+    named: list[tuple[str, _Motion]] = []
+    if imitation is not None:
+        named.append(("imitation", imitation))
+    if innovation is not None:
+        named.append(("innovation", innovation))
+    named += [(f"posture_{i + 1:02d}", m) for i, m in enumerate(study)]
+    plans = [plan_from_motion(name, m) for name, m in named]
+    outcomes = execute_plans(plans, props, settings, template=template)
+    return FullBodyResult(
+        replay=replay,
+        outcomes=tuple(outcomes),
+        chain_feasible={name: bool(m.feasible) for name, m in named},
+        seconds=time.perf_counter() - start,
+    )

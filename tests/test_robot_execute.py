@@ -1,0 +1,209 @@
+"""Executing logs and plans on the full-body HOAP-3: outcomes, bad input, the real replay."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from rewardlfd.errors import InputError
+from rewardlfd.hoap3 import read_log
+from rewardlfd.robot import (
+    Plan,
+    RobotSettings,
+    Simulation,
+    check_log,
+    classify,
+    execute_log,
+    execute_plans,
+    first_standing,
+    read_mass_properties,
+    replay_recording,
+)
+
+pytest.importorskip("mujoco", reason="MuJoCo is a dependency: pip install -e .")
+
+SOLE = (-0.040, 0.068)
+WEIGHT = 86.3
+
+
+def fake_run(n: int = 200, **arrays: np.ndarray) -> Simulation:
+    """A motionless stand with the weight on four pads; keyword arrays override fields."""
+    fields = {
+        "t": np.arange(n) * 0.002,
+        "pad_forces": np.full((n, 2, 4), WEIGHT / 8),
+        "seat_force": np.where(np.arange(n) < 50, 30.0, 0.0),
+        "cop": np.full((n, 2), 0.014),
+        "com": np.tile([0.01, 0.0, 0.29], (n, 1)),
+        "trunk_pitch": np.zeros(n),
+        "ankle_xy": np.zeros((n, 2, 2)),
+        "sole_tilt": np.zeros((n, 2)),
+        "torque": np.ones((n, 20)),
+        "tracking_error": np.zeros((n, 20)),
+        "qpos": np.zeros((n, 27)),
+    }
+    fields.update(arrays)
+    return Simulation(weight=WEIGHT, diverged_at=None, **fields)
+
+
+def test_classify_a_quiet_stand() -> None:
+    out = classify(fake_run(), SOLE)
+    assert out.outcome == "stood" and out.stood
+    assert out.liftoff_s == pytest.approx(0.1)  # first sample without seat load: 50 × 2 ms
+    # The COP of both feet at 14 mm: 54 mm from the heel edge, 54 mm from the toe edge.
+    assert out.cop_margin_m == pytest.approx(0.054)
+
+
+def test_classify_failures() -> None:
+    n = 200
+    seat_back = np.where((np.arange(n) < 50) | (np.arange(n) > 150), 30.0, 0.0)
+    assert classify(fake_run(seat_force=seat_back), SOLE).outcome == "sat back down"
+    assert classify(fake_run(seat_force=np.full(n, 30.0)), SOLE).outcome == "did not lift off"
+    ahead = np.tile([0.01, 0.0, 0.29], (n, 1))
+    ahead[120:, 0] = 0.09  # 22 mm beyond the toes
+    assert classify(fake_run(com=ahead), SOLE).outcome == "fell forward"
+    lean = np.zeros(n)
+    lean[150:] = -np.radians(60)
+    assert classify(fake_run(trunk_pitch=lean), SOLE).outcome == "fell back"
+    tilt = np.zeros((n, 2))
+    tilt[100:, 1] = np.radians(5)
+    assert classify(fake_run(sole_tilt=tilt), SOLE).outcome == "foot lifted"
+    slide = np.zeros((n, 2, 2))
+    slide[100:, 0, 0] = 0.01
+    assert classify(fake_run(ankle_xy=slide), SOLE).outcome == "slipped"
+
+
+def test_classify_zmp_difference() -> None:
+    zmp = np.full(200, 0.024)  # the chain 10 mm ahead of the simulated 14 mm
+    out = classify(fake_run(), SOLE, zmp)
+    assert out.zmp_cop_rmse_m == pytest.approx(0.010)
+    assert out.zmp_cop_max_m == pytest.approx(0.010)
+
+
+@pytest.fixture
+def recording(hoap3_data: Path):
+    return read_log(hoap3_data / "levantate.csv")
+
+
+@pytest.fixture
+def props(hoap3_data: Path):
+    return read_mass_properties(hoap3_data / "mass_properties.json")
+
+
+def test_log_with_another_period_is_refused(tmp_path: Path) -> None:
+    path = tmp_path / "slow.csv"
+    row = (
+        "4,2,0,40,3537,9465,-5786,-334,18810,-2000,1,8801,0,40,-3537,-9465,5786,425,"
+        "-18800,2000,0,-8800,418,331,60,R,R,R,R\n"
+    )
+    path.write_text(row * 3, encoding="utf-8")
+    with pytest.raises(InputError, match=r"slow\.csv.*column 1.*2 ms.*found 4 ms"):
+        check_log(read_log(path))
+
+
+def test_encoder_outside_the_range_names_row_and_joint(tmp_path: Path) -> None:
+    good = (
+        "2,2,0,40,3537,9465,-5786,-334,18810,-2000,1,8801,0,40,-3537,-9465,5786,425,"
+        "-18800,2000,0,-8800,418,331,60,R,R,R,R\n"
+    )
+    # Row 2: left knee at −(−30000)/209 = 143.5°, beyond its 130° (mirrored counts).
+    bad = good.replace(",-9465,", ",30000,", 1)
+    path = tmp_path / "bent.csv"
+    path.write_text(good + bad, encoding="utf-8")
+    with pytest.raises(InputError, match=r"row 2, column 16 \(left knee pitch\).*143\.5"):
+        check_log(read_log(path))
+
+
+def test_recorded_angles_as_a_plan_stand(recording, props) -> None:
+    """The chain angles the real robot stood up with, sent through the log format: stands."""
+    (out,) = execute_plans([Plan("recorded", recording.t, recording.q)], props)
+    assert out.outcome == "stood", out
+    assert out.peak_torque_nm < out.torque_limit_nm
+    assert out.cop_margin_m is not None and out.cop_margin_m > 0
+
+
+def test_plans_beyond_the_robot_fall(recording, props) -> None:
+    fast = Plan("five_times_faster", recording.t / 5, recording.q)
+    (out,) = execute_plans([fast], props)
+    assert not out.stood and out.outcome.startswith(("fell", "foot lifted")), out
+    # Motors of 1.5 N·m cannot carry the ~3 N·m knee load of this motion.
+    weak = RobotSettings(torque_limit_nm=1.5)
+    (out,) = execute_plans([Plan("recorded", recording.t, recording.q)], props, weak)
+    assert not out.stood and out.peak_torque_nm == pytest.approx(1.5)
+
+
+def test_a_diverging_simulation_is_reported_not_raised(recording, props) -> None:
+    # An explicitly stiff servo at a 20 ms step is numerically unstable.
+    unstable = RobotSettings(
+        timestep_s=0.02, kp_nm_per_rad=1e5, kv_nms_per_rad=0.0, armature_kgm2=0.0
+    )
+    run = execute_log(recording, props, unstable)
+    assert run.outcome.outcome == "diverged"
+    assert run.simulation.diverged_at is not None
+
+
+def test_plan_outside_the_joint_range_is_reported(recording, props) -> None:
+    q = recording.q.copy()
+    q[:, 1] = np.radians(-140.0)  # knee beyond 130°
+    (out,) = execute_plans([Plan("overbent", recording.t, q)], props)
+    assert out.outcome.startswith("outside joint range") and not out.stood
+
+
+def test_first_standing_skips_the_failing_candidate(recording, props) -> None:
+    plans = [Plan("fast", recording.t / 5, recording.q), Plan("recorded", recording.t, recording.q)]
+    index, tried = first_standing(plans, props)
+    assert index == 1 and [o.name for o in tried] == ["fast", "recorded"]
+
+
+def test_replay_of_the_recording(hoap3_data: Path, props) -> None:
+    replay = replay_recording(mass_properties=props)
+    o = replay.execution.outcome
+    assert o.outcome == "stood", o
+    # Stood up as the real one: final COM height and trunk lean of the recorded kinematics
+    # (servo lag of ≲0.7° per joint changes the COM by a few mm), feet flat, no slip.
+    assert o.final_com_z_m == pytest.approx(replay.reference_com_z_m, abs=0.005)
+    assert o.final_trunk_pitch_deg == pytest.approx(replay.reference_trunk_pitch_deg, abs=2.0)
+    assert o.max_sole_tilt_deg < 2.0 and o.max_slip_m < 0.003
+    n = len(replay.zmp_measured)
+    assert replay.samples == n - replay.liftoff_index  # every sample after lift-off compared
+    direct = (
+        replay.execution.simulation.cop_mean[replay.liftoff_index :]
+        - replay.zmp_measured[replay.liftoff_index :]
+    )
+    assert replay.cop_rmse_m == pytest.approx(float(np.sqrt(np.mean(direct**2))))
+    # Regression bound: the manual's mass properties give 24 mm; a broken sensor model or
+    # tree (sign, axis or frame error) gives errors of the ZMP's own size, > 40 mm.
+    assert replay.cop_rmse_m < 0.03
+    assert replay.chain_rmse_m["table1"] == pytest.approx(0.0103, abs=0.0005)  # Table 1: 10.3 mm
+
+
+def test_execute_command(tmp_path: Path, hoap3_data: Path, capsys) -> None:
+    from rewardlfd.cli import main
+
+    log = tmp_path / "plan_hoap3.csv"
+    (tmp_path / "figs").mkdir()
+    recorded = read_log(hoap3_data / "levantate.csv")
+    from rewardlfd.hoap3 import write_log
+
+    write_log(log, recorded.t, recorded.q, recorded)
+    status = main(["execute", "--log", str(log), "--json", "--out", str(tmp_path / "figs")])
+    assert status == 0
+    data = json.loads(capsys.readouterr().out)
+    (entry,) = data["executions"]
+    assert entry["outcome"]["outcome"] == "stood"
+    assert "Table 1" in entry["note"]  # no companion CSV: the ZMP of the Table 1 chain
+    assert (tmp_path / "figs" / "execution.json").is_file()
+    assert (tmp_path / "figs" / "fullbody_frames_plan_hoap3.png").is_file()
+
+
+def test_frames_rendered_and_drawn(recording, props) -> None:
+    from rewardlfd.report.fig_fullbody import _draw, frames_image
+
+    run = execute_log(recording, props)
+    image, method = frames_image(run, n_frames=3, size=(80, 60))
+    assert image.shape[1] == 3 * 80 or method == "geometry drawing"
+    assert image.std() > 10  # a picture, not a blank canvas
+    drawn = _draw(run, np.array([0, len(run.simulation.t) - 1]), (80, 120))
+    assert drawn.ndim == 3 and drawn.std() > 10

@@ -1,0 +1,165 @@
+"""The full-body HOAP-3 model: mass properties at the border, the MJCF build, kinematics."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from rewardlfd.errors import InputError
+from rewardlfd.hoap3 import ROBOT_MASS_KG, read_log
+from rewardlfd.robot import (
+    RobotSettings,
+    build_model,
+    hoap3_tree,
+    kinematic_pose,
+    read_mass_properties,
+)
+from rewardlfd.robot._mass import LIMB_LINKS, REQUIRED_LENGTHS
+from rewardlfd.robot._model import joint_values_from_counts
+
+mujoco = pytest.importorskip("mujoco", reason="MuJoCo is a dependency: pip install -e .")
+
+
+def synthetic_properties() -> dict:
+    """A well-formed file with made-up (not the robot's) numbers, for the error paths."""
+    link = {"mass": 0.2, "com": [1.0, 2.0, 3.0], "inertia": [[50, 1, 0], [1, 60, 0], [0, 0, 70]]}
+    return {
+        "link_lengths_m": {name: 0.05 for name in REQUIRED_LENGTHS},
+        "links": {limb: [dict(link) for _ in range(n)] for limb, n in LIMB_LINKS.items()},
+        "total_mass_kg": 0.2 * sum(LIMB_LINKS.values()),
+    }
+
+
+def write(tmp_path: Path, data: object) -> Path:
+    path = tmp_path / "mass_properties.json"
+    path.write_text(json.dumps(data), encoding="utf-8")
+    return path
+
+
+@pytest.fixture
+def props(hoap3_data: Path):
+    return read_mass_properties(hoap3_data / "mass_properties.json")
+
+
+@pytest.fixture
+def log(hoap3_data: Path):
+    return read_log(hoap3_data / "levantate.csv")
+
+
+def test_synthetic_file_reads_in_si(tmp_path: Path) -> None:
+    p = read_mass_properties(write(tmp_path, synthetic_properties()))
+    link = p.links["right_leg"][2]
+    assert link.com == pytest.approx([1e-3, 2e-3, 3e-3])  # mm → m
+    assert link.inertia[1, 1] == pytest.approx(60e-6)  # kg·mm² → kg·m²
+    assert p.total_mass == pytest.approx(0.2 * 24)
+
+
+@pytest.mark.parametrize(
+    ("mutate", "field"),
+    [
+        (lambda d: d["links"]["right_leg"][2].pop("inertia"), r"links\.right_leg\[2\]\.inertia"),
+        (lambda d: d["links"].pop("head"), r"links\.head"),
+        (lambda d: d["links"]["body"].pop(), r"links\.body.*2 links"),
+        (lambda d: d["link_lengths_m"].pop("LEG_LINK4"), r"link_lengths_m\.LEG_LINK4"),
+        (lambda d: d["links"]["left_arm"][0].update(mass=-1.0), r"left_arm\[0\]\.mass"),
+        (lambda d: d["links"]["left_arm"][1].update(com=[1, 2]), r"left_arm\[1\]\.com"),
+        (
+            lambda d: d["links"]["left_leg"][0].update(inertia=[[1, 0, 0], [0, 1, 0], [0, 0, 5]]),
+            r"left_leg\[0\]\.inertia.*triangle",
+        ),
+        (lambda d: d.update(total_mass_kg=99.0), r"total_mass_kg"),
+    ],
+)
+def test_malformed_properties_name_the_key(tmp_path: Path, mutate, field: str) -> None:
+    data = synthetic_properties()
+    mutate(data)
+    with pytest.raises(InputError, match=field):
+        read_mass_properties(write(tmp_path, data))
+
+
+def test_missing_and_invalid_files(tmp_path: Path) -> None:
+    with pytest.raises(InputError, match="file"):
+        read_mass_properties(tmp_path / "nope.json")
+    bad = tmp_path / "bad.json"
+    bad.write_text("{not json", encoding="utf-8")
+    with pytest.raises(InputError, match="valid JSON"):
+        read_mass_properties(bad)
+
+
+def test_tree_has_the_robots_joints(tmp_path: Path) -> None:
+    joints = hoap3_tree(read_mass_properties(write(tmp_path, synthetic_properties())).lengths)
+    limbs = [j.limb for j in joints]
+    assert limbs.count("right_leg") == limbs.count("left_leg") == 6
+    assert limbs.count("right_arm") == limbs.count("left_arm") == 4
+    # Log columns 3-22 (1-based) drive the 20 hinges, each exactly once.
+    assert sorted(j.column for j in joints) == list(range(2, 22))
+
+
+def test_model_compiles_with_the_robots_mass(props, log) -> None:
+    model = build_model(props, log.raw[0])
+    m = model.compile()
+    assert m.nu == 20 and m.njnt == 21  # 20 servos and the floating base
+    # The file's links sum to its stated 8.8024 kg; the robot's documented mass is 8.80 kg.
+    assert float(np.sum(m.body_mass)) == pytest.approx(props.total_mass, rel=1e-9)
+    assert float(np.sum(m.body_mass)) == pytest.approx(ROBOT_MASS_KG, abs=0.01)
+    assert np.all(m.actuator_forcerange[:, 1] == model.settings.torque_limit_nm)
+
+
+def test_straight_legs_hang_by_the_link_lengths(props, log) -> None:
+    m = build_model(props, log.raw[0]).compile()
+    d = mujoco.MjData(m)
+    mujoco.mj_forward(m, d)  # qpos0: trunk upright, every joint at zero
+    for side in ("right", "left"):
+        hip = d.body(f"{side}_leg_hip_pitch").xpos
+        knee = d.body(f"{side}_leg_knee_pitch").xpos
+        ankle = d.body(f"{side}_leg_ankle_pitch").xpos
+        # Exactly vertical links: only rounding of the frame rotations (1e-12 m) remains.
+        assert hip - knee == pytest.approx([0, 0, props.lengths["LEG_LINK2"]], abs=1e-9)
+        assert knee - ankle == pytest.approx([0, 0, props.lengths["LEG_LINK3"]], abs=1e-9)
+    # The right leg is on the robot's right (−y, with x forward and z up).
+    assert d.body("right_leg_hip_pitch").xpos[1] < 0 < d.body("left_leg_hip_pitch").xpos[1]
+
+
+def test_standing_com_matches_the_mass_properties(props, log) -> None:
+    """MuJoCo's COM of the last row's posture equals the link-by-link sum of the file."""
+    model = build_model(props, log.raw[-1])
+    m = model.compile()
+    d = mujoco.MjData(m)
+    d.qpos[:] = model.initial_qpos
+    mujoco.mj_forward(m, d)
+    values = joint_values_from_counts(model.joints, log.raw[-1])
+    com, pitch = kinematic_pose(props, values)
+    # Two independent summations of the same data agree to floating-point rounding.
+    assert d.subtree_com[1] == pytest.approx(com, abs=1e-9)
+    # Standing: COM over the soles, at the HOAP-3's hip-height scale, trunk near upright.
+    lo, hi = model.settings.sole_x_m
+    assert lo < com[0] < hi
+    assert 0.25 < com[2] < 0.35
+    assert abs(np.degrees(pitch)) < 5.0
+
+
+def test_seated_on_the_chair_with_flat_feet(props, log) -> None:
+    model = build_model(props, log.raw[0])
+    m = model.compile()
+    d = mujoco.MjData(m)
+    d.qpos[:] = model.initial_qpos
+    mujoco.mj_forward(m, d)
+    values = joint_values_from_counts(model.joints, log.raw[0])
+    assert d.qpos[7:] == pytest.approx(values)
+    pads = [m.geom(f"{f}_{p}").id for f in ("right", "left") for p in ("heel_out", "toe_in")]
+    # Every pad centre one radius above the floor (a sole flat to the recording's ~2° of roll).
+    heights = d.geom_xpos[pads, 2] - model.settings.pad_radius_m
+    assert np.all(np.abs(heights) < 0.003)
+    seated_com = d.subtree_com[1]
+    assert seated_com[0] < model.settings.sole_x_m[0] + 0.02  # sitting: COM near/behind heels
+    assert 0.05 < model.seat_top_z < 0.25
+
+
+def test_settings_refuse_nonsense() -> None:
+    with pytest.raises(ValueError, match="kp_nm_per_rad"):
+        RobotSettings(kp_nm_per_rad=0.0)
+    with pytest.raises(ValueError, match="sole_x_m"):
+        RobotSettings(sole_x_m=(0.01, 0.05))
