@@ -598,6 +598,12 @@ def build_model(
             forcerange=_fmt([-limit, limit]),
         )
     ET.SubElement(sensors, "touch", name="seat", site="seat_sensor")
+    ET.SubElement(sensors, "subtreecom", name="com", body="trunk")
+    ET.SubElement(sensors, "framequat", name="trunk_quat", objtype="xbody", objname="trunk")
+    for foot in _FEET:
+        body = f"{foot}_leg_ankle_roll"
+        ET.SubElement(sensors, "framepos", name=f"{foot}_foot_pos", objtype="xbody", objname=body)
+        ET.SubElement(sensors, "framequat", name=f"{foot}_foot_quat", objtype="xbody", objname=body)
 
     qpos = np.concatenate([base_p, _quat(base_r), values])
     pad_x = np.array([[settings.sole_x_m[0]] * 2 + [settings.sole_x_m[1]] * 2] * 2)

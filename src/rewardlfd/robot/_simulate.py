@@ -8,7 +8,6 @@ weighted by the pads' fixed sagittal positions in the ankle frame,
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from typing import Any
 
@@ -23,6 +22,7 @@ FloatArray = NDArray[np.float64]
 
 # A foot carrying less than this share of the weight has no defined COP (the ratio is noise).
 _COP_MIN_SHARE = 0.02
+_FEET = ("right", "left")
 
 
 @dataclass(frozen=True)
@@ -121,68 +121,71 @@ def simulate(
     d.ctrl[:] = targets[0]
     mujoco.mj_forward(m, d)
     n = len(t)
-    period = float(t[1] - t[0])
-    substeps = max(1, round(period / m.opt.timestep))
-    nj = len(model.joints)
-    pads = np.full((n, 2, 4), np.nan)
-    seat = np.full(n, np.nan)
-    com = np.full((n, 3), np.nan)
-    pitch = np.full(n, np.nan)
-    ankle = np.full((n, 2, 2), np.nan)
-    tilt = np.full((n, 2), np.nan)
-    torque = np.full((n, nj), np.nan)
-    err = np.full((n, nj), np.nan)
+    substeps = max(1, round(float(t[1] - t[0]) / m.opt.timestep))
+    # Controls of every physics step: linear between samples, the sample's own on its step.
+    w = np.arange(1, substeps + 1) / substeps
+    ctrl = targets[:-1, None, :] * (1 - w)[None, :, None] + targets[1:, None, :] * w[None, :, None]
+    sensors = np.full((n, m.nsensordata), np.nan)
     qpos = np.full((n, m.nq), np.nan)
-    pad_ids = [[m.sensor(f"{f}_{p}").adr[0] for p in PAD_NAMES] for f in ("right", "left")]
-    seat_id = m.sensor("seat").adr[0]
-    foot_ids = [m.body(f"{f}_leg_ankle_roll").id for f in ("right", "left")]
-    trunk_id = m.body("trunk").id
-    qadr = np.array([m.joint(j.name).qposadr[0] for j in model.joints])
-    up_local = model.trunk_up_local
-    # The sole's normal in the foot frame: the foot is flat in the initial placement.
-    normals = [d.xmat[i].reshape(3, 3).T @ np.array([0.0, 0.0, 1.0]) for i in foot_ids]
+    torque = np.full((n, len(model.joints)), np.nan)
+    bad_qacc = d.warning[mujoco.mjtWarning.mjWARN_BADQACC]
     diverged: int | None = None
     for k in range(n):
         if k > 0:
-            for s in range(substeps):
-                w = (s + 1) / substeps
-                d.ctrl[:] = (1 - w) * targets[k - 1] + w * targets[k]
+            for step in ctrl[k - 1]:
+                d.ctrl[:] = step
                 mujoco.mj_step(m, d)
-            if d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number > 0 or not np.all(
-                np.isfinite(d.qpos)
-            ):
+            if bad_qacc.number > 0:
                 diverged = k
                 break
-        pads[k] = d.sensordata[pad_ids]
-        seat[k] = d.sensordata[seat_id]
-        com[k] = d.subtree_com[trunk_id]
-        up = d.xmat[trunk_id].reshape(3, 3) @ up_local
-        pitch[k] = math.atan2(up[0], up[2])
-        for f, i in enumerate(foot_ids):
-            ankle[k, f] = d.xpos[i][:2]
-            nz = (d.xmat[i].reshape(3, 3) @ normals[f])[2]
-            tilt[k, f] = math.acos(min(1.0, max(-1.0, nz)))
-        torque[k] = d.actuator_force
-        err[k] = d.ctrl - d.qpos[qadr]
+        sensors[k] = d.sensordata
         qpos[k] = d.qpos
+        torque[k] = d.actuator_force
+    finite = np.all(np.isfinite(qpos), axis=1) | np.isnan(qpos[:, 0])
+    if not finite.all():
+        diverged = int(np.argmin(finite)) if diverged is None else diverged
     stop = n if diverged is None else diverged
+    sensors, qpos, torque = sensors[:stop], qpos[:stop], torque[:stop]
+
+    def read(name: str) -> FloatArray:
+        adr, dim = m.sensor(name).adr[0], m.sensor(name).dim[0]
+        return np.asarray(sensors[:, adr : adr + dim], dtype=float)
+
+    pads = np.stack(
+        [np.column_stack([read(f"{f}_{p}")[:, 0] for p in PAD_NAMES]) for f in _FEET], axis=1
+    )
     weight = float(np.sum(m.body_mass) * -m.opt.gravity[2])
-    load = pads[:stop].sum(axis=2)
+    load = pads.sum(axis=2)
     with np.errstate(invalid="ignore", divide="ignore"):
-        cop = (pads[:stop] * model.pad_x[None]).sum(axis=2) / load
+        cop = (pads * model.pad_x[None]).sum(axis=2) / load
     cop = np.where(load > _COP_MIN_SHARE * weight, cop, np.nan)
+    trunk_up = _rotations(read("trunk_quat")) @ model.trunk_up_local
+    tilt = []
+    for f in _FEET:
+        rot = _rotations(read(f"{f}_foot_quat"))
+        # The sole's normal in the foot frame: the foot is flat in the initial placement.
+        normal = rot[0].T @ np.array([0.0, 0.0, 1.0])
+        tilt.append(np.arccos(np.clip((rot @ normal)[:, 2], -1.0, 1.0)))
+    qadr = np.array([m.joint(j.name).qposadr[0] for j in model.joints])
     return Simulation(
         t=np.asarray(t[:stop], dtype=float),
-        pad_forces=pads[:stop],
-        seat_force=seat[:stop],
+        pad_forces=pads,
+        seat_force=read("seat")[:, 0],
         cop=cop,
-        com=com[:stop],
-        trunk_pitch=pitch[:stop],
-        ankle_xy=ankle[:stop],
-        sole_tilt=tilt[:stop],
-        torque=torque[:stop],
-        tracking_error=err[:stop],
-        qpos=qpos[:stop],
+        com=read("com"),
+        trunk_pitch=np.arctan2(trunk_up[:, 0], trunk_up[:, 2]),
+        ankle_xy=np.stack([read(f"{f}_foot_pos")[:, :2] for f in _FEET], axis=1),
+        sole_tilt=np.column_stack(tilt),
+        torque=torque,
+        tracking_error=targets[:stop] - qpos[:, qadr],
+        qpos=qpos,
         weight=weight,
         diverged_at=diverged,
     )
+
+
+def _rotations(quat: FloatArray) -> FloatArray:
+    """Rotation matrices, shape (n, 3, 3), of MuJoCo quaternions (w, x, y, z), shape (n, 4)."""
+    from scipy.spatial.transform import Rotation
+
+    return np.asarray(Rotation.from_quat(quat[:, [1, 2, 3, 0]]).as_matrix(), dtype=float)
