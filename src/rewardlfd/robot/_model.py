@@ -601,9 +601,13 @@ def build_model(
     ET.SubElement(sensors, "subtreecom", name="com", body="trunk")
     ET.SubElement(sensors, "framequat", name="trunk_quat", objtype="xbody", objname="trunk")
     for foot in _FEET:
-        link = f"{foot}_leg_ankle_roll"
-        ET.SubElement(sensors, "framepos", name=f"{foot}_foot_pos", objtype="xbody", objname=link)
-        ET.SubElement(sensors, "framequat", name=f"{foot}_foot_quat", objtype="xbody", objname=link)
+        sole_link = f"{foot}_leg_ankle_roll"
+        ET.SubElement(
+            sensors, "framepos", name=f"{foot}_foot_pos", objtype="xbody", objname=sole_link
+        )
+        ET.SubElement(
+            sensors, "framequat", name=f"{foot}_foot_quat", objtype="xbody", objname=sole_link
+        )
 
     qpos = np.concatenate([base_p, _quat(base_r), values])
     pad_x = np.array([[settings.sole_x_m[0]] * 2 + [settings.sole_x_m[1]] * 2] * 2)
