@@ -15,7 +15,7 @@ from numpy.typing import NDArray
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
-    from rewardlfd.robot import Execution, Replay
+    from rewardlfd.robot import Execution, FullBodyResult, Replay
 
 __all__ = [
     "FRAMES_PREFIX",
@@ -23,6 +23,7 @@ __all__ = [
     "fig_replay_cop",
     "frames_image",
     "save_frames",
+    "save_fullbody_figures",
     "save_replay_figure",
 ]
 
@@ -236,3 +237,28 @@ def save_frames(execution: Execution, out_dir: str | Path, name: str) -> Path:
     with atomic_open(path, "wb") as handle:
         Image.fromarray(image).save(handle, format="PNG")
     return path
+
+
+def save_fullbody_figures(result: FullBodyResult, out_dir: str | Path) -> list[Path]:
+    """Write every figure of the full-body stage of a run.
+
+    Parameters
+    ----------
+    result : FullBodyResult
+        From :func:`rewardlfd.robot.execute_run`.
+    out_dir : str or Path
+        Destination folder (the run's ``figures/``).
+
+    Returns
+    -------
+    list of Path
+        The replay's COP figure (PNG, SVG; when the recording was replayed) and the frames of
+        the replay, the imitation and the innovation (``fullbody_frames_<name>.png``).
+    """
+    written: list[Path] = []
+    if result.replay is not None:
+        written += save_replay_figure(result.replay, out_dir)
+        written.append(save_frames(result.replay.execution, out_dir, "replay"))
+    for name, execution in result.executions.items():
+        written.append(save_frames(execution, out_dir, name))
+    return written

@@ -30,6 +30,7 @@ from rewardlfd.robot._execute import (
     execute_plans,
     first_standing,
     replay_recording,
+    run_plans,
     summary,
 )
 from rewardlfd.robot._files import execution_record, plan_zmp
@@ -66,6 +67,7 @@ __all__ = [
     "plan_zmp",
     "read_mass_properties",
     "replay_recording",
+    "run_plans",
     "simulate",
     "summary",
 ]

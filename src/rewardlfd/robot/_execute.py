@@ -57,6 +57,7 @@ __all__ = [
     "execute_plans",
     "first_standing",
     "replay_recording",
+    "run_plans",
     "summary",
 ]
 
@@ -470,36 +471,64 @@ def execute_plans(
         One per plan, in order.
     """
     props = _props(mass_properties)
+    return [
+        run if isinstance(run, Outcome) else run.outcome
+        for run in run_plans(plans, props, settings, thresholds, template)
+    ]
+
+
+def run_plans(
+    plans: Iterable[Plan],
+    mass_properties: MassProperties | str | Path | None = None,
+    settings: RobotSettings | None = None,
+    thresholds: OutcomeThresholds | None = None,
+    template: HoapLog | None = None,
+) -> list[Execution | Outcome]:
+    """Execute plans like :func:`execute_plans`, keeping each run's simulation.
+
+    Parameters
+    ----------
+    plans, mass_properties, settings, thresholds, template
+        As for :func:`execute_plans`.
+
+    Returns
+    -------
+    list of Execution or Outcome
+        The run of each plan, or its outcome alone when the log format refused it.
+    """
+    props = _props(mass_properties)
     limit = (settings or RobotSettings()).torque_limit_nm
-    out: list[Outcome] = []
+    out: list[Execution | Outcome] = []
     with tempfile.TemporaryDirectory() as tmp:
         for plan in plans:
             try:
                 path, zmp = _plan_log(plan, Path(tmp), template)
             except ValueError as exc:
-                out.append(
-                    Outcome(
-                        name=plan.name,
-                        outcome=f"outside joint range ({exc})",
-                        stood=False,
-                        liftoff_s=None,
-                        cop_margin_m=None,
-                        peak_torque_nm=float("nan"),
-                        peak_torque_joint="",
-                        torque_limit_nm=limit,
-                        zmp_cop_rmse_m=None,
-                        zmp_cop_max_m=None,
-                        final_com_z_m=float("nan"),
-                        final_trunk_pitch_deg=float("nan"),
-                        max_slip_m=float("nan"),
-                        max_sole_tilt_deg=float("nan"),
-                        seconds=0.0,
-                    )
-                )
+                out.append(_refused(plan.name, str(exc), limit))
                 continue
-            run = execute_log(path, props, settings, zmp, thresholds, name=plan.name)
-            out.append(run.outcome)
+            out.append(execute_log(path, props, settings, zmp, thresholds, name=plan.name))
     return out
+
+
+def _refused(name: str, reason: str, limit: float) -> Outcome:
+    nan = float("nan")
+    return Outcome(
+        name=name,
+        outcome=f"outside joint range ({reason})",
+        stood=False,
+        liftoff_s=None,
+        cop_margin_m=None,
+        peak_torque_nm=nan,
+        peak_torque_joint="",
+        torque_limit_nm=limit,
+        zmp_cop_rmse_m=None,
+        zmp_cop_max_m=None,
+        final_com_z_m=nan,
+        final_trunk_pitch_deg=nan,
+        max_slip_m=nan,
+        max_sole_tilt_deg=nan,
+        seconds=0.0,
+    )
 
 
 def first_standing(

@@ -12,12 +12,13 @@ import numpy as np
 from numpy.typing import NDArray
 
 from rewardlfd.robot._execute import (
+    Execution,
     Outcome,
     Plan,
     Replay,
     _props,
-    execute_plans,
     replay_recording,
+    run_plans,
     summary,
 )
 from rewardlfd.robot._mass import MassProperties
@@ -49,12 +50,15 @@ class FullBodyResult:
         The 3-link model's verdict on each plan, by name.
     seconds : float
         Wall-clock time of the whole stage (s).
+    executions : dict of str to Execution
+        The simulations of imitation and innovation (for their frames).
     """
 
     replay: Replay | None
     outcomes: tuple[Outcome, ...]
     chain_feasible: dict[str, bool]
     seconds: float
+    executions: dict[str, Execution]
 
     def table(self) -> list[dict[str, Any]]:
         """One row per plan: outcome, margins, torque, ZMP–COP difference, both verdicts.
@@ -163,10 +167,14 @@ def execute_run(
         named.append(("innovation", innovation))
     named += [(f"posture_{i + 1:02d}", m) for i, m in enumerate(study)]
     plans = [plan_from_motion(name, m) for name, m in named]
-    outcomes = execute_plans(plans, props, settings, template=template)
+    runs = run_plans(plans, props, settings, template=template)
+    kept = {"imitation", "innovation"}
     return FullBodyResult(
         replay=replay,
-        outcomes=tuple(outcomes),
+        outcomes=tuple(r if isinstance(r, Outcome) else r.outcome for r in runs),
         chain_feasible={name: bool(m.feasible) for name, m in named},
         seconds=time.perf_counter() - start,
+        executions={
+            r.outcome.name: r for r in runs if isinstance(r, Execution) and r.outcome.name in kept
+        },
     )
