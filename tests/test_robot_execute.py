@@ -207,3 +207,28 @@ def test_frames_rendered_and_drawn(recording, props) -> None:
     assert image.std() > 10  # a picture, not a blank canvas
     drawn = _draw(run, np.array([0, len(run.simulation.t) - 1]), (80, 120))
     assert drawn.ndim == 3 and drawn.std() > 10
+
+
+def test_execute_run_reports_both_verdicts(hoap3_data: Path, recording, props) -> None:
+    from types import SimpleNamespace
+
+    from rewardlfd.robot import execute_run
+
+    zmp = np.zeros(len(recording.t))
+    slow = SimpleNamespace(t=recording.t, q=recording.q, zmp=zmp, feasible=True)
+    fast = SimpleNamespace(t=recording.t / 5, q=recording.q, zmp=zmp, feasible=True)
+    result = execute_run(slow, fast, [slow, fast], mass_properties=props, recordings=hoap3_data)
+    names = [o.name for o in result.outcomes]
+    assert names == ["imitation", "innovation", "posture_01", "posture_02"]
+    block = result.summary()
+    assert block["study"] == {
+        "n": 2,
+        "stood_fullbody": 1,
+        "feasible_chain": 2,
+        "feasible_both": 1,
+        "chain_feasible_but_fell": ["posture_02"],
+        "failures": {"posture_02": result.outcomes[3].outcome},
+    }
+    assert any(d.startswith("innovation: within every limit") for d in block["disagreements"])
+    assert block["replay"]["chain_rmse_m"]["table1"] > 0
+    assert set(result.executions) == {"imitation", "innovation"}

@@ -75,6 +75,34 @@ class FullBodyResult:
             rows.append(row)
         return rows
 
+    def disagreements(self) -> list[str]:
+        """Say in words where full-body physics and the 3-link model disagree.
+
+        Returns
+        -------
+        list of str
+            One sentence per disagreement, numbers computed from this result.
+        """
+        notes = []
+        if self.replay is not None:
+            r = self.replay
+            chains = ", ".join(f"{k} {1000 * v:.1f} mm" for k, v in r.chain_rmse_m.items())
+            notes.append(
+                f"Replay of the recording: the simulated sole COP differs from the force "
+                f"sensors' ZMP by {1000 * r.cop_rmse_m:.1f} mm RMSE after lift-off (mean "
+                f"{1000 * r.cop_bias_m:+.1f} mm) where the 3-link chain reaches {chains}."
+            )
+        for o in self.outcomes:
+            feasible = self.chain_feasible.get(o.name)
+            if feasible and not o.stood:
+                notes.append(
+                    f"{o.name}: within every limit of the 3-link model, but in full-body physics "
+                    f"it {o.outcome}."
+                )
+            elif feasible is False and o.stood:
+                notes.append(f"{o.name}: outside a 3-link limit, yet it stood in physics.")
+        return notes
+
     def summary(self) -> dict[str, Any]:
         """Build the ``summary.json`` block (:func:`rewardlfd.robot.summary`).
 
@@ -87,6 +115,7 @@ class FullBodyResult:
         feasible = [bool(self.chain_feasible.get(o.name)) for o in study] if study else None
         block = summary(self.replay, self.outcomes, feasible)
         block["plans"] = self.table()
+        block["disagreements"] = self.disagreements()
         block["seconds"] = self.seconds
         return block
 
