@@ -232,3 +232,10 @@ def test_execute_run_reports_both_verdicts(hoap3_data: Path, recording, props) -
     assert any(d.startswith("innovation: within every limit") for d in block["disagreements"])
     assert block["replay"]["chain_rmse_m"]["table1"] > 0
     assert set(result.executions) == {"imitation", "innovation"}
+    from rewardlfd.report.fig_fullbody import TABLE_COLUMNS, fullbody_report_parts
+
+    (heading, text), (_, columns, rows) = fullbody_report_parts(result)
+    assert heading == "Executed in full-body physics" and columns == TABLE_COLUMNS
+    assert [r[0] for r in rows] == names and rows[1][2] == result.outcomes[1].outcome
+    assert f"RMSE {1000 * result.replay.cop_rmse_m:.1f} mm" in text
+    assert "innovation: within every limit of the 3-link model" in text

@@ -18,10 +18,14 @@ if TYPE_CHECKING:
     from rewardlfd.robot import Execution, FullBodyResult, Replay
 
 __all__ = [
+    "FIGURE_CAPTIONS",
     "FRAMES_PREFIX",
     "REPLAY_FIGURE",
+    "SECTION_HEADING",
+    "TABLE_COLUMNS",
     "fig_replay_cop",
     "frames_image",
+    "fullbody_report_parts",
     "save_frames",
     "save_fullbody_figures",
     "save_replay_figure",
@@ -262,3 +266,104 @@ def save_fullbody_figures(result: FullBodyResult, out_dir: str | Path) -> list[P
     for name, execution in result.executions.items():
         written.append(save_frames(execution, out_dir, name))
     return written
+
+
+SECTION_HEADING = "Executed in full-body physics"
+"""Heading of the report's section on the full-body execution."""
+
+FIGURE_CAPTIONS = {
+    REPLAY_FIGURE: "Full-body HOAP-3 in MuJoCo replaying the recorded stand-up: simulated sole "
+    "COP against the force sensors' ZMP (recorded data) and the 3-link chains (cf. Fig. 12)",
+    f"{FRAMES_PREFIX}replay": "Full-body HOAP-3 in MuJoCo replaying the recorded stand-up",
+    f"{FRAMES_PREFIX}imitation": "The imitation executed on the full-body HOAP-3 in MuJoCo",
+    f"{FRAMES_PREFIX}innovation": "The innovation executed on the full-body HOAP-3 in MuJoCo",
+}
+"""Captions of the figures written by :func:`save_fullbody_figures`, by file stem."""
+
+TABLE_COLUMNS = (
+    "plan",
+    "3-link limits",
+    "full-body physics",
+    "lift-off (s)",
+    "COP margin (mm)",
+    "peak torque / limit (N·m)",
+    "3-link ZMP − COP RMSE / max (mm)",
+)
+"""Columns of :func:`fullbody_report_parts`' table."""
+
+
+def _mm(value: float | None) -> str:
+    return "–" if value is None or not np.isfinite(value) else f"{1000 * value:.1f}"
+
+
+def fullbody_report_parts(
+    result: FullBodyResult,
+) -> tuple[tuple[str, str], tuple[str, tuple[str, ...], list[list[str]]]]:
+    """Compose the report's section and table of the full-body stage (plain text, to escape).
+
+    Parameters
+    ----------
+    result : FullBodyResult
+        From :func:`rewardlfd.robot.execute_run`.
+
+    Returns
+    -------
+    section : (str, str)
+        Heading and paragraphs (separated by blank lines): the replay's numbers, the study
+        counted both ways and, plainly, every disagreement between physics and the chain.
+    table : (str, tuple of str, list of list of str)
+        Heading, :data:`TABLE_COLUMNS` and one row per plan.
+    """
+    block = result.summary()
+    paragraphs = []
+    if result.replay is not None:
+        r = block["replay"]
+        chains = ", ".join(f"{k} {1000 * v:.1f} mm" for k, v in r["chain_rmse_m"].items())
+        paragraphs.append(
+            "A full-body HOAP-3 (MuJoCo, built from the manual's mass properties, position "
+            "servos saturated at the motor limit, four force sensors per sole) replayed the "
+            f"recorded stand-up and {r['outcome']['outcome']}: final COM height "
+            f"{1000 * r['final_com_z_m']:.1f} mm against {1000 * r['reference_com_z_m']:.1f} mm "
+            f"from the recorded kinematics, trunk lean {r['final_trunk_pitch_deg']:.1f}° against "
+            f"{r['reference_trunk_pitch_deg']:.1f}°, slip {1000 * r['outcome']['max_slip_m']:.1f}"
+            f" mm, sole tilt at most {r['outcome']['max_sole_tilt_deg']:.1f}°. Its sole COP "
+            f"against the force sensors after lift-off: RMSE {1000 * r['cop_rmse_m']:.1f} mm, "
+            f"max {1000 * r['cop_max_m']:.1f} mm, mean {1000 * r['cop_bias_m']:+.1f} mm; the "
+            f"3-link chain on the same samples: {chains}."
+        )
+    study = block.get("study")
+    if study is not None:
+        paragraphs.append(
+            f"Posture study: {study.get('feasible_chain', '?')} of {study['n']} trajectories "
+            f"satisfy every limit of the 3-link model; {study['stood_fullbody']} stood up in "
+            f"full-body physics; {study.get('feasible_both', '?')} did both."
+        )
+    notes = block["disagreements"]
+    paragraphs.append(
+        "Where physics and the 3-link model disagree: " + " ".join(notes)
+        if notes
+        else "Physics and the 3-link model agree on every plan."
+    )
+    if block["seconds_per_execution"] is not None:
+        paragraphs.append(
+            f"One execution takes {block['seconds_per_execution']:.2f} s of computer time."
+        )
+    rows = []
+    for row in result.table():
+        feasible = row["feasible_chain"]
+        rows.append(
+            [
+                row["name"],
+                "–" if feasible is None else ("within" if feasible else "violated"),
+                row["outcome"],
+                "–" if row["liftoff_s"] is None else f"{row['liftoff_s']:.2f}",
+                _mm(row["cop_margin_m"]),
+                f"{row['peak_torque_nm']:.2f} / {row['torque_limit_nm']:.1f}",
+                f"{_mm(row['zmp_cop_rmse_m'])} / {_mm(row['zmp_cop_max_m'])}",
+            ]
+        )
+    return (SECTION_HEADING, "\n\n".join(paragraphs)), (
+        "Plans executed in full-body physics",
+        TABLE_COLUMNS,
+        rows,
+    )
