@@ -532,7 +532,7 @@ def _refused(name: str, reason: str, limit: float) -> Outcome:
 
 
 def first_standing(
-    plans: Sequence[Plan],
+    plans: Iterable[Plan],
     mass_properties: MassProperties | str | Path | None = None,
     settings: RobotSettings | None = None,
     thresholds: OutcomeThresholds | None = None,
@@ -541,8 +541,10 @@ def first_standing(
 
     Parameters
     ----------
-    plans : sequence of Plan
-        Candidates ordered from the best fitness down (e.g. a DE population).
+    plans : iterable of Plan
+        Candidates ordered from the best fitness down (e.g. a DE population), consumed lazily:
+        a generator that simulates each candidate's chain only when asked costs nothing beyond
+        the first plan that stands.
     mass_properties, settings, thresholds
         As for :func:`execute_plans`.
 
