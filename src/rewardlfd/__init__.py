@@ -13,6 +13,8 @@ subpackage / module           stage
                               comparison (35)-(36)
 :mod:`rewardlfd.hoap3`        HOAP-3 log format and robot identification (Sec. 5.1.2)
 :mod:`rewardlfd.engine`       spline, PD simulation, fitness (10)-(14), differential evolution
+:mod:`rewardlfd.robot`        full-body HOAP-3 in MuJoCo: replay of the recording, execution
+                              of every plan
 :mod:`rewardlfd.report`       figures, summary and the HTML report
 :mod:`rewardlfd.cli`          the ``rewardlfd`` command
 ============================  ================================================================
