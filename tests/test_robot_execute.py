@@ -239,3 +239,18 @@ def test_execute_run_reports_both_verdicts(hoap3_data: Path, recording, props) -
     assert [r[0] for r in rows] == names and rows[1][2] == result.outcomes[1].outcome
     assert f"RMSE {1000 * result.replay.cop_rmse_m:.1f} mm" in text
     assert "innovation: within every limit of the 3-link model" in text
+
+
+def test_bad_files_are_named(tmp_path: Path) -> None:
+    short = tmp_path / "short.csv"
+    short.write_text("2,2,0,40,R,R,R,R\n" * 2, encoding="utf-8")
+    with pytest.raises(InputError, match=r"short\.csv.*row 1.*29 comma-separated fields"):
+        execute_log(short)
+    good = tmp_path / "ok.csv"
+    row = (
+        "2,2,0,40,3537,9465,-5786,-334,18810,-2000,1,8801,0,40,-3537,-9465,5786,425,"
+        "-18800,2000,0,-8800,418,331,60,R,R,R,R\n"
+    )
+    good.write_text(row * 3, encoding="utf-8")
+    with pytest.raises(InputError, match=r"missing\.json.*file"):
+        execute_log(good, tmp_path / "missing.json")
