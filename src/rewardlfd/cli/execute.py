@@ -56,7 +56,8 @@ def register(subparsers: Any) -> None:
 
 
 def _mm(value: float | None) -> str:
-    return "n/a" if value is None else f"{1000 * value:.1f} mm"
+    # + 0.0 turns a rounded −0.0 (a COP exactly on the edge) into 0.0.
+    return "n/a" if value is None else f"{round(1000 * value, 1) + 0.0:.1f} mm"
 
 
 def _row(o: dict[str, Any]) -> str:

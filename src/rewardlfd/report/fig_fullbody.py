@@ -293,7 +293,10 @@ TABLE_COLUMNS = (
 
 
 def _mm(value: float | None) -> str:
-    return "–" if value is None or not np.isfinite(value) else f"{1000 * value:.1f}"
+    if value is None or not np.isfinite(value):
+        return "–"
+    # + 0.0 turns a rounded −0.0 (a COP exactly on the edge) into 0.0.
+    return f"{round(1000 * value, 1) + 0.0:.1f}"
 
 
 def fullbody_report_parts(
