@@ -142,6 +142,7 @@ def test_a_diverging_simulation_is_reported_not_raised(recording, props) -> None
     run = execute_log(recording, props, unstable)
     assert run.outcome.outcome == "diverged"
     assert run.simulation.diverged_at is not None
+    assert any("unstable" in w for w in run.simulation.warnings)
 
 
 def test_plan_outside_the_joint_range_is_reported(recording, props) -> None:

@@ -57,6 +57,8 @@ class Simulation:
         The robot's weight (N).
     diverged_at : int or None
         First sample at which the physics became unstable (then the run stopped), else None.
+    warnings : tuple of str
+        MuJoCo's warnings during the run.
     """
 
     t: FloatArray
@@ -72,6 +74,7 @@ class Simulation:
     qpos: FloatArray
     weight: float
     diverged_at: int | None
+    warnings: tuple[str, ...] = ()
 
     @property
     def cop_mean(self) -> FloatArray:
@@ -130,17 +133,25 @@ def simulate(
     torque = np.full((n, len(model.joints)), np.nan)
     bad_qacc = d.warning[mujoco.mjtWarning.mjWARN_BADQACC]
     diverged: int | None = None
-    for k in range(n):
-        if k > 0:
-            for step in ctrl[k - 1]:
-                d.ctrl[:] = step
-                mujoco.mj_step(m, d)
-            if bad_qacc.number > 0:
-                diverged = k
-                break
-        sensors[k] = d.sensordata
-        qpos[k] = d.qpos
-        torque[k] = d.actuator_force
+    messages: list[str] = []
+    # MuJoCo's own handler appends warnings to MUJOCO_LOG.TXT in the working directory; they
+    # are collected here instead and returned with the run.
+    previous = mujoco.get_mju_user_warning()
+    mujoco.set_mju_user_warning(messages.append)
+    try:
+        for k in range(n):
+            if k > 0:
+                for step in ctrl[k - 1]:
+                    d.ctrl[:] = step
+                    mujoco.mj_step(m, d)
+                if bad_qacc.number > 0:
+                    diverged = k
+                    break
+            sensors[k] = d.sensordata
+            qpos[k] = d.qpos
+            torque[k] = d.actuator_force
+    finally:
+        mujoco.set_mju_user_warning(previous)
     finite = np.all(np.isfinite(qpos), axis=1) | np.isnan(qpos[:, 0])
     if not finite.all():
         diverged = int(np.argmin(finite)) if diverged is None else diverged
@@ -181,6 +192,7 @@ def simulate(
         qpos=qpos,
         weight=weight,
         diverged_at=diverged,
+        warnings=tuple(messages),
     )
 
 
