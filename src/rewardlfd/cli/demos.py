@@ -182,18 +182,15 @@ def _check(args: argparse.Namespace) -> int:
 def _angles(args: argparse.Namespace) -> int:
     import numpy as np
 
-    from rewardlfd.demos import GENERATED_MARKER_FILE, read_recording, sagittal_kinematics
-    from rewardlfd.errors import InputError
+    from rewardlfd.demos import read_recording, sagittal_kinematics
     from rewardlfd.io import write_table
+    from rewardlfd.outdir import check_output_file
 
-    if args.out.is_dir():
-        raise InputError(args.out, "--out", "a CSV file to write", "a folder")
+    check_output_file(args.out, "--out")
     settings = demo_settings(args)
     markers = read_recording(args.file)
     kin = sagittal_kinematics(markers, settings)
-    generated = (args.file.parent / GENERATED_MARKER_FILE).is_file() or any(
-        d.lower().startswith("generated") for d in markers.descriptions
-    )
+    generated = markers.generated  # the label inside the file
     provenance = {
         "source": str(args.file),
         "data": "generated" if generated else "recorded",

@@ -100,7 +100,9 @@ def _human(args: argparse.Namespace) -> HumanSource:
     from rewardlfd.config import load_config
     from rewardlfd.demos import default_dataset
     from rewardlfd.engine import human_template
+    from rewardlfd.outdir import check_output_dir
 
+    check_output_dir(args.out, "--out")  # before any work
     config = load_config(args.config)
     folder = args.data or config.data.folder or None
     if folder is None:

@@ -125,7 +125,10 @@ def run(args: argparse.Namespace) -> int:
     """Run the stage on ``args.folder``; print a summary; write results under ``args.out``."""
     from rewardlfd.behaviour import human_behaviour_from_folder, summary
     from rewardlfd.io import atomic_write_json
+    from rewardlfd.outdir import check_output_dir
 
+    if args.out is not None:
+        check_output_dir(args.out, "--out")  # before any work
     settings, demo_settings = _settings(args)
     result = human_behaviour_from_folder(args.folder, settings, demo_settings=demo_settings)
     data = summary(result, include_matrices=True)

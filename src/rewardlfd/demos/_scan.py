@@ -175,12 +175,6 @@ class _Rise:
     notes: tuple[str, ...]
 
 
-def _generated(markers: C3DMarkers, root: Path) -> bool:
-    return (root / GENERATED_MARKER_FILE).is_file() or any(
-        d.lower().startswith("generated") for d in markers.descriptions
-    )
-
-
 def _forces_of(path: Path, kin: Kinematics, force_file: Path | None) -> GroundReaction | None:
     if force_file is not None:
         plates = read_forces(force_file)
@@ -213,7 +207,7 @@ def _process_file(
     kin = sagittal_kinematics(markers, settings)
     grf = _forces_of(path, kin, force_file)
     weight_n = participants[pid].weight_kg * GRAVITY
-    generated = _generated(markers, root)
+    generated = markers.generated  # the label inside the file (the C3D group REWARDLFD)
     rises: list[_Rise] = []
     excluded: list[Excluded] = []
     toe_rel = kin.points[:, 0, 0] - kin.points[:, 1, 0]
@@ -444,7 +438,7 @@ def scan_demonstrations(folder: str | Path, settings: DemoSettings | None = None
         trials=tuple(trials),
         excluded=tuple(excluded),
         participants=participants,
-        generated=(root / GENERATED_MARKER_FILE).is_file() or any(t.generated for t in trials),
+        generated=any(t.generated for t in trials),
         source=str(root),
     )
 
