@@ -243,7 +243,7 @@ def _run_stages(
     config: RunConfig, data_dir: str | Path | None, staged: Path, stages: _Stages
 ) -> dict[str, Any]:
     """Every stage of :func:`run`, writing the result files into ``staged``."""
-    from rewardlfd import behaviour, demos, engine, hoap3
+    from rewardlfd import behaviour, demos, engine, hoap3, sweep
 
     log = stages.log
     notes: list[str] = []
@@ -360,6 +360,7 @@ def _run_stages(
             chain,
             limits,
             progress=lambda done, total: update(f"imitation {done} of {total}"),
+            map_tasks=sweep.study_tasks(config.engine),
         ),
         engine.StudyResult,
     )

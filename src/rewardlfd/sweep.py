@@ -63,6 +63,7 @@ __all__ = [
     "posture_pair",
     "run_cell",
     "scaling",
+    "study_tasks",
     "sweep",
     "warm_engine",
 ]
@@ -442,6 +443,7 @@ def map_tasks(
     workers: int | None = None,
     progress: Callable[[int, int], None] | None = None,
     on_result: Callable[[int, Any, BaseException | None], None] | None = None,
+    setup: Callable[[], Any] | None = None,
 ) -> list[Any]:
     """Run ``fn(item, *args)`` for every item as ``dask.distributed`` tasks.
 
@@ -466,6 +468,9 @@ def map_tasks(
         ``progress(done, total)`` after every finished task.
     on_result : callable, optional
         ``on_result(index, result_or_None, error_or_None)`` as each task finishes.
+    setup : callable, optional
+        Run once on every worker before the tasks (e.g. :func:`warm_engine`), so that no task
+        is charged with it.
 
     Returns
     -------
@@ -479,6 +484,8 @@ def map_tasks(
     with ExitStack() as stack:
         if client is None:
             client = stack.enter_context(open_client(scheduler, workers))
+        if setup is not None:
+            client.run(setup)
         shared = [client.scatter(a, broadcast=True) for a in args]
         futures = [client.submit(fn, item, *shared, pure=False) for item in items]
         index = {f.key: i for i, f in enumerate(futures)}
@@ -840,3 +847,65 @@ def scaling(
                 }
             )
     return rows
+
+
+def study_tasks(settings: Any) -> Callable[..., list[Any]]:
+    """Return how the posture study maps its searches: ``dask.distributed`` tasks, as a sweep.
+
+    The tasks run on the scheduler at ``settings.study_scheduler`` or on a new local cluster of
+    ``settings.study_workers`` workers (0: one per core), each worker warmed up first
+    (:func:`warm_engine`). When a local cluster cannot start its worker processes (a script
+    that calls the run without an ``if __name__ == "__main__":`` guard, a sandbox without
+    process creation), the searches run in this process instead, with a warning; a scheduler
+    that cannot be reached is an error.
+
+    Parameters
+    ----------
+    settings : rewardlfd.engine.EngineSettings
+        ``study_workers`` and ``study_scheduler``.
+
+    Returns
+    -------
+    callable
+        ``map_tasks(fn, items, *shared, progress=None) -> list``.
+    """
+    scheduler = settings.study_scheduler or None
+    workers = settings.study_workers or None
+
+    def run(
+        fn: Callable[..., Any],
+        items: Sequence[Any],
+        *args: Any,
+        progress: Callable[[int, int], None] | None = None,
+    ) -> list[Any]:
+        import warnings
+
+        try:
+            return map_tasks(
+                fn,
+                items,
+                *args,
+                scheduler=scheduler,
+                workers=workers,
+                progress=progress,
+                setup=warm_engine,
+            )
+        except (OSError, RuntimeError, TimeoutError) as exc:
+            if scheduler:
+                raise InputError(
+                    None, "engine.study_scheduler", "a reachable dask scheduler", scheduler
+                ) from exc
+            warnings.warn(
+                f"the posture study's local dask cluster did not start ({exc}); its searches "
+                "run one after the other in this process",
+                RuntimeWarning,
+                stacklevel=2,
+            )
+        out = []
+        for item in items:
+            out.append(fn(item, *args))
+            if progress is not None:
+                progress(len(out), len(items))
+        return out
+
+    return run

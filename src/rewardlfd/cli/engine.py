@@ -149,9 +149,11 @@ def _innovate(args: argparse.Namespace) -> int:
 def _study(args: argparse.Namespace) -> int:
     from rewardlfd.engine import posture_study, write_study
     from rewardlfd.report.fig_robot import save_study_figure
+    from rewardlfd.sweep import study_tasks
 
     human = _human(args)
-    result = posture_study(human.template, _settings(args))
+    settings = _settings(args)
+    result = posture_study(human.template, settings, map_tasks=study_tasks(settings))
     data = write_study(result, args.out, human)
     save_study_figure(result, args.out, human.generated)
     common = data["e_common_states"]

@@ -99,6 +99,13 @@ class EngineSettings(BaseModel):
         Sec. 6.4: an initial posture is accepted when its static torques are below
         ``(1 - study_static_margin)`` times the limits; a final posture when its COM lies inside
         the support by at least ``study_static_margin`` of the support length.
+    study_workers : int
+        The study's imitations run as ``dask.distributed`` tasks (:func:`rewardlfd.sweep.map_tasks`,
+        the machinery of ``rewardlfd sweep``) on a local cluster of this many workers, one
+        thread each; 0: one per core. Where a search runs does not change its result.
+    study_scheduler : str
+        Address of a running ``dask.distributed`` scheduler (``tcp://host:port``) for the
+        study's imitations instead of a local cluster; empty: a local cluster.
     n_permutations : int
         Relabellings of the human-vs-robot permutation test.
     """
@@ -135,6 +142,8 @@ class EngineSettings(BaseModel):
     study_spread_rad: float = Field(default=0.08, ge=0.0, le=1.0)
     study_maxiter: int = Field(default=60, ge=1, le=100_000)
     study_static_margin: float = Field(default=0.05, ge=0.0, lt=0.5)
+    study_workers: int = Field(default=0, ge=0, le=1024)
+    study_scheduler: str = ""
     n_permutations: int = Field(default=1000, ge=1, le=1_000_000)
 
     @field_validator("kp", "kd")

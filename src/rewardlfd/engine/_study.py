@@ -30,7 +30,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from rewardlfd.constants import PAPER_HUMAN_ROBOT_E, PAPER_HUMAN_ROBOT_PE_PERCENT
-from rewardlfd.engine._fitness import HumanTemplate, make_problem
+from rewardlfd.engine._fitness import FitnessProblem, HumanTemplate, make_problem
 from rewardlfd.engine._optimise import MotionResult, Search, checked_result, defaults, search
 from rewardlfd.engine._settings import EngineSettings
 from rewardlfd.engine._simulate import evaluate_reference_batch
@@ -201,6 +201,27 @@ def draw_postures(
     return np.asarray(pairs), attempts
 
 
+def search_task(problem: FitnessProblem, maxiter: int) -> Search:
+    """Search one posture pair on one thread (a task of the study on a worker).
+
+    Parameters
+    ----------
+    problem : FitnessProblem
+        The pair's imitation problem.
+    maxiter : int
+        DE generations.
+
+    Returns
+    -------
+    Search
+        What differential evolution found.
+    """
+    import numba
+
+    numba.set_num_threads(1)  # the workers share the cores
+    return search(problem, maxiter)
+
+
 def posture_study(
     template: HumanTemplate,
     settings: EngineSettings | None = None,
@@ -209,6 +230,7 @@ def posture_study(
     q0: Array | None = None,
     q_end: Array | None = None,
     progress: Callable[[int, int], None] | None = None,
+    map_tasks: Callable[..., list[Any]] | None = None,
 ) -> StudyResult:
     """Imitate from many posture pairs and compare the robot RTPM with the human one (Sec. 6.4).
 
@@ -224,6 +246,12 @@ def posture_study(
         Nominal postures (default: the HOAP-3's).
     progress : callable, optional
         Called as ``progress(done, total)`` after each imitation (e.g. to update a status line).
+    map_tasks : callable, optional
+        Runs the searches as tasks: ``map_tasks(fn, items, *shared, progress=...)`` returns
+        ``fn(item, *shared)`` for every item (an exception where one failed), e.g.
+        :func:`rewardlfd.sweep.map_tasks` on a ``dask.distributed`` cluster; default one after
+        the other in this process. Every search is seeded by ``settings.seed``, so where it runs
+        does not change its result.
 
     Returns
     -------
@@ -238,10 +266,17 @@ def posture_study(
     pairs, attempts = draw_postures(c, lim, s, a, b, rng)
     problems = [make_problem("imitation", template, s, c, lim, pair[0], pair[1]) for pair in pairs]
     found: list[Search] = []
-    for problem in problems:
-        found.append(search(problem, s.study_maxiter))
-        if progress is not None:
-            progress(len(found), len(pairs))
+    if map_tasks is None:
+        for problem in problems:
+            found.append(search(problem, s.study_maxiter))
+            if progress is not None:
+                progress(len(found), len(pairs))
+    else:
+        done = map_tasks(search_task, problems, s.study_maxiter, progress=progress)
+        failed = [r for r in done if isinstance(r, BaseException)]
+        if failed:
+            raise failed[0]
+        found = list(done)
     # the independent check of every imitation, all simulated together
     check_start = time.perf_counter()
     checks = evaluate_reference_batch(problems, np.stack([f.best for f in found]))
