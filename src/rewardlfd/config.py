@@ -26,6 +26,7 @@ from rewardlfd.demos import DemoSettings
 from rewardlfd.engine import EngineSettings
 from rewardlfd.errors import InputError
 from rewardlfd.hoap3 import IdentifySettings
+from rewardlfd.human import HumanSettings
 
 __all__ = [
     "DataConfig",
@@ -112,6 +113,8 @@ class RunConfig(BaseModel):
         Source of the demonstrations.
     demos : DemoSettings
         C3D ingest and processing.
+    human : HumanSettings
+        The human ZMP: whole-body segment model (de Leva 1996) or the paper's chain.
     rtpm : RtpmSettings
         Rewards, RTPM and the group comparison.
     identify : IdentifySettings
@@ -131,6 +134,7 @@ class RunConfig(BaseModel):
     seed: int = Field(default=0, ge=0)
     data: DataConfig = DataConfig()
     demos: DemoSettings = DemoSettings()
+    human: HumanSettings = HumanSettings()
     rtpm: RtpmSettings = RtpmSettings()
     identify: IdentifySettings = IdentifySettings(mass_ratios="manual")
     robot: RobotConfig = RobotConfig()
