@@ -13,6 +13,7 @@ import pytest
 from rewardlfd import behaviour
 from rewardlfd.behaviour import RtpmSettings
 from rewardlfd.demos import DemoSet, Participant, Trial
+from rewardlfd.human import HumanSettings, segment_zmp
 from rewardlfd.model import human_chain
 from rewardlfd.reward import RewardSpec
 
@@ -54,11 +55,40 @@ def _sit_to_stand(duration: float, flexion: float) -> tuple[np.ndarray, ...]:
     return t, relative(absolute), relative(absolute_d), relative(absolute_dd)
 
 
+def _markers(q: np.ndarray, lengths: tuple[float, float, float]) -> dict[str, np.ndarray]:
+    """Sagittal markers of the paper's roles placed on a chain posture (both sides equal)."""
+    absolute = np.cumsum(q, axis=1)
+
+    def along(k: int) -> np.ndarray:
+        return np.column_stack([np.sin(absolute[:, k]), np.cos(absolute[:, k])])
+
+    knee = lengths[0] * along(0)
+    hip = knee + lengths[1] * along(1)
+    trunk = along(2)
+    shoulder = hip + lengths[2] / 0.66 * trunk
+    roles = {
+        "ANK": np.zeros_like(knee),
+        "MT1": np.tile([0.15, -0.03], (q.shape[0], 1)),
+        "MT5": np.tile([0.13, -0.03], (q.shape[0], 1)),
+        "KNE": knee,
+        "TRO": hip,
+        "ASI": hip + 0.1 * trunk + [0.08, 0.0],
+        "PSI": hip + 0.1 * trunk - [0.08, 0.0],
+        "ACR": shoulder,
+        "ELB": shoulder - [0.0, 0.3],
+        "WRI": shoulder + np.array([0.05, -0.55]),
+    }
+    out = {f"{side}_{k}": v for k, v in roles.items() for side in ("R", "L")}
+    out["C7"] = shoulder + 0.05 * trunk - [0.05, 0.0]
+    return out
+
+
 def _demo_set(n_trials: int = 4, seed: int = 0) -> DemoSet:
     rng = np.random.default_rng(seed)
     trials = []
     for pid, (weight, height) in BODIES.items():
-        chain = human_chain(weight, (0.25 * height, 0.245 * height, 0.2 * height))
+        lengths = (0.25 * height, 0.245 * height, 0.2 * height)
+        chain = human_chain(weight, lengths)
         for k in range(n_trials):
             duration = rng.uniform(1.5, 2.5)
             t, q, qd, qdd = _sit_to_stand(duration, rng.uniform(0.4, 0.7))
@@ -78,11 +108,14 @@ def _demo_set(n_trials: int = 4, seed: int = 0) -> DemoSet:
                     end_s=1.0 + duration,
                     seat_off=int(0.35 * t.size),
                     trial=k + 1,
+                    markers=_markers(q, lengths),
                 )
             )
     participants = {pid: Participant(pid, *body) for pid, body in BODIES.items()}
     return DemoSet(tuple(trials), (), participants, generated=True, source="synthetic test set")
 
+
+CHAIN = HumanSettings(zmp_model="chain")
 
 FAST = RtpmSettings(
     n_permutations=60,
@@ -94,7 +127,7 @@ FAST = RtpmSettings(
 
 def test_signals_limits_and_time_normalisation() -> None:
     demos = _demo_set()
-    s = behaviour.human_signals(demos)
+    s = behaviour.human_signals(demos, human=CHAIN)
     lengths = [tr.q.shape[0] for tr in demos.trials]
     assert s.n_trials == len(demos.trials)
     assert s.zmp.shape == (s.n_trials, max(lengths)) and s.tau.shape == (*s.zmp.shape, 3)
@@ -113,7 +146,7 @@ def test_signals_limits_and_time_normalisation() -> None:
     np.testing.assert_allclose(
         s.participant_zmp_limits()[3], np.mean([t.foot_m for t in mine], axis=0)
     )
-    late = behaviour.human_signals(demos, torque_limits_from_seat_off=True)
+    late = behaviour.human_signals(demos, torque_limits_from_seat_off=True, human=CHAIN)
     peak_late = np.max(
         [
             np.abs(t.chain.inverse_dynamics(t.q, t.qd, t.qdd)[t.seat_off :]).max(axis=0)
@@ -122,7 +155,7 @@ def test_signals_limits_and_time_normalisation() -> None:
         0,
     )
     np.testing.assert_allclose(late.participant_torque_limits()[3], peak_late)
-    per_trial = behaviour.human_signals(demos, zmp_limits="trial")
+    per_trial = behaviour.human_signals(demos, zmp_limits="trial", human=CHAIN)
     np.testing.assert_allclose(per_trial.zmp_limits, [t.foot_m for t in demos.trials])
 
 
@@ -180,7 +213,30 @@ def test_missing_group_is_reported_not_fatal() -> None:
     demos = _demo_set(n_trials=2)
     only_small = replace(demos, trials=tuple(t for t in demos.trials if t.participant in (1, 2)))
     result = behaviour.human_behaviour(only_small, FAST)
-    assert result.groups is None and "skipped" in result.notes[0]
+    assert result.groups is None
+    (note,) = [n for n in result.notes if "skipped" in n]
+    assert "3, 5, 6, 7" in note and "[" not in note
+
+
+def test_one_participant_skips_the_group_comparison_with_a_reason() -> None:
+    demos = _demo_set(n_trials=2)
+    alone = replace(demos, trials=tuple(t for t in demos.trials if t.participant == 3))
+    result = behaviour.human_behaviour(alone, FAST)
+    assert result.groups is None and result.sensitivity == ()
+    assert any("skipped" in n and "participants with trials: 3" in n for n in result.notes)
+
+
+def test_default_zmp_is_the_segment_model_and_falls_back_with_a_note() -> None:
+    demos = _demo_set(n_trials=2)
+    s = behaviour.human_signals(demos)
+    assert set(s.zmp_models) == {"segments"} and s.notes == ()
+    tr = demos.trials[0]
+    expected = segment_zmp(tr.markers, tr.t, BODIES[tr.participant][1])
+    np.testing.assert_allclose(s.zmp[0, : tr.t.size], expected)
+    bare = replace(demos, trials=(replace(tr, markers={}), *demos.trials[1:]))
+    s_bare = behaviour.human_signals(bare)
+    assert s_bare.zmp_models[0] == "chain" and set(s_bare.zmp_models[1:]) == {"segments"}
+    assert tr.file in s_bare.notes[0] and "ZMP of the chain" in s_bare.notes[0]
 
 
 def test_settings_are_frozen_and_validated() -> None:
@@ -239,3 +295,83 @@ def test_figures_and_cli(
     assert main(["rtpm", str(tmp_path / "demos"), "--permutations", "20"]) == 0
     assert "GENERATED" in capsys.readouterr().out
     assert main(["rtpm", str(tmp_path / "demos"), "--n-states", "1"]) == 1
+
+
+def _profiles(ids: list[int], per: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+    """Random-walk reward profiles of ``per`` trials for each participant id."""
+    steps = rng.normal(0.0, 0.05, (len(ids) * per, 40))
+    profiles = np.clip(0.5 + np.cumsum(steps, axis=1), 0.0, 1.0)
+    return profiles, np.repeat(np.asarray(ids, dtype=np.int64), per)
+
+
+def test_two_per_group_says_the_participant_test_cannot_be_significant(
+    rng: np.random.Generator,
+) -> None:
+    profiles, participants = _profiles([1, 2, 3, 4], 5, rng)
+    g = behaviour.compare_groups(
+        profiles, participants, ((1, 2), (3, 4)), 10, 50, behaviour.setting_rng(0, 10, 40)
+    )
+    # 4 participants split 2 / 2: 6 splits, each equal to its mirror, so p >= 2/6.
+    assert g.n_participant_splits == 6
+    assert g.p_participants_min == pytest.approx(2 / 6)
+    assert g.p_participants >= g.p_participants_min
+    (note,) = behaviour._resolution_note(g)
+    assert "0.333" in note and "never be significant" in note
+    # Four per group: 70 splits, p can reach 2/70 < 0.05, and no note is needed.
+    profiles8, participants8 = _profiles(list(range(1, 9)), 3, rng)
+    g8 = behaviour.compare_groups(
+        profiles8,
+        participants8,
+        ((3, 5, 6, 7), (1, 2, 4, 8)),
+        10,
+        50,
+        behaviour.setting_rng(0, 10, 40),
+    )
+    assert g8.p_participants_min == pytest.approx(2 / 70)
+    assert behaviour._resolution_note(g8) == []
+
+
+def test_group_labels_list_only_present_participants(rng: np.random.Generator) -> None:
+    profiles, participants = _profiles([1, 2, 3, 4], 4, rng)
+    g = behaviour.compare_groups(
+        profiles, participants, ((1, 2, 9), (3, 4, 7)), 10, 30, behaviour.setting_rng(0, 10, 40)
+    )
+    assert g.groups == ((1, 2), (3, 4)) and g.absent == (7, 9)
+    skipped, remarks = behaviour._group_notes(
+        RtpmSettings(groups=((1, 2, 9), (3, 4, 7))), {1, 2, 3, 4}
+    )
+    assert skipped is None
+    assert remarks == ["group comparison without participants 7, 9 (no trials): 1, 2 vs 3, 4"]
+
+
+def test_skipped_group_note_is_plain_text() -> None:
+    skipped, _ = behaviour._group_notes(RtpmSettings(), {1, 2})
+    assert skipped is not None
+    assert "3, 5, 6, 7" in skipped and "[" not in skipped and "(3" not in skipped
+    assert "1, 2" in skipped
+
+
+def test_same_setting_gives_the_same_p_value(rng: np.random.Generator) -> None:
+    profiles, participants = _profiles(list(range(1, 9)), 4, rng)
+    settings = RtpmSettings(
+        n_states=12,
+        n_steps=40,
+        n_permutations=200,
+        sensitivity_permutations=200,
+        sensitivity_states=(8, 12),
+        sensitivity_steps=(40,),
+    )
+    resampled = behaviour.markov.resample_profiles(profiles, 40)
+    headline = behaviour.compare_groups(
+        resampled, participants, settings.groups, 12, 200, behaviour.setting_rng(0, 12, 40)
+    )
+    # Without reusing the headline, the row of the same setting draws the same permutations.
+    rows = {
+        (r.n_states, r.n_steps): r for r in behaviour.sensitivity(profiles, participants, settings)
+    }
+    assert rows[(12, 40)].p_value == headline.p_value
+    assert rows[(12, 40)].e == headline.e
+    reused = behaviour.sensitivity(profiles, participants, settings, headline)
+    assert {(r.n_states, r.n_steps): r.p_value for r in reused}[(12, 40)] == headline.p_value
+    # Another setting draws other permutations (a different generator).
+    assert behaviour.setting_rng(0, 8, 40).random() != behaviour.setting_rng(0, 12, 40).random()

@@ -49,10 +49,13 @@ from numpy.typing import NDArray
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
 from rewardlfd import markov
+from rewardlfd.human import CopRow, HumanSettings, cop_summary, trial_cop_rows, trial_zmp_models
 from rewardlfd.reward import RewardSpec, total_reward
 
 if TYPE_CHECKING:
     from pathlib import Path
+
+    from rewardlfd.demos import DemoSet
 
 __all__ = [
     "APPENDIX_A_GROUPS",
@@ -60,7 +63,9 @@ __all__ = [
     "PAPER_GROUP_PE_PERCENT",
     "PAPER_HUMAN_ROBOT_E",
     "PAPER_HUMAN_ROBOT_PE_PERCENT",
+    "SIGNIFICANCE_LEVEL",
     "BehaviourResult",
+    "CopRow",
     "GroupComparison",
     "HumanSignals",
     "RtpmModel",
@@ -73,6 +78,7 @@ __all__ = [
     "human_signals",
     "reward_profiles",
     "sensitivity",
+    "setting_rng",
     "summary",
 ]
 
@@ -188,6 +194,16 @@ class HumanSignals:
         Torque limits used for each trial (its participant's maxima), N·m.
     excluded : tuple of (str, int or None, str)
         ``(file, participant, reason)`` of trials left out at this stage.
+    cop_x : ndarray, shape (n_trials, n_max)
+        Measured centre of pressure of both feet, m (ankle frame), held likewise; NaN where no
+        force was measured (or the feet carry no load).
+    zmp_models : tuple of str
+        Model of each trial's ZMP: ``"segments"`` or ``"chain"`` (see
+        :class:`rewardlfd.human.HumanSettings`); shape (n_trials,).
+    cop : tuple of CopRow
+        The ZMP models against the measured centre of pressure, for the trials with forces.
+    notes : tuple of str
+        Remarks (e.g. trials whose ZMP fell back to the chain).
     """
 
     files: tuple[str, ...]
@@ -201,11 +217,20 @@ class HumanSignals:
     zmp_limits: Array
     torque_limits: Array
     excluded: tuple[tuple[str, int | None, str], ...] = ()
+    cop_x: Array | None = None
+    zmp_models: tuple[str, ...] = ()
+    cop: tuple[CopRow, ...] = ()
+    notes: tuple[str, ...] = ()
 
     @property
     def n_trials(self) -> int:
         """Number of trials."""
         return len(self.files)
+
+    def seat_off_s(self) -> Array:
+        """Seat-off time of each trial from its onset, shape (n_trials,), s."""
+        first: Array = np.argmax(self.lifted, axis=1) / self.rate_hz
+        return first
 
     def participant_ids(self) -> list[int]:
         """Sorted ids of the participants with at least one trial."""
@@ -276,7 +301,8 @@ class GroupComparison:
     Attributes
     ----------
     groups : tuple of two tuples of int
-        Participant ids of each group (as requested).
+        Participant ids of each group that have trials (requested ones without trials are in
+        ``absent``).
     n_trials : tuple of int
         Trials in each group.
     T_a, T_b : ndarray, shape (S, S)
@@ -294,6 +320,9 @@ class GroupComparison:
         (:func:`rewardlfd.markov.cluster_permutation_test_result`).
     n_participant_splits : int
         Number of participant splits it enumerated.
+    p_participants_min : float
+        Smallest p-value the participant-level test can give with these groups (e.g. 2/6 with
+        two participants per group: then it can never be significant).
     null_mean, null_q95 : float
         Mean and 95th percentile of ``e`` under random relabellings (what ``e`` of two
         exchangeable groups of these sizes looks like).
@@ -301,6 +330,8 @@ class GroupComparison:
         Relabellings.
     n_steps : int
         Samples per resampled profile.
+    absent : tuple of int
+        Requested participants without trials (left out of both groups).
     """
 
     groups: tuple[tuple[int, ...], tuple[int, ...]]
@@ -313,10 +344,12 @@ class GroupComparison:
     p_value: float
     p_participants: float
     n_participant_splits: int
+    p_participants_min: float
     null_mean: float
     null_q95: float
     n_permutations: int
     n_steps: int
+    absent: tuple[int, ...] = ()
 
     @property
     def n_states(self) -> int:
@@ -397,6 +430,11 @@ class BehaviourResult:
         """Resampled reward profiles of the main RTPM, shape (n_trials, n_steps)."""
         return self.rtpm.resampled
 
+    @property
+    def cop(self) -> tuple[CopRow, ...]:
+        """The ZMP models against the measured centre of pressure (trials with forces)."""
+        return self.signals.cop
+
 
 # --------------------------------------------------------------------------- stage functions
 
@@ -409,9 +447,10 @@ def _hold_final(arrays: Sequence[Array]) -> Array:
 
 
 def human_signals(
-    demos: Any,
+    demos: DemoSet,
     zmp_limits: Literal["participant", "trial"] = "participant",
     torque_limits_from_seat_off: bool = False,
+    human: HumanSettings | None = None,
 ) -> HumanSignals:
     """ZMP, torques, limits and lift-off of every trial, time-normalised (Alg. 2 lines 1-2).
 
@@ -419,33 +458,48 @@ def human_signals(
     ----------
     demos : rewardlfd.demos.DemoSet
         The demonstrations; each trial carries ``q, qd, qdd`` (n, 3), ``t`` (n,), ``rate_hz``,
-        its participant's ``chain``, ``foot_m = (heel_x, toe_x)`` and ``seat_off``.
+        its participant's ``chain``, ``foot_m = (heel_x, toe_x)``, ``seat_off``, its sagittal
+        ``markers`` and its force-plate data ``grf`` (or None).
     zmp_limits : {"participant", "trial"}
         Average the support over the participant's trials, or use each trial's own.
     torque_limits_from_seat_off : bool
         Peak torques from seat-off on only, instead of over the whole motion.
+    human : rewardlfd.human.HumanSettings, optional
+        Which ZMP model the reward uses (default: the whole-body segment model; a trial
+        without the markers it needs uses the chain, and a note says so). The torques always
+        come from the chain (21).
 
     Returns
     -------
     HumanSignals
-        Signals of the usable trials.
+        Signals of the usable trials, and for the trials with forces every ZMP model against
+        the measured centre of pressure.
 
     Raises
     ------
     ValueError
         If no trial is usable, the sampling rates differ, or a participant's torque is zero.
     """
+    human = HumanSettings() if human is None else human
+    heights = {int(pid): float(p.height_m) for pid, p in demos.participants.items()}
     kept: list[tuple[Any, Array, Array]] = []
     excluded: list[tuple[str, int | None, str]] = []
+    used_models: list[str] = []
+    fallbacks: list[str] = []
+    cop_rows: list[CopRow] = []
     for trial in demos.trials:
         q = np.asarray(trial.q, dtype=float)
         qd = np.asarray(trial.qd, dtype=float)
         qdd = np.asarray(trial.qdd, dtype=float)
         n = q.shape[0]
-        if q.ndim != 2 or q.shape[1] != 3 or qd.shape != q.shape or qdd.shape != q.shape or n < 2:
+        if q.ndim != 2 or q.shape[1] != 3 or qd.shape != q.shape or qdd.shape != q.shape or n < 3:
             excluded.append((trial.file, trial.participant, f"q, qd, qdd of shape {q.shape}"))
             continue
-        zmp = np.asarray(trial.chain.zmp(q, qd, qdd), dtype=float)
+        models, why_not = trial_zmp_models(trial, heights.get(int(trial.participant)), human)
+        model = human.zmp_model if human.zmp_model in models else "chain"
+        if model != human.zmp_model:
+            fallbacks.append(f"{trial.file} ({why_not})")
+        zmp = models[model]
         tau = np.asarray(trial.chain.inverse_dynamics(q, qd, qdd), dtype=float)
         foot = np.asarray(trial.foot_m, dtype=float)
         if not (np.all(np.isfinite(zmp)) and np.all(np.isfinite(tau))):
@@ -457,8 +511,16 @@ def human_signals(
             excluded.append((trial.file, trial.participant, f"foot support {foot} not heel < toe"))
         else:
             kept.append((trial, zmp, tau))
+            used_models.append(model)
+            cop_rows.extend(trial_cop_rows(trial, models))
     if not kept:
         raise ValueError(f"human_signals: no usable trial (all excluded: {excluded[:3]} ...)")
+    notes = []
+    if fallbacks:
+        notes.append(
+            f"ZMP of the chain instead of the segment model for {len(fallbacks)} trial(s): "
+            + "; ".join(fallbacks)
+        )
     rates = {float(trial.rate_hz) for trial, _, _ in kept}
     if len(rates) != 1:
         raise ValueError(f"human_signals: trials have different sampling rates {sorted(rates)} Hz")
@@ -468,7 +530,8 @@ def human_signals(
     stacked = []
     for trial, zmp, tau in kept:
         lifted = (np.arange(zmp.size) >= int(trial.seat_off)).astype(float)
-        stacked.append(np.column_stack([zmp, tau, lifted]))
+        cop = np.full(zmp.size, np.nan) if trial.grf is None else trial.grf.cop_x
+        stacked.append(np.column_stack([zmp, tau, lifted, cop]))
     normalised = _hold_final(stacked)
     n_max = normalised.shape[1]
 
@@ -501,9 +564,13 @@ def human_signals(
         zmp=normalised[:, :, 0],
         tau=normalised[:, :, 1:4],
         lifted=normalised[:, :, 4] > 0.5,
+        cop_x=normalised[:, :, 5],
         zmp_limits=feet,
         torque_limits=torque_limits,
         excluded=tuple(excluded),
+        zmp_models=tuple(used_models),
+        cop=tuple(cop_rows),
+        notes=tuple(notes),
     )
 
 
@@ -568,6 +635,46 @@ def build_rtpm(profiles: Array, spec: RewardSpec, n_states: int, n_steps: int) -
     )
 
 
+SIGNIFICANCE_LEVEL = 0.05
+"""Level at which the notes call a permutation p-value significant."""
+
+
+def _plain(ids: Sequence[int]) -> str:
+    """Participant ids as plain text: ``3, 5, 6, 7``."""
+    return ", ".join(str(int(i)) for i in ids)
+
+
+def setting_rng(seed: int, n_states: int, n_steps: int) -> np.random.Generator:
+    """Return the generator of the relabellings of one ``(n_states, n_steps)`` setting.
+
+    The headline comparison and every sensitivity row draw from the generator of their own
+    setting, so the same setting always gives the same permutations and the same p-value.
+
+    Parameters
+    ----------
+    seed : int
+        The stage's seed.
+    n_states, n_steps : int
+        The setting.
+
+    Returns
+    -------
+    numpy.random.Generator
+        A fresh generator.
+    """
+    return np.random.default_rng([int(seed), int(n_states), int(n_steps)])
+
+
+def _smallest_cluster_p(null: Array, n_clusters: int, n_in_a: int, max_exact: int) -> float:
+    """Smallest p-value the participant-level test can return for this split of clusters."""
+    from math import comb
+
+    if comb(n_clusters, n_in_a) > max_exact:
+        return 1.0 / (1.0 + null.size)
+    ties_with_largest = np.count_nonzero(null >= null.max() * (1.0 - 1e-12))
+    return float(ties_with_largest / null.size)
+
+
 def compare_groups(
     resampled: Array,
     participants: NDArray[np.int64],
@@ -585,39 +692,46 @@ def compare_groups(
     participants : ndarray of int, shape (n_trials,)
         Participant of each profile.
     groups : tuple of two tuples of int
-        Participant ids of the two groups.
+        Participant ids of the two groups; ids without trials are recorded as absent.
     n_states : int
         Number of states.
     n_permutations : int
         Relabellings of the permutation test.
     rng : numpy.random.Generator
-        Source of the relabellings.
+        Source of the relabellings (:func:`setting_rng` in the stage).
 
     Returns
     -------
     GroupComparison
-        RTPMs with common (pooled) edges, e (35), Pe (36) and the p-value.
+        RTPMs with common (pooled) edges, e (35), Pe (36), the p-values and the smallest
+        p-value the participant-level test can reach.
 
     Raises
     ------
     ValueError
         If a group has no trials.
     """
-    in_a = np.isin(participants, groups[0])
-    in_b = np.isin(participants, groups[1])
-    if not in_a.any() or not in_b.any():
-        raise ValueError(
-            f"compare_groups: no trials for group {groups[0] if not in_a.any() else groups[1]}"
-        )
+    present = {int(p) for p in participants}
+    kept = (
+        tuple(int(i) for i in groups[0] if i in present),
+        tuple(int(i) for i in groups[1] if i in present),
+    )
+    for requested, mine in zip(groups, kept, strict=True):
+        if not mine:
+            raise ValueError(f"compare_groups: no trials of participants {_plain(requested)}")
+    absent = tuple(sorted(int(i) for g in groups for i in g if i not in present))
+    in_a = np.isin(participants, kept[0])
+    in_b = np.isin(participants, kept[1])
     a, b = resampled[in_a], resampled[in_b]
     test = markov.permutation_test_result(a, b, n_states, None, n_permutations, rng)
+    max_exact = 20_000
     by_participant = markov.cluster_permutation_test_result(
-        a, participants[in_a], b, participants[in_b], n_states, None, rng=rng
+        a, participants[in_a], b, participants[in_b], n_states, None, max_exact=max_exact, rng=rng
     )
     T_a = markov.normalise_counts(markov.transition_counts(a, test.edges))
     T_b = markov.normalise_counts(markov.transition_counts(b, test.edges))
     return GroupComparison(
-        groups=groups,
+        groups=kept,
         n_trials=(int(in_a.sum()), int(in_b.sum())),
         T_a=T_a,
         T_b=T_b,
@@ -627,10 +741,14 @@ def compare_groups(
         p_value=test.p_value,
         p_participants=by_participant.p_value,
         n_participant_splits=by_participant.n_permutations,
+        p_participants_min=_smallest_cluster_p(
+            by_participant.null, len(kept[0]) + len(kept[1]), len(kept[0]), max_exact
+        ),
         null_mean=float(test.null.mean()),
         null_q95=float(np.quantile(test.null, 0.95)),
         n_permutations=test.n_permutations,
         n_steps=int(resampled.shape[1]),
+        absent=absent,
     )
 
 
@@ -638,11 +756,14 @@ def sensitivity(
     profiles: Array,
     participants: NDArray[np.int64],
     settings: RtpmSettings,
+    main: GroupComparison | None = None,
 ) -> tuple[SensitivityRow, ...]:
     """Repeat the group comparison for other ``n_states`` and ``n_steps`` values.
 
     Each value of ``settings.sensitivity_states`` is used at ``settings.n_steps``, each value of
-    ``settings.sensitivity_steps`` at ``settings.n_states``.
+    ``settings.sensitivity_steps`` at ``settings.n_states``. Every setting draws its
+    relabellings from :func:`setting_rng`; the row of the main setting is ``main`` itself when
+    given, so one setting never shows two p-values.
 
     Parameters
     ----------
@@ -652,6 +773,8 @@ def sensitivity(
         Participant of each profile.
     settings : RtpmSettings
         Groups, the value lists and the number of relabellings (seeded from ``settings.seed``).
+    main : GroupComparison, optional
+        The comparison at ``(settings.n_states, settings.n_steps)``, reused for that row.
 
     Returns
     -------
@@ -665,23 +788,59 @@ def sensitivity(
         pairs.append((settings.n_states, k))
     rows = []
     resampled_by_steps: dict[int, Array] = {}
-    for i, (s, k) in enumerate(dict.fromkeys(pairs)):
-        if k not in resampled_by_steps:
-            resampled_by_steps[k] = markov.resample_profiles(profiles, k)
-        rng = np.random.default_rng([settings.seed, 1, i])
-        g = compare_groups(
-            resampled_by_steps[k],
-            participants,
-            settings.groups,
-            s,
-            settings.sensitivity_permutations,
-            rng,
-        )
+    for s, k in dict.fromkeys(pairs):
+        if main is not None and (s, k) == (main.n_states, main.n_steps):
+            g = main
+        else:
+            if k not in resampled_by_steps:
+                resampled_by_steps[k] = markov.resample_profiles(profiles, k)
+            g = compare_groups(
+                resampled_by_steps[k],
+                participants,
+                settings.groups,
+                s,
+                settings.sensitivity_permutations,
+                setting_rng(settings.seed, s, k),
+            )
         rows.append(SensitivityRow(s, k, g.e, g.pe, g.p_value, g.p_participants, g.null_mean))
     return tuple(rows)
 
 
-def human_behaviour(demos: Any, settings: RtpmSettings | None = None) -> BehaviourResult:
+def _group_notes(settings: RtpmSettings, present: set[int]) -> tuple[str | None, list[str]]:
+    """Why the group comparison is skipped (or None), and remarks on absent participants."""
+    a, b = settings.groups
+    have = [sorted(present.intersection(g)) for g in (a, b)]
+    absent = sorted(i for g in (a, b) for i in g if i not in present)
+    if not have[0] or not have[1]:
+        empty = [_plain(g) for g, h in zip((a, b), have, strict=True) if not h]
+        return (
+            f"group comparison skipped: no trials of participants {' or '.join(empty)} "
+            f"(participants with trials: {_plain(sorted(present))}); it needs both groups",
+            [],
+        )
+    if absent:
+        return None, [
+            f"group comparison without participants {_plain(absent)} (no trials): "
+            f"{_plain(have[0])} vs {_plain(have[1])}"
+        ]
+    return None, []
+
+
+def _resolution_note(g: GroupComparison) -> list[str]:
+    """Say when the participant-level test cannot reach significance with these groups."""
+    if g.p_participants_min <= SIGNIFICANCE_LEVEL:
+        return []
+    return [
+        f"participant-level permutation test: {len(g.groups[0])} vs {len(g.groups[1])} "
+        f"participants give {g.n_participant_splits} splits, so its p-value cannot go below "
+        f"{g.p_participants_min:.3f} and can never be significant at the "
+        f"{SIGNIFICANCE_LEVEL:g} level"
+    ]
+
+
+def human_behaviour(
+    demos: DemoSet, settings: RtpmSettings | None = None, human: HumanSettings | None = None
+) -> BehaviourResult:
     """Run the human behaviour stage on a set of demonstrations.
 
     Parameters
@@ -690,15 +849,40 @@ def human_behaviour(demos: Any, settings: RtpmSettings | None = None) -> Behavio
         The demonstrations.
     settings : RtpmSettings, optional
         Parameters; defaults documented on :class:`RtpmSettings`.
+    human : rewardlfd.human.HumanSettings, optional
+        Which model gives the ZMP of the reward (default: the whole-body segment model).
 
     Returns
     -------
     BehaviourResult
-        Signals, both RTPMs of Fig. 11, the Appendix A comparison and its sensitivity.
+        Signals, both RTPMs of Fig. 11, the Appendix A comparison and its sensitivity, and the
+        ZMP models against the measured centre of pressure where forces exist.
+
+    Examples
+    --------
+    Two trials each of participants 1 and 3 of the generated dataset (one per group of
+    Appendix A):
+
+    >>> import tempfile
+    >>> from rewardlfd.demos import generate_dataset, load_demonstrations
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     demos = load_demonstrations(generate_dataset(tmp, participants=[1, 3], n_trials=2))
+    >>> quick = RtpmSettings(n_permutations=20, sensitivity_permutations=20)
+    >>> result = human_behaviour(demos, quick)
+    >>> result.generated, result.signals.n_trials, result.T.shape
+    (True, 4, (35, 35))
+    >>> result.signals.zmp_models
+    ('segments', 'segments', 'segments', 'segments')
+    >>> result.groups.groups, result.groups.absent
+    (((3,), (1,)), (2, 4, 5, 6, 7, 8))
+    >>> result.groups.p_participants_min  # one participant per group: 2 splits, mirror images
+    1.0
+    >>> "can never be significant" in result.notes[-1]
+    True
     """
     settings = RtpmSettings() if settings is None else settings
     start = time.perf_counter()
-    signals = human_signals(demos, settings.zmp_limits, settings.torque_limits_from_seat_off)
+    signals = human_signals(demos, settings.zmp_limits, settings.torque_limits_from_seat_off, human)
     spec = settings.spec
     main = build_rtpm(reward_profiles(signals, spec), spec, settings.n_states, settings.n_steps)
     gauss_spec = RewardSpec("gaussian", "constant")
@@ -708,32 +892,28 @@ def human_behaviour(demos: Any, settings: RtpmSettings | None = None) -> Behavio
         gaussian = build_rtpm(
             reward_profiles(signals, gauss_spec), gauss_spec, settings.n_states, settings.n_steps
         )
-    notes: list[str] = []
+    notes: list[str] = list(signals.notes)
     groups: GroupComparison | None = None
     rows: tuple[SensitivityRow, ...] = ()
-    present = set(signals.participant_ids())
-    missing = [g for g in settings.groups if not present.intersection(g)]
-    if missing:
-        notes.append(f"group comparison skipped: no trials of participants {missing}")
+    skipped, remarks = _group_notes(settings, set(signals.participant_ids()))
+    notes.extend(remarks)
+    if skipped is not None:
+        notes.append(skipped)
     else:
-        rng = np.random.default_rng([settings.seed, 0])
         groups = compare_groups(
             main.resampled,
             signals.participants,
             settings.groups,
             settings.n_states,
             settings.n_permutations,
-            rng,
+            setting_rng(settings.seed, settings.n_states, settings.n_steps),
         )
-        rows = sensitivity(main.profiles, signals.participants, settings)
+        notes.extend(_resolution_note(groups))
+        rows = sensitivity(main.profiles, signals.participants, settings, groups)
     body = {
-        int(pid): (float(p.weight_kg), float(p.height_m))
-        for pid, p in getattr(demos, "participants", {}).items()
-        if hasattr(p, "weight_kg") and hasattr(p, "height_m")
+        int(pid): (float(p.weight_kg), float(p.height_m)) for pid, p in demos.participants.items()
     }
-    loader_excluded = tuple(
-        (str(x.file), x.participant, str(x.reason)) for x in getattr(demos, "excluded", ())
-    )
+    loader_excluded = tuple((str(x.file), x.participant, str(x.reason)) for x in demos.excluded)
     return BehaviourResult(
         settings=settings,
         generated=bool(demos.generated),
@@ -751,7 +931,7 @@ def human_behaviour(demos: Any, settings: RtpmSettings | None = None) -> Behavio
 
 
 def human_behaviour_from_folder(
-    folder: str | Path, settings: RtpmSettings | None = None
+    folder: str | Path, settings: RtpmSettings | None = None, human: HumanSettings | None = None
 ) -> BehaviourResult:
     """Load the demonstrations of a folder (:func:`rewardlfd.demos.load_demonstrations`) and run.
 
@@ -761,6 +941,8 @@ def human_behaviour_from_folder(
         Folder with C3D trials and the participants table.
     settings : RtpmSettings, optional
         Parameters of this stage.
+    human : rewardlfd.human.HumanSettings, optional
+        The ZMP model.
 
     Returns
     -------
@@ -769,7 +951,7 @@ def human_behaviour_from_folder(
     """
     from rewardlfd.demos import load_demonstrations
 
-    return human_behaviour(load_demonstrations(folder), settings)
+    return human_behaviour(load_demonstrations(folder), settings, human)
 
 
 def _floats(a: Array) -> list[Any]:
@@ -802,6 +984,7 @@ def summary(result: BehaviourResult, include_matrices: bool = True) -> dict[str,
         "rate_hz": s.rate_hz,
         "normalised_duration_s": float(s.t[-1]),
         "excluded": [{"file": f, "participant": p, "reason": r} for f, p, r in result.excluded],
+        "zmp_model": {m: s.zmp_models.count(m) for m in sorted(set(s.zmp_models))},
     }
     limits: dict[str, Any] = {}
     for pid, lim in s.participant_torque_limits().items():
@@ -837,6 +1020,8 @@ def summary(result: BehaviourResult, include_matrices: bool = True) -> dict[str,
         "notes": list(result.notes),
         "elapsed_s": result.elapsed_s,
     }
+    if result.cop:
+        out["cop_comparison"] = cop_summary(result.cop)
     g = result.groups
     if g is not None:
         group: dict[str, Any] = {
@@ -850,7 +1035,9 @@ def summary(result: BehaviourResult, include_matrices: bool = True) -> dict[str,
             "p_value": g.p_value,
             "n_permutations": g.n_permutations,
             "p_value_participants": g.p_participants,
+            "p_value_participants_min": g.p_participants_min,
             "n_participant_splits": g.n_participant_splits,
+            "absent": list(g.absent),
             "null_mean_e": g.null_mean,
             "null_q95_e": g.null_q95,
             "paper_reports": {"e": PAPER_GROUP_E, "pe_percent": PAPER_GROUP_PE_PERCENT},

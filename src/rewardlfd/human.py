@@ -56,9 +56,9 @@ pressure over the samples after seat-off.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
-from dataclasses import dataclass
-from typing import Literal
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, replace
+from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -66,17 +66,29 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from rewardlfd.model import GRAVITY
 
+if TYPE_CHECKING:
+    from pathlib import Path
+
+    from rewardlfd.demos import DemoSettings as _DemoSettings
+    from rewardlfd.demos import Trial
+
 __all__ = [
     "DE_LEVA_FEMALE",
     "DE_LEVA_MALE",
     "SEGMENT_ROLES",
     "CopErrors",
+    "CopRow",
     "HumanSettings",
+    "RecordingCop",
     "SegmentTable",
     "cop_errors",
+    "cop_summary",
+    "recording_cop",
     "segment_centres",
     "segment_table",
     "segment_zmp",
+    "trial_cop_rows",
+    "trial_zmp_models",
     "whole_body_com",
     "zmp_from_com",
 ]
@@ -528,4 +540,238 @@ def cop_errors(
         rmse_m=float(np.sqrt(np.mean(err**2))),
         max_m=float(np.max(np.abs(err))),
         outside_share=float(np.mean(model_out & cop_in)),
+    )
+
+
+@dataclass(frozen=True)
+class CopRow:
+    """One ZMP model of one trial against the measured centre of pressure.
+
+    Attributes
+    ----------
+    file : str
+        The recording.
+    rise : int
+        Rise of the recording (1-based; 1 for a single-rise trial).
+    model : {"segments", "chain"}
+        The ZMP model.
+    errors : CopErrors
+        RMSE, maximum error and support violations from seat-off to the end of the rise.
+    """
+
+    file: str
+    rise: int
+    model: str
+    errors: CopErrors
+
+
+def trial_zmp_models(
+    trial: Trial, height_m: float | None, settings: HumanSettings | None = None
+) -> tuple[dict[str, Array], str | None]:
+    """ZMP of a trial by every model that can be computed.
+
+    Parameters
+    ----------
+    trial : rewardlfd.demos.Trial
+        The trial: angles and chain for ``"chain"`` (16), sagittal markers for ``"segments"``.
+    height_m : float or None
+        The participant's height, m (None: unknown, the segment model is not computed).
+    settings : HumanSettings, optional
+        Segment table and ankle height.
+
+    Returns
+    -------
+    models : dict of str to ndarray, shape (n,)
+        ``{"chain": …, "segments": …}``, ZMP in m; ``"segments"`` only when it could be computed.
+    why_not : str or None
+        Why the segment model could not be computed (None when it was).
+    """
+    q, qd, qdd = (np.asarray(a, dtype=float) for a in (trial.q, trial.qd, trial.qdd))
+    models = {"chain": np.asarray(trial.chain.zmp(q, qd, qdd), dtype=float)}
+    if height_m is None:
+        return models, "its participant's height is unknown"
+    try:
+        models["segments"] = segment_zmp(trial.markers, trial.t, height_m, settings)
+    except (KeyError, ValueError) as err:
+        return models, str(err).strip("'\"")
+    return models, None
+
+
+def trial_cop_rows(trial: Trial, models: Mapping[str, ArrayLike]) -> list[CopRow]:
+    """Every ZMP model of a trial against its measured COP, from seat-off to the trial's end.
+
+    Parameters
+    ----------
+    trial : rewardlfd.demos.Trial
+        One rise, cropped from its onset to standing, with ``grf`` (or None), ``seat_off`` and
+        ``foot_m``.
+    models : mapping of str to array_like, shape (n,)
+        ZMP of each model, m (:func:`trial_zmp_models`).
+
+    Returns
+    -------
+    list of CopRow
+        One row per model (segments first); empty without forces.
+    """
+    if trial.grf is None:
+        return []
+    cop = np.asarray(trial.grf.cop_x, dtype=float)
+    after = np.arange(cop.size) >= int(trial.seat_off)
+    support = (float(trial.foot_m[0]), float(trial.foot_m[1]))
+    return [
+        CopRow(str(trial.file), int(trial.rise), name, cop_errors(zmp, cop, support, after))
+        for name, zmp in sorted(models.items(), key=lambda item: item[0] != "segments")
+    ]
+
+
+def cop_summary(rows: Sequence[CopRow]) -> dict[str, Any]:
+    """JSON-ready table of the ZMP models against the measured COP, per trial and pooled.
+
+    Parameters
+    ----------
+    rows : sequence of CopRow
+        Per trial and model.
+
+    Returns
+    -------
+    dict
+        ``{"trials": [...], "pooled": {model: {...}}}``: RMSE and maximum error in m, the share
+        of samples outside the support while the COP is inside, and the sample counts; pooled
+        over all post-seat-off samples of every trial.
+    """
+
+    def block(e: CopErrors) -> dict[str, Any]:
+        return {
+            "n_samples": e.n_samples,
+            "rmse_m": e.rmse_m,
+            "max_m": e.max_m,
+            "outside_share": e.outside_share,
+        }
+
+    pooled: dict[str, Any] = {}
+    for model in dict.fromkeys(r.model for r in rows):
+        mine = [r.errors for r in rows if r.model == model]
+        n = sum(e.n_samples for e in mine)
+        pooled[model] = {
+            "n_samples": n,
+            "rmse_m": float(np.sqrt(sum(e.squared_sum() for e in mine) / n)),
+            "max_m": max(e.max_m for e in mine),
+            "outside_share": sum(e.outside_share * e.n_samples for e in mine) / n,
+            "n_trials": len(mine),
+        }
+    return {
+        "trials": [
+            {"file": r.file, "rise": r.rise, "model": r.model, **block(r.errors)} for r in rows
+        ],
+        "pooled": pooled,
+    }
+
+
+@dataclass(frozen=True)
+class RecordingCop:
+    """The ZMP models of every rise of one recording against its measured COP.
+
+    Attributes
+    ----------
+    file : str
+        The recording.
+    forces : str
+        The force file ("" when the forces come from the recording itself).
+    generated : bool
+        True when the recording is generated, not recorded.
+    rows : tuple of CopRow
+        Per rise and model.
+    seat_off : tuple of (int, float, str)
+        ``(rise, seat-off time from the rise's onset in s, "force" or "kinematic")``.
+    excluded : tuple of str
+        Rises (or the whole recording) that could not be used, with the reason.
+    """
+
+    file: str
+    forces: str
+    generated: bool
+    rows: tuple[CopRow, ...]
+    seat_off: tuple[tuple[int, float, str], ...]
+    excluded: tuple[str, ...]
+
+
+def recording_cop(
+    file: str | Path,
+    forces: str | Path | None,
+    weight_kg: float,
+    height_m: float,
+    demo_settings: _DemoSettings | None = None,
+    settings: HumanSettings | None = None,
+) -> RecordingCop:
+    """Compare both ZMP models with the measured COP on every rise of one recording.
+
+    The recording is read, split into rises and processed exactly as in a folder of trials
+    (:func:`rewardlfd.demos.load_demonstrations`, seat-off from force where forces exist).
+
+    Parameters
+    ----------
+    file : str or Path
+        A TRC or C3D recording.
+    forces : str or Path or None
+        Its force file (``.mot``/``.sto``), or None for the force platforms of a C3D file.
+    weight_kg, height_m : float
+        The person's mass (kg) and height (m).
+    demo_settings : rewardlfd.demos.DemoSettings, optional
+        Processing of the recording (label map, filter, segmentation).
+    settings : HumanSettings, optional
+        Segment table and ankle height.
+
+    Returns
+    -------
+    RecordingCop
+        Per rise and model: RMSE, maximum error, share outside the support.
+
+    Raises
+    ------
+    rewardlfd.errors.InputError
+        If a file is missing or no rise of the recording is usable.
+    """
+    import tempfile
+    from pathlib import Path
+
+    from rewardlfd.demos import (
+        DemoSettings,
+        Participant,
+        load_demonstrations,
+        write_participants,
+    )
+    from rewardlfd.errors import InputError
+
+    source = Path(file)
+    force_file = None if forces is None else Path(forces)
+    for path, what in ((source, "recording"), (force_file, "force file")):
+        if path is not None and not path.is_file():
+            raise InputError(path, what, "an existing file")
+    with tempfile.TemporaryDirectory() as tmp:
+        folder = Path(tmp)
+        name = f"P01_T01{source.suffix.lower()}"
+        (folder / name).symlink_to(source.resolve())
+        if force_file is not None:
+            (folder / f"P01_T01_grf{force_file.suffix.lower()}").symlink_to(force_file.resolve())
+        table = (demo_settings or DemoSettings()).participants_file
+        write_participants(folder / table, {1: Participant(1, weight_kg, height_m)})
+        try:
+            demos = load_demonstrations(folder, demo_settings)
+        except InputError as err:
+            raise InputError(source, "recording", "at least one usable rise", str(err)) from err
+    rows = [
+        row
+        for trial in demos.trials
+        for row in trial_cop_rows(trial, trial_zmp_models(trial, height_m, settings)[0])
+    ]
+    return RecordingCop(
+        file=str(source),
+        forces="" if force_file is None else str(force_file),
+        generated=demos.generated or any(t.generated for t in demos.trials),
+        rows=tuple(replace(r, file=str(source)) for r in rows),
+        seat_off=tuple((t.rise, float(t.t[t.seat_off]), t.seat_off_source) for t in demos.trials),
+        excluded=tuple(
+            f"{'rise ' + str(x.rise) if x.rise is not None else source.name}: {x.reason}"
+            for x in demos.excluded
+        ),
     )

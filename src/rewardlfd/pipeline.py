@@ -210,13 +210,17 @@ def run(
 
     # 3. human behaviour ------------------------------------------------------------------------
     with log.stage("rtpm", "rewards and RTPM of the humans"):
-        rtpm_key = cache_key("rtpm", ingest_key, config.rtpm.model_dump(mode="json"))
+        rtpm_key = cache_key(
+            "rtpm",
+            ingest_key,
+            {**config.rtpm.model_dump(mode="json"), "human": config.human.model_dump(mode="json")},
+        )
         human = _cached(
             log,
             cache_dir,
             "rtpm",
             rtpm_key,
-            lambda: behaviour.human_behaviour(demo_set, config.rtpm),
+            lambda: behaviour.human_behaviour(demo_set, config.rtpm, config.human),
         )
     if human.groups is not None:
         g = human.groups

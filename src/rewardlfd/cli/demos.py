@@ -53,6 +53,10 @@ def register(subparsers: Any) -> None:
     )
     angles.set_defaults(handler=_angles)
 
+    from rewardlfd.cli import cop
+
+    cop.register(sub)
+
 
 def _generate(args: argparse.Namespace) -> int:
     from rewardlfd.demos import generate_dataset

@@ -71,19 +71,20 @@ def _text(data: dict[str, Any]) -> str:
     occ = " ".join(f"{100 * v:.1f}" for v in r["occupancy"])
     lines.append(f"  occupancy (% of samples per state, low → high reward): {occ}")
     g = data.get("groups")
-    if g is None:
-        lines.extend(data["notes"])
-    else:
+    lines.extend(data["notes"])
+    if g is not None:
         paper = g["paper_reports"]
         lines += [
-            f"Group split (App. A) {g['groups'][0]} vs {g['groups'][1]} "
+            f"Group split (App. A) {', '.join(map(str, g['groups'][0]))} vs "
+            f"{', '.join(map(str, g['groups'][1]))} "
             f"({g['n_trials'][0]} vs {g['n_trials'][1]} trials):",
             f"  e = {g['e']:.4f}  Pe = {g['pe_percent']:.4f} %",
             f"  permutation p = {g['p_value']:.4f} relabelling trials ({g['n_permutations']} "
             f"relabellings; e of random trial splits: mean {g['null_mean_e']:.4f}, "
             f"95 % {g['null_q95_e']:.4f})",
             f"  permutation p = {g['p_value_participants']:.4f} relabelling participants "
-            f"(exact, {g['n_participant_splits']} splits)",
+            f"(exact, {g['n_participant_splits']} splits; the smallest p they allow is "
+            f"{g['p_value_participants_min']:.4f})",
             f"  paper reports e = {paper['e']}, Pe = {paper['pe_percent']} % (recorded data)",
             "  sensitivity:  n_states  n_steps       e    Pe (%)  p trials  p particip.  "
             "e of random trial splits",

@@ -49,10 +49,27 @@ def _mean_sd(ax: Any, t: np.ndarray, y: np.ndarray, label: str = "mean ± sd") -
     ax.fill_between(t, mean - sd, mean + sd, color="red", alpha=0.2, lw=0)
 
 
+_ZMP_MODEL_TITLES = {
+    "segments": "whole-body segment model (de Leva 1996)",
+    "chain": "3-link chain (16)",
+}
+
+
 def fig_zmp_human(
-    t: ArrayLike, zmp: ArrayLike, limits: Sequence[float], title: str, generated: bool
+    t: ArrayLike,
+    zmp: ArrayLike,
+    limits: Sequence[float],
+    title: str,
+    generated: bool,
+    seat_off_s: ArrayLike | None = None,
+    cop: ArrayLike | None = None,
+    model: str = "chain",
 ) -> Figure:
-    """Fig. 5: ZMP of one participant's trials with their mean ± sd and the support limits.
+    """Fig. 5: ZMP of one participant's trials, mean ± sd, support limits, seat-off and COP.
+
+    Before seat-off the chair carries part of the weight, so neither the ZMP nor the support
+    limits apply there: that phase is shaded (from the onset to the latest seat-off, the
+    earliest marked by the darker part) and each trial's seat-off is marked.
 
     Parameters
     ----------
@@ -66,6 +83,13 @@ def fig_zmp_human(
         Title (e.g. the participant).
     generated : bool
         Whether the demonstrations are generated (said in the title).
+    seat_off_s : array_like, shape (n_trials,), optional
+        Seat-off time of each trial, s.
+    cop : array_like, shape (n_trials, n), optional
+        Measured centre of pressure of both feet, m; NaN where not measured. Drawn when any
+        sample is finite.
+    model : {"chain", "segments"}
+        The ZMP model (said in the title).
 
     Returns
     -------
@@ -75,15 +99,29 @@ def fig_zmp_human(
     t_a, z = np.asarray(t, dtype=float), np.asarray(zmp, dtype=float)
     fig = _figure(7.0, 4.0)
     ax = fig.add_subplot()
-    for row in z:
-        ax.plot(t_a, 100 * row, color="tab:blue", lw=0.7, alpha=0.6)
+    if seat_off_s is not None:
+        off = np.asarray(seat_off_s, dtype=float)
+        ax.axvspan(0.0, off.min(), color="0.75", alpha=0.5, lw=0, label="chair phase (seated)")
+        if off.max() > off.min():
+            ax.axvspan(off.min(), off.max(), color="0.85", alpha=0.5, lw=0)
+        for k, value in enumerate(off):
+            ax.axvline(value, color="0.3", ls="--", lw=0.8, label="seat-off" if k == 0 else None)
+    for k, row in enumerate(z):
+        label = f"ZMP, {z.shape[0]} trials" if k == 0 else None
+        ax.plot(t_a, 100 * row, color="tab:blue", lw=0.7, alpha=0.6, label=label)
     _mean_sd(ax, t_a, 100 * z)
-    for lim in limits:
-        ax.axhline(100 * lim, color="red", ls=":", lw=1.5)
+    if cop is not None and np.isfinite(np.asarray(cop, dtype=float)).any():
+        for k, row in enumerate(np.asarray(cop, dtype=float)):
+            label = "measured COP (force plates)" if k == 0 else None
+            ax.plot(t_a, 100 * row, color="black", lw=1.0, label=label)
+    for k, lim in enumerate(limits):
+        label = "support (heel, toe)" if k == 0 else None
+        ax.axhline(100 * lim, color="red", ls=":", lw=1.5, label=label)
     ax.set_xlabel("time from movement onset (s)")
     ax.set_ylabel("ZMP x (cm, ankle frame)")
-    ax.set_title(f"ZMP of the 3-link chain: {title} ({_data_label(generated)})")
-    ax.legend(loc="best")
+    name = _ZMP_MODEL_TITLES.get(model, model)
+    ax.set_title(f"ZMP of the {name}: {title} ({_data_label(generated)})", fontsize="medium")
+    ax.legend(loc="best", fontsize="small")
     return fig
 
 
@@ -293,8 +331,18 @@ def save_human_figures(
         who = f"participant {pid} ({weight:.1f} kg, {height:.2f} m), {int(rows.sum())} trials"
     gen = result.generated
     written: list[Path] = []
+    models = {m for m, mine in zip(s.zmp_models, rows, strict=True) if mine}
     written += save_figure(
-        fig_zmp_human(s.t, s.zmp[rows], s.participant_zmp_limits()[pid], who, gen),
+        fig_zmp_human(
+            s.t,
+            s.zmp[rows],
+            s.participant_zmp_limits()[pid],
+            who,
+            gen,
+            seat_off_s=s.seat_off_s()[rows],
+            cop=None if s.cop_x is None else s.cop_x[rows],
+            model=" and ".join(sorted(models)) if models else "chain",
+        ),
         out_dir,
         "fig05_zmp_human",
     )
@@ -330,8 +378,10 @@ def save_human_figures(
                     f"(b) participants {', '.join(map(str, g.groups[1]))} ({g.n_trials[1]} trials)",
                 ],
                 f"RTPM of two groups: e = {g.e:.4f}, Pe = {100 * g.pe:.4f} %, permutation "
-                f"p = {g.p_value:.3f} (trials), {g.p_participants:.3f} (participants) "
-                f"({_data_label(gen)})",
+                f"p = {g.p_value:.3f} (trials), {g.p_participants:.3f} (participants; "
+                f"≥ {g.p_participants_min:.3f} with {g.n_participant_splits} splits) "
+                f"({_data_label(gen)})"
+                + (f"; no trials of {', '.join(map(str, g.absent))}" if g.absent else ""),
             ),
             out_dir,
             "fig17_rtpm_groups",

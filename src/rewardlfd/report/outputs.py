@@ -99,7 +99,8 @@ def _headline_rows(summary: Mapping[str, Any]) -> list[Any]:
                 "group split permutation p (trials / participants)",
                 f"{f(g['p_value'], '.3f')} / {f(g['p_value_participants'], '.3f')}",
                 "no test",
-                "H0: both groups share one RTPM",
+                "H0: both groups share one RTPM; with these groups the participant-level p "
+                f"cannot go below {f(g.get('p_value_participants_min'), '.3f')}",
             )
         )
     ident = summary["identification"]
@@ -391,6 +392,31 @@ def _report(
                         f"{r['null_mean_e']:.4f}",
                     ]
                     for r in rows
+                ],
+            )
+        )
+    cop = summary["human"].get("cop_comparison")
+    if cop:
+        cop_rows = [
+            {**r, "file": f"{Path(r['file']).name} rise {r['rise']}"} for r in cop["trials"]
+        ]
+        cop_rows += [
+            {**r, "file": "all post-seat-off samples", "model": m} for m, r in cop["pooled"].items()
+        ]
+        tables.append(
+            (
+                "Human ZMP models against the measured centre of pressure (seat-off to standing)",
+                ["trial", "model", "samples", "RMSE (cm)", "max (cm)", "outside support (%)"],
+                [
+                    [
+                        r["file"],
+                        r["model"],
+                        r["n_samples"],
+                        f"{100 * r['rmse_m']:.2f}",
+                        f"{100 * r['max_m']:.2f}",
+                        f"{100 * r['outside_share']:.1f}",
+                    ]
+                    for r in cop_rows
                 ],
             )
         )
