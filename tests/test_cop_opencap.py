@@ -74,3 +74,37 @@ def test_demos_cop_command(subject4: tuple[Path, Path], capsys: pytest.CaptureFi
     assert main(args) == 0
     text = capsys.readouterr().out
     assert "recorded" in text and "segments" in text and "chain" in text
+
+
+def test_segment_com_obeys_newton_against_the_vertical_force(
+    subject4: tuple[Path, Path], tmp_path: Path
+) -> None:
+    """m·(z̈_com + g) of the segment model against the measured vertical force of both feet.
+
+    An independent check of the model's centre of mass (not of its ZMP): after seat-off the
+    feet carry the whole body, so Newton's law ties the two. Measured on this recording: RMSE
+    28-35 N (5 % of the body weight), correlation 0.98-0.99; the bounds leave a margin of half
+    that again for the filtering of the markers (4 Hz) against the raw force.
+    """
+    import numpy as np
+
+    from rewardlfd.demos import Participant, load_demonstrations, write_participants
+    from rewardlfd.human import whole_body_com
+    from rewardlfd.model import GRAVITY
+
+    trc, mot = subject4
+    (tmp_path / "P01_T01.trc").symlink_to(trc)
+    (tmp_path / "P01_T01_grf.mot").symlink_to(mot)
+    write_participants(tmp_path / "participants.csv", {1: Participant(1, WEIGHT_KG, HEIGHT_M)})
+    demos = load_demonstrations(tmp_path, OPENCAP_SET)
+    assert len(demos.trials) == 5
+    weight = WEIGHT_KG * GRAVITY
+    for trial in demos.trials:
+        assert trial.grf is not None
+        com = whole_body_com(trial.markers)
+        z_acc = np.gradient(np.gradient(com[:, 1], trial.t), trial.t)
+        after = slice(trial.seat_off, None)
+        model = WEIGHT_KG * (z_acc[after] + GRAVITY)
+        measured = np.asarray(trial.grf.fz)[after]
+        assert np.sqrt(np.mean((model - measured) ** 2)) < 0.08 * weight
+        assert np.corrcoef(model, measured)[0, 1] > 0.95
