@@ -186,6 +186,11 @@ def test_stage_end_to_end() -> None:
         (35, 100),
         (35, 50),
     ]
+    # The sensitivity row of the main setting is the headline, not a second draw.
+    main_row = [r for r in result.sensitivity if (r.n_states, r.n_steps) == (35, 100)]
+    assert [(r.e, r.p_value, r.p_participants) for r in main_row] == [
+        (g.e, g.p_value, g.p_participants)
+    ]
     # Same seed, same result.
     again = behaviour.human_behaviour(_demo_set(), FAST)
     assert again.groups is not None and again.groups.p_value == g.p_value

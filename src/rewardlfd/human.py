@@ -40,8 +40,13 @@ hands               WRI → estimated MET3                 along the forearm, le
 ==================  ===================================  ==========================================
 
 Splitting the trunk at the pelvis lets the model follow spine flexion, which a single rigid
-trunk (and the paper's chain) cannot. Segment rotational terms (``I·α``) are **not** included:
-the ZMP is that of the whole-body centre of mass (the point-mass form of (16)),
+trunk (and the paper's chain) cannot. Segment rotational terms (``I·α``) are **not** included,
+nor the segments' motion about the whole-body centre of mass: the ZMP is that of the
+whole-body centre of mass (the point-mass form of (16)). (On the OpenCap recording
+``subject4_STSweakLegs1`` the sum over the segments as point masses measured *worse* against
+the force plates than the centre-of-mass form, 4.5 cm against 3.2 cm RMSE after seat-off,
+presumably because single segments' accelerations carry more marker error than the
+mass-weighted centre's.)
 
 ``x_zmp = x_com - z_com · ẍ_com / (z̈_com + g)``,
 

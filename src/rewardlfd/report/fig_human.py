@@ -341,7 +341,7 @@ def save_human_figures(
             gen,
             seat_off_s=s.seat_off_s()[rows],
             cop=None if s.cop_x is None else s.cop_x[rows],
-            model=" and ".join(sorted(models)) if models else "chain",
+            model=models.pop() if len(models) == 1 else "segment model or chain (see notes)",
         ),
         out_dir,
         "fig05_zmp_human",

@@ -369,8 +369,9 @@ def _report(
         **{f"version of {k}": v for k, v in summary["versions"].items()},
     }
     sections = []
-    if summary["notes"]:
-        sections.append(("Notes", "\n\n".join(summary["notes"])))
+    notes = [*summary["notes"], *summary["human"].get("notes", [])]
+    if notes:
+        sections.append(("Notes", "\n\n".join(notes)))
     ident = summary["identification"]
     if ident["available"] and ident["notes"]:
         sections.append(("What the HOAP-3 data determine", "\n\n".join(ident["notes"])))
