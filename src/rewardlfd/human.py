@@ -740,6 +740,7 @@ def recording_cop(
     from pathlib import Path
 
     from rewardlfd.demos import (
+        GENERATED_MARKER_FILE,
         DemoSettings,
         Participant,
         load_demonstrations,
@@ -753,17 +754,28 @@ def recording_cop(
         if path is not None and not path.is_file():
             raise InputError(path, what, "an existing file")
     with tempfile.TemporaryDirectory() as tmp:
+        # The loader reads folders of P<id>_T<trial> files: the recording is linked into one
+        # under that name, and the names are given back in every message.
         folder = Path(tmp)
-        name = f"P01_T01{source.suffix.lower()}"
-        (folder / name).symlink_to(source.resolve())
+        links = {folder / f"P01_T01{source.suffix.lower()}": source}
         if force_file is not None:
-            (folder / f"P01_T01_grf{force_file.suffix.lower()}").symlink_to(force_file.resolve())
+            links[folder / f"P01_T01_grf{force_file.suffix.lower()}"] = force_file
+        for link, target in links.items():
+            link.symlink_to(target.resolve())
+
+        def own(text: str) -> str:
+            for link, target in links.items():
+                text = text.replace(str(link), str(target))
+            return text.replace(str(folder), str(source.parent))
+
         table = (demo_settings or DemoSettings()).participants_file
         write_participants(folder / table, {1: Participant(1, weight_kg, height_m)})
         try:
             demos = load_demonstrations(folder, demo_settings)
         except InputError as err:
-            raise InputError(source, "recording", "at least one usable rise", str(err)) from err
+            raise InputError(
+                source, "recording", "at least one usable rise", own(str(err))
+            ) from err
     rows = [
         row
         for trial in demos.trials
@@ -772,11 +784,12 @@ def recording_cop(
     return RecordingCop(
         file=str(source),
         forces="" if force_file is None else str(force_file),
-        generated=demos.generated or any(t.generated for t in demos.trials),
+        generated=(
+            demos.generated
+            or any(t.generated for t in demos.trials)
+            or (source.parent / GENERATED_MARKER_FILE).is_file()
+        ),
         rows=tuple(replace(r, file=str(source)) for r in rows),
         seat_off=tuple((t.rise, float(t.t[t.seat_off]), t.seat_off_source) for t in demos.trials),
-        excluded=tuple(
-            f"{'rise ' + str(x.rise) if x.rise is not None else source.name}: {x.reason}"
-            for x in demos.excluded
-        ),
+        excluded=tuple(own(x.reason) for x in demos.excluded),
     )
