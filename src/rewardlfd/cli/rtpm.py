@@ -95,6 +95,12 @@ def _text(data: dict[str, Any]) -> str:
                 f"{row['pe_percent']:.4f}     {row['p_value']:.3f}        "
                 f"{row['p_value_participants']:.3f}  {row['null_mean_e']:.4f}"
             )
+    for model, c in data.get("cop_comparison", {}).get("pooled", {}).items():
+        lines.append(
+            f"ZMP [{model}] against the measured COP after seat-off ({c['n_trials']} trials): "
+            f"RMSE {100 * c['rmse_m']:.2f} cm, max {100 * c['max_m']:.2f} cm, outside the "
+            f"support while the COP is inside {100 * c['outside_share']:.1f} %"
+        )
     lines.append(f"Stage time: {data['elapsed_s']:.2f} s")
     return "\n".join(lines)
 
