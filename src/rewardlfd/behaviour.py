@@ -55,7 +55,7 @@ from rewardlfd.reward import RewardSpec, total_reward
 if TYPE_CHECKING:
     from pathlib import Path
 
-    from rewardlfd.demos import DemoSet
+    from rewardlfd.demos import DemoSet, DemoSettings
 
 __all__ = [
     "APPENDIX_A_GROUPS",
@@ -811,6 +811,12 @@ def _group_notes(settings: RtpmSettings, present: set[int]) -> tuple[str | None,
     a, b = settings.groups
     have = [sorted(present.intersection(g)) for g in (a, b)]
     absent = sorted(i for g in (a, b) for i in g if i not in present)
+    if len(present) < 2:
+        return (
+            f"group comparison skipped: a single participant ({_plain(sorted(present))}) has "
+            "trials; it compares two groups of participants",
+            [],
+        )
     if not have[0] or not have[1]:
         empty = [_plain(g) for g, h in zip((a, b), have, strict=True) if not h]
         return (
@@ -931,7 +937,10 @@ def human_behaviour(
 
 
 def human_behaviour_from_folder(
-    folder: str | Path, settings: RtpmSettings | None = None, human: HumanSettings | None = None
+    folder: str | Path,
+    settings: RtpmSettings | None = None,
+    demo_settings: DemoSettings | None = None,
+    human: HumanSettings | None = None,
 ) -> BehaviourResult:
     """Load the demonstrations of a folder (:func:`rewardlfd.demos.load_demonstrations`) and run.
 
@@ -941,6 +950,8 @@ def human_behaviour_from_folder(
         Folder with C3D trials and the participants table.
     settings : RtpmSettings, optional
         Parameters of this stage.
+    demo_settings : rewardlfd.demos.DemoSettings, optional
+        Ingest settings (label map, marker set).
     human : rewardlfd.human.HumanSettings, optional
         The ZMP model.
 
@@ -951,7 +962,7 @@ def human_behaviour_from_folder(
     """
     from rewardlfd.demos import load_demonstrations
 
-    return human_behaviour(load_demonstrations(folder), settings, human)
+    return human_behaviour(load_demonstrations(folder, demo_settings), settings, human)
 
 
 def _floats(a: Array) -> list[Any]:

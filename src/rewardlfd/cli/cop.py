@@ -30,9 +30,13 @@ def register(sub: Any) -> None:
     cop.add_argument("--weight", type=float, required=True, metavar="KG", help="body mass (kg)")
     cop.add_argument("--height", type=float, required=True, metavar="M", help="body height (m)")
     cop.add_argument("--config", type=Path, default=None, metavar="FILE", help="TOML settings")
+    from typing import get_args
+
+    from rewardlfd.demos import DemoSettings
+
     cop.add_argument(
         "--marker-set",
-        choices=("paper", "opencap"),
+        choices=get_args(DemoSettings.model_fields["marker_set"].annotation),
         default=None,
         help="labels of a known marker set (default: [demos] marker_set of the configuration)",
     )
