@@ -228,7 +228,7 @@ def test_one_participant_skips_the_group_comparison_with_a_reason() -> None:
     alone = replace(demos, trials=tuple(t for t in demos.trials if t.participant == 3))
     result = behaviour.human_behaviour(alone, FAST)
     assert result.groups is None and result.sensitivity == ()
-    assert any("skipped" in n and "participants with trials: 3" in n for n in result.notes)
+    assert any("skipped" in n and "a single participant (3)" in n for n in result.notes)
 
 
 def test_default_zmp_is_the_segment_model_and_falls_back_with_a_note() -> None:

@@ -109,7 +109,7 @@ def test_commands_reading_demonstrations_take_config_and_data(tmp_path, monkeypa
         assert args.config == config
     seen = {}
 
-    def fake_template(folder, rtpm_settings=None, demo_settings=None):
+    def fake_template(folder, rtpm_settings=None, demo_settings=None, human_settings=None):
         seen.update(folder=folder, demo_settings=demo_settings)
         raise SystemExit(7)
 
