@@ -58,7 +58,7 @@ def _check_header(path: Path) -> None:
             path,
             "TRC header",
             "a second line 'DataRate CameraRate NumFrames ...'",
-            lines[1] if len(lines) > 1 else "no second line",
+            repr(lines[1]) if len(lines) > 1 else "fewer than two lines",
         )
     keys, values = lines[1].split("\t"), lines[2].split("\t")
     for key, value in zip(keys, values + [""] * len(keys), strict=False):
