@@ -387,3 +387,41 @@ def test_same_setting_gives_the_same_p_value(rng: np.random.Generator) -> None:
     assert {(r.n_states, r.n_steps): r.p_value for r in reused}[(12, 40)] == headline.p_value
     # Another setting draws other permutations (a different generator).
     assert behaviour.setting_rng(0, 8, 40).random() != behaviour.setting_rng(0, 12, 40).random()
+
+
+def test_cop_table_has_a_known_answer_when_the_cop_is_a_models_zmp() -> None:
+    """A trial whose 'measured' COP is exactly the chain's ZMP: the chain's error is zero."""
+    from rewardlfd.demos import GroundReaction
+
+    demos = _demo_set(n_trials=2)
+    tr = demos.trials[0]
+    chain_zmp = tr.chain.zmp(tr.q, tr.qd, tr.qdd)
+    cop = chain_zmp.copy()
+    cop[: tr.seat_off // 2] = np.nan  # unloaded feet at the start: not compared anyway
+    half = np.full(tr.t.size, 300.0)
+    grf = GroundReaction(
+        file="P01_T01_grf.mot",
+        fz_right=half,
+        fz_left=half,
+        fz=2 * half,
+        cop_x_right=cop,
+        cop_x_left=cop,
+        cop_x=cop,
+        plates=("1", "2"),
+    )
+    demos = replace(demos, trials=(replace(tr, grf=grf), *demos.trials[1:]))
+    result = behaviour.human_behaviour(demos, FAST)
+    rows = {r.model: r.errors for r in result.cop}
+    assert set(rows) == {"segments", "chain"} and {r.file for r in result.cop} == {tr.file}
+    n_after = tr.t.size - tr.seat_off
+    assert rows["chain"].n_samples == rows["segments"].n_samples == n_after
+    assert rows["chain"].rmse_m == 0.0 and rows["chain"].outside_share == 0.0
+    segments = segment_zmp(tr.markers, tr.t, BODIES[tr.participant][1])
+    expected = np.sqrt(np.mean((segments - chain_zmp)[tr.seat_off :] ** 2))
+    assert rows["segments"].rmse_m == pytest.approx(expected, rel=1e-12)
+    pooled = behaviour.summary(result)["cop_comparison"]["pooled"]
+    assert pooled["chain"]["rmse_m"] == 0.0 and pooled["segments"]["n_trials"] == 1
+    # The measured COP travels into the time-normalised signals for Fig. 5.
+    assert result.signals.cop_x is not None
+    np.testing.assert_allclose(result.signals.cop_x[0, tr.seat_off : tr.t.size], cop[tr.seat_off :])
+    assert np.isnan(result.signals.cop_x[1:]).all()

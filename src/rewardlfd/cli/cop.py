@@ -87,7 +87,7 @@ def _text(data: dict[str, Any]) -> str:
         f"{data['file']} ({kind}); forces: {data['forces'] or 'from the recording'}",
         "ZMP models against the measured centre of pressure, seat-off to standing "
         f"(segments: {data['segment_table']}):",
-        "  rise  model     samples  RMSE (cm)  max (cm)  outside support (%)",
+        "  rise  model     samples  RMSE (cm)  max (cm)  ZMP out, COP in (%)",
     ]
     for r in data["trials"]:
         lines.append(
