@@ -168,3 +168,21 @@ def test_settings_validate() -> None:
         HumanSettings(zmp_model="points")  # type: ignore[arg-type]
     with pytest.raises(ValueError):
         HumanSettings(ankle_height_fraction=-0.1)
+
+
+def test_human_section_of_the_configuration(tmp_path) -> None:
+    from rewardlfd.config import default_config_toml, load_config
+    from rewardlfd.errors import InputError
+
+    assert load_config().human == HumanSettings()
+    assert (
+        "[human]\n" in default_config_toml() and 'zmp_model = "segments"' in default_config_toml()
+    )
+    good = tmp_path / "chain.toml"
+    good.write_text('[human]\nzmp_model = "chain"\nsegment_table = "de_leva_female"\n')
+    config = load_config(good)
+    assert config.human.zmp_model == "chain" and config.human.segment_table == "de_leva_female"
+    bad = tmp_path / "bad.toml"
+    bad.write_text('[human]\nzmp_model = "points"\n')
+    with pytest.raises(InputError, match="zmp_model"):
+        load_config(bad)
