@@ -89,7 +89,7 @@ def test_segment_com_obeys_newton_against_the_vertical_force(
     import numpy as np
 
     from rewardlfd.demos import Participant, load_demonstrations, write_participants
-    from rewardlfd.human import whole_body_com
+    from rewardlfd.human import com_kinematics
     from rewardlfd.model import GRAVITY
 
     trc, mot = subject4
@@ -101,8 +101,7 @@ def test_segment_com_obeys_newton_against_the_vertical_force(
     weight = WEIGHT_KG * GRAVITY
     for trial in demos.trials:
         assert trial.grf is not None
-        com = whole_body_com(trial.markers)
-        z_acc = np.gradient(np.gradient(com[:, 1], trial.t), trial.t)
+        z_acc = com_kinematics(trial.markers, trial.t)[2][:, 1]
         after = slice(trial.seat_off, None)
         model = WEIGHT_KG * (z_acc[after] + GRAVITY)
         measured = np.asarray(trial.grf.fz)[after]

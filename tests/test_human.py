@@ -10,6 +10,7 @@ from rewardlfd.human import (
     DE_LEVA_MALE,
     SEGMENT_ROLES,
     HumanSettings,
+    com_kinematics,
     cop_errors,
     segment_centres,
     segment_zmp,
@@ -119,6 +120,20 @@ def test_uniform_acceleration_gives_the_inverted_pendulum_zmp() -> None:
     expected = com[:, 0] - h * a / GRAVITY
     # Central differences are exact for a quadratic inside; the two ends are one-sided.
     np.testing.assert_allclose(zmp[2:-2], expected[2:-2], atol=1e-9)
+
+
+def test_com_kinematics_of_a_rigid_motion() -> None:
+    n, a = 101, np.array([0.8, -0.3])
+    t = np.linspace(0.0, 1.0, n)
+    base = _bilateral(STANDING, n)
+    moved = {k: v + 0.5 * a * t[:, None] ** 2 for k, v in base.items()}
+    com, com_d, com_dd = com_kinematics(moved, t)
+    np.testing.assert_allclose(com - whole_body_com(base), 0.5 * a * t[:, None] ** 2, atol=1e-12)
+    # Central differences: exact for a quadratic inside (velocity everywhere but the ends).
+    np.testing.assert_allclose(com_d[1:-1], a * t[1:-1, None], atol=1e-9)
+    np.testing.assert_allclose(com_dd[2:-2], np.tile(a, (n - 4, 1)), atol=1e-9)
+    with pytest.raises(ValueError, match="t of shape"):
+        com_kinematics(moved, t[:-1])
 
 
 def test_zmp_from_com_vertical_acceleration_and_floor() -> None:

@@ -81,11 +81,13 @@ __all__ = [
     "DE_LEVA_FEMALE",
     "DE_LEVA_MALE",
     "SEGMENT_ROLES",
+    "WINTER_ANKLE_HEIGHT_FRACTION",
     "CopErrors",
     "CopRow",
     "HumanSettings",
     "RecordingCop",
     "SegmentTable",
+    "com_kinematics",
     "cop_errors",
     "cop_summary",
     "recording_cop",
@@ -396,6 +398,39 @@ def whole_body_com(markers: Mapping[str, ArrayLike], table: SegmentTable = DE_LE
     return com
 
 
+def _time_derivative(x: Array, t: Array) -> Array:
+    """Central differences along time (``numpy.gradient``), as for the chain's angles."""
+    out: Array = np.gradient(x, t, axis=0)
+    return out
+
+
+def com_kinematics(
+    markers: Mapping[str, ArrayLike], t: ArrayLike, table: SegmentTable = DE_LEVA_MALE
+) -> tuple[Array, Array, Array]:
+    """Whole-body centre of mass of the segments and its first two time derivatives.
+
+    Parameters
+    ----------
+    markers : mapping of str to array_like, shape (n, 2)
+        As :func:`segment_centres`.
+    t : array_like, shape (n,)
+        Sample times, s.
+    table : SegmentTable
+        Masses and centre fractions.
+
+    Returns
+    -------
+    com, com_d, com_dd : ndarray, shape (n, 2)
+        Position (m), velocity (m/s) and acceleration (m/s²).
+    """
+    time = np.asarray(t, dtype=float)
+    com = whole_body_com(markers, table)
+    if time.shape != (com.shape[0],):
+        raise ValueError(f"com_kinematics: t of shape {time.shape} for {com.shape[0]} samples")
+    com_d = _time_derivative(com, time)
+    return com, com_d, _time_derivative(com_d, time)
+
+
 def zmp_from_com(
     com: ArrayLike, t: ArrayLike, floor_z: float = 0.0, gravity: float = GRAVITY
 ) -> Array:
@@ -424,7 +459,7 @@ def zmp_from_com(
     time = np.asarray(t, dtype=float)
     if c.ndim != 2 or c.shape[1] != 2 or time.shape != (c.shape[0],) or c.shape[0] < 3:
         raise ValueError(f"zmp_from_com: com of shape {c.shape} and t of shape {time.shape}")
-    acc = np.gradient(np.gradient(c, time, axis=0), time, axis=0)
+    acc = _time_derivative(_time_derivative(c, time), time)
     out: Array = c[:, 0] - (c[:, 1] - floor_z) * acc[:, 0] / (acc[:, 1] + gravity)
     return out
 
