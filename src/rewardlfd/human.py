@@ -61,20 +61,27 @@ pressure over the samples after seat-off.
 
 from __future__ import annotations
 
+import tempfile
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, replace
+from pathlib import Path
 from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from pydantic import BaseModel, ConfigDict, Field
 
+from rewardlfd.demos import (
+    GENERATED_MARKER_FILE,
+    DemoSettings,
+    Participant,
+    load_demonstrations,
+    write_participants,
+)
+from rewardlfd.errors import InputError
 from rewardlfd.model import GRAVITY
 
 if TYPE_CHECKING:
-    from pathlib import Path
-
-    from rewardlfd.demos import DemoSettings as _DemoSettings
     from rewardlfd.demos import Trial
 
 __all__ = [
@@ -740,7 +747,7 @@ def recording_cop(
     forces: str | Path | None,
     weight_kg: float,
     height_m: float,
-    demo_settings: _DemoSettings | None = None,
+    demo_settings: DemoSettings | None = None,
     settings: HumanSettings | None = None,
 ) -> RecordingCop:
     """Compare both ZMP models with the measured COP on every rise of one recording.
@@ -771,18 +778,6 @@ def recording_cop(
     rewardlfd.errors.InputError
         If a file is missing or no rise of the recording is usable.
     """
-    import tempfile
-    from pathlib import Path
-
-    from rewardlfd.demos import (
-        GENERATED_MARKER_FILE,
-        DemoSettings,
-        Participant,
-        load_demonstrations,
-        write_participants,
-    )
-    from rewardlfd.errors import InputError
-
     source = Path(file)
     force_file = None if forces is None else Path(forces)
     for path, what in ((source, "recording"), (force_file, "force file")):
