@@ -47,7 +47,7 @@ def allowed_classes() -> dict[str, type]:
         The result dataclasses and settings models of the cached stages (ingest, RTPM,
         identification, imitation, innovation, study) and of what they contain.
     """
-    from rewardlfd import behaviour, demos, engine, hoap3, markov, model, reward
+    from rewardlfd import behaviour, demos, engine, hoap3, human, markov, model, reward
 
     classes: tuple[type, ...] = (
         demos.DemoSet,
@@ -64,6 +64,9 @@ def allowed_classes() -> dict[str, type]:
         behaviour.GroupComparison,
         behaviour.SensitivityRow,
         behaviour.RtpmSettings,
+        human.CopRow,
+        human.CopErrors,
+        human.HumanSettings,
         markov.PermutationResult,
         reward.RewardSpec,
         hoap3.Identification,

@@ -281,12 +281,16 @@ def _run_stages(
         log.detail(f"excluded {ex.file}: {ex.reason}")
 
     # 3. human behaviour ------------------------------------------------------------------------
-    rtpm_key = cache_key("rtpm", ingest_key, config.rtpm.model_dump(mode="json"))
+    rtpm_key = cache_key(
+        "rtpm",
+        ingest_key,
+        {**config.rtpm.model_dump(mode="json"), "human": config.human.model_dump(mode="json")},
+    )
     human = stages.run(
         "rtpm",
         "rewards and RTPM of the humans",
         rtpm_key,
-        lambda _: behaviour.human_behaviour(demo_set, config.rtpm),
+        lambda _: behaviour.human_behaviour(demo_set, config.rtpm, config.human),
         behaviour.BehaviourResult,
     )
     if human.groups is not None:

@@ -72,6 +72,10 @@ def register(subparsers: Any) -> None:
     add_config_option(angles)
     angles.set_defaults(handler=_angles)
 
+    from rewardlfd.cli import cop
+
+    cop.register(sub)
+
 
 def add_config_option(parser: argparse.ArgumentParser) -> None:
     """Add ``--config FILE`` (the run's TOML configuration) to a command's parser."""

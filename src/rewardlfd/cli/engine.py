@@ -107,7 +107,7 @@ def _human(args: argparse.Namespace) -> HumanSource:
     folder = args.data or config.data.folder or None
     if folder is None:
         folder = default_dataset(config.data.cache_dir or None, seed=config.data.generator_seed)
-    return human_template(folder, config.rtpm, config.demos)
+    return human_template(folder, config.rtpm, config.demos, config.human)
 
 
 def _imitate(args: argparse.Namespace) -> int:

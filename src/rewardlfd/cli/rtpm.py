@@ -56,8 +56,8 @@ def register(subparsers: Any) -> None:
     parser.set_defaults(handler=run)
 
 
-def _settings(args: argparse.Namespace) -> tuple[Any, Any]:
-    """Return the behaviour settings (``--config``, then the options) and the demo settings."""
+def _settings(args: argparse.Namespace) -> tuple[Any, Any, Any]:
+    """Return the behaviour settings (``--config``, then the options), demo and human settings."""
     from rewardlfd.behaviour import RtpmSettings
     from rewardlfd.cli import settings_from_options
     from rewardlfd.config import load_config
@@ -70,7 +70,7 @@ def _settings(args: argparse.Namespace) -> tuple[Any, Any]:
         "seed": args.seed,
     }
     given = {**config.rtpm.model_dump(), **{k: v for k, v in options.items() if v is not None}}
-    return settings_from_options(RtpmSettings, given), config.demos
+    return settings_from_options(RtpmSettings, given), config.demos, config.human
 
 
 def _text(data: dict[str, Any]) -> str:
@@ -94,19 +94,20 @@ def _text(data: dict[str, Any]) -> str:
     occ = " ".join(f"{100 * v:.1f}" for v in r["occupancy"])
     lines.append(f"  occupancy (% of samples per state, low → high reward): {occ}")
     g = data.get("groups")
-    if g is None:
-        lines.extend(data["notes"])
-    else:
+    lines.extend(data["notes"])
+    if g is not None:
         paper = g["paper_reports"]
         lines += [
-            f"Group split (App. A) {g['groups'][0]} vs {g['groups'][1]} "
+            f"Group split (App. A) {', '.join(map(str, g['groups'][0]))} vs "
+            f"{', '.join(map(str, g['groups'][1]))} "
             f"({g['n_trials'][0]} vs {g['n_trials'][1]} trials):",
             f"  e = {g['e']:.4f}  Pe = {g['pe_percent']:.4f} %",
             f"  permutation p = {g['p_value']:.4f} relabelling trials ({g['n_permutations']} "
             f"relabellings; e of random trial splits: mean {g['null_mean_e']:.4f}, "
             f"95 % {g['null_q95_e']:.4f})",
             f"  permutation p = {g['p_value_participants']:.4f} relabelling participants "
-            f"(exact, {g['n_participant_splits']} splits)",
+            f"(exact, {g['n_participant_splits']} splits; the smallest p they allow is "
+            f"{g['p_value_participants_min']:.4f})",
             f"  paper reports e = {paper['e']}, Pe = {paper['pe_percent']} % (recorded data)",
             "  sensitivity:  n_states  n_steps       e    Pe (%)  p trials  p particip.  "
             "e of random trial splits",
@@ -117,6 +118,12 @@ def _text(data: dict[str, Any]) -> str:
                 f"{row['pe_percent']:.4f}     {row['p_value']:.3f}        "
                 f"{row['p_value_participants']:.3f}  {row['null_mean_e']:.4f}"
             )
+    for model, c in data.get("cop_comparison", {}).get("pooled", {}).items():
+        lines.append(
+            f"ZMP [{model}] against the measured COP after seat-off ({c['n_trials']} trials): "
+            f"RMSE {100 * c['rmse_m']:.2f} cm, max {100 * c['max_m']:.2f} cm, outside the "
+            f"support while the COP is inside {100 * c['outside_share']:.1f} %"
+        )
     lines.append(f"Stage time: {data['elapsed_s']:.2f} s")
     return "\n".join(lines)
 
@@ -129,8 +136,8 @@ def run(args: argparse.Namespace) -> int:
 
     if args.out is not None:
         check_output_dir(args.out, "--out")  # before any work
-    settings, demo_settings = _settings(args)
-    result = human_behaviour_from_folder(args.folder, settings, demo_settings=demo_settings)
+    settings, demo_settings, human = _settings(args)
+    result = human_behaviour_from_folder(args.folder, settings, demo_settings, human)
     data = summary(result, include_matrices=True)
     if args.out is not None:
         from rewardlfd.report.fig_human import save_human_figures

@@ -35,6 +35,7 @@ if TYPE_CHECKING:
     from rewardlfd.behaviour import BehaviourResult, RtpmSettings
     from rewardlfd.demos import DemoSettings
     from rewardlfd.engine._study import StudyResult
+    from rewardlfd.human import HumanSettings
 
 __all__ = [
     "CSV_COLUMNS",
@@ -131,6 +132,7 @@ def human_template(
     folder: str | Path | None = None,
     rtpm_settings: RtpmSettings | None = None,
     demo_settings: DemoSettings | None = None,
+    human_settings: HumanSettings | None = None,
 ) -> HumanSource:
     """Build the human RTPM from demonstrations, as the behaviour stage does.
 
@@ -147,6 +149,8 @@ def human_template(
         Limits, states, steps and reward definition.
     demo_settings : rewardlfd.demos.DemoSettings, optional
         C3D ingest and processing (label map, filter, seat-off detection).
+    human_settings : rewardlfd.human.HumanSettings, optional
+        The human ZMP model (default: the whole-body segment model).
 
     Returns
     -------
@@ -158,7 +162,7 @@ def human_template(
 
     path = default_dataset() if folder is None else Path(folder)
     demos = load_demonstrations(path, demo_settings)
-    signals, model = human_rtpm(demos, rtpm_settings)
+    signals, model = human_rtpm(demos, rtpm_settings, human_settings)
     return HumanSource(
         template=HumanTemplate.from_rtpm(model),
         generated=bool(demos.generated),

@@ -107,7 +107,8 @@ def _human_rows(summary: Mapping[str, Any]) -> list[Headline]:
                 "group split permutation p (trials / participants)",
                 f"{_f(g['p_value'], '.3f')} / {_f(g['p_value_participants'], '.3f')}",
                 "no test",
-                "H0: both groups share one RTPM",
+                "H0: both groups share one RTPM; with these groups the participant-level p "
+                f"cannot go below {_f(g.get('p_value_participants_min'), '.3f')}",
             ),
         ]
     return rows
@@ -453,8 +454,9 @@ def _report(
         **{f"version of {k}": v for k, v in summary["versions"].items()},
     }
     sections = []
-    if summary["notes"]:
-        sections.append(("Notes", "\n\n".join(summary["notes"])))
+    notes = [*summary["notes"], *summary["human"].get("notes", [])]
+    if notes:
+        sections.append(("Notes", "\n\n".join(notes)))
     ident = summary["identification"]
     if ident["available"] and ident["notes"]:
         sections.append(("What the HOAP-3 data determine", "\n\n".join(ident["notes"])))
@@ -476,6 +478,31 @@ def _report(
                         f"{r['null_mean_e']:.4f}",
                     ]
                     for r in rows
+                ],
+            )
+        )
+    cop = summary["human"].get("cop_comparison")
+    if cop:
+        cop_rows = [
+            {**r, "file": f"{Path(r['file']).name} rise {r['rise']}"} for r in cop["trials"]
+        ]
+        cop_rows += [
+            {**r, "file": "all post-seat-off samples", "model": m} for m, r in cop["pooled"].items()
+        ]
+        tables.append(
+            (
+                "Human ZMP models against the measured centre of pressure (seat-off to standing)",
+                ["trial", "model", "samples", "RMSE (cm)", "max (cm)", "outside support (%)"],
+                [
+                    [
+                        r["file"],
+                        r["model"],
+                        r["n_samples"],
+                        f"{100 * r['rmse_m']:.2f}",
+                        f"{100 * r['max_m']:.2f}",
+                        f"{100 * r['outside_share']:.1f}",
+                    ]
+                    for r in cop_rows
                 ],
             )
         )
