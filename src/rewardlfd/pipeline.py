@@ -11,8 +11,13 @@ their inputs, so a re-run reuses them when nothing they depend on has changed):
    in the output);
 5. ``imitation``, ``innovation`` — :func:`rewardlfd.engine.imitate` and
    :func:`~rewardlfd.engine.innovate`;
-6. ``study`` — the 35-posture generality study (Sec. 6.4);
-7. ``outputs`` — trajectories, figures, animation, ``summary.json``, ``report.html``.
+6. ``study`` — the 35-posture generality study (Sec. 6.4), its imitations as
+   ``dask.distributed`` tasks (:func:`rewardlfd.sweep.study_tasks`);
+7. ``fullbody`` — the recording replayed and every plan (imitation, innovation, the study's
+   postures) executed on a full-body HOAP-3 in MuJoCo (:func:`rewardlfd.robot.execute_run`);
+   needs ``mass_properties.json`` (skipped, and said, without it); not cached (it keeps whole
+   simulations for the report's frames);
+8. ``outputs`` — trajectories, figures, animation, ``summary.json``, ``report.html``.
 
 A cache entry that cannot be read, names a type that is not a result, or holds another
 stage's result is discarded with a note and recomputed (:func:`rewardlfd.cache.cached`). The
@@ -53,6 +58,7 @@ STAGES = (
     "imitation",
     "innovation",
     "study",
+    "fullbody",
     "outputs",
 )
 
@@ -373,7 +379,41 @@ def _run_stages(
         + (f", p = {study.p_value:.3f}" if study.p_value is not None else "")
     )
 
-    # 7. outputs --------------------------------------------------------------------------------
+    # 7. full-body physics ------------------------------------------------------------------------
+    fullbody = None
+    with log.stage("fullbody", "plans executed on a full-body HOAP-3 (MuJoCo)"):
+        if rec is None or rec.mass_properties is None:
+            notes.append(
+                "full-body execution skipped: the HOAP-3 mass properties "
+                "(mass_properties.json) were not found"
+            )
+            log.info(f"  note: {notes[-1]}")
+        else:
+            from rewardlfd import robot as fullbody_robot
+
+            chain_zmp = None
+            if identification is not None:
+                chain_zmp = {
+                    "identified": identification.zmp_identified,
+                    "table1": identification.zmp_table1,
+                }
+            fullbody = fullbody_robot.execute_run(
+                imitation,
+                innovation,
+                study.results,
+                chain_zmp=chain_zmp,
+                mass_properties=rec.mass_properties,
+                recordings=rec.folder,
+            )
+    if fullbody is not None:
+        outcomes = {o.name: o for o in fullbody.outcomes}
+        stood = sum(o.stood for name, o in outcomes.items() if name.startswith("posture_"))
+        for name in ("imitation", "innovation"):
+            if name in outcomes:
+                log.info(f"  full-body physics: {name} {outcomes[name].outcome}")
+        log.info(f"  full-body physics: {stood} of {len(study.results)} study postures stood")
+
+    # 8. outputs --------------------------------------------------------------------------------
     with log.stage("outputs", "figures, trajectories, animation, report"):
         from rewardlfd.report import outputs
 
@@ -400,6 +440,7 @@ def _run_stages(
             imitation=imitation,
             innovation=innovation,
             study=study,
+            fullbody=fullbody,
             timings=log.timings,
             cache_hits=log.cache_hits,
             versions=_versions(),

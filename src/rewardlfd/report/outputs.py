@@ -31,6 +31,7 @@ if TYPE_CHECKING:
     from rewardlfd.engine import MotionResult, StudyResult
     from rewardlfd.hoap3 import Identification
     from rewardlfd.report.html import Headline
+    from rewardlfd.robot import FullBodyResult
 
 __all__ = ["finish_summary", "render_jobs", "write_all"]
 
@@ -201,6 +202,7 @@ def write_all(
     imitation: MotionResult,
     innovation: MotionResult,
     study: StudyResult,
+    fullbody: FullBodyResult | None,
     timings: Mapping[str, float],
     cache_hits: Mapping[str, bool],
     versions: Mapping[str, str],
@@ -229,6 +231,8 @@ def write_all(
         The two optimised motions.
     study : rewardlfd.engine._study.StudyResult
         The posture study.
+    fullbody : rewardlfd.robot.FullBodyResult or None
+        The plans executed in full-body physics (None when the stage was skipped).
     timings, cache_hits : mapping
         Per-stage wall time (s) and whether it came from the cache.
     versions : mapping
@@ -246,6 +250,10 @@ def write_all(
         summary, config_text, versions, demo_set, human, identification, chain_name,
         imitation, innovation, study,
     )  # fmt: skip
+    summary["fullbody"] = {"available": False} if fullbody is None else {
+        "available": True,
+        **fullbody.summary(),
+    }
     summary["timings_s"] = {k: round(v, 3) for k, v in timings.items()}
     summary["cache"] = dict(cache_hits)
 
@@ -255,10 +263,10 @@ def write_all(
     written += engine.write_motion(innovation, traj, "innovation", provenance)
 
     rendered = render_jobs(_jobs(out, config, demo_set, human, identification, imitation,
-                                 innovation, study))  # fmt: skip
+                                 innovation, study, fullbody))  # fmt: skip
     paths = sorted({p for group in rendered for p in group})
     written += paths
-    figures = [(p, _CAPTIONS.get(p.stem, p.stem)) for p in paths if p.suffix == ".png"]
+    figures = [(p, _caption(p.stem)) for p in paths if p.suffix == ".png"]
     if config.output.animation:
         figures.append(
             (
@@ -273,8 +281,14 @@ def write_all(
     atomic_write_json(out / "summary.json", summary)
     written.append(out / "summary.json")
     if config.output.report:
-        written.append(_report(out, summary, demo_set, figures, config_text))
+        written.append(_report(out, summary, demo_set, figures, config_text, fullbody))
     return written
+
+
+def _caption(stem: str) -> str:
+    from rewardlfd.report.fig_fullbody import FIGURE_CAPTIONS
+
+    return _CAPTIONS.get(stem) or FIGURE_CAPTIONS.get(stem) or stem
 
 
 _CAPTIONS = {
@@ -389,6 +403,7 @@ def _jobs(
     imitation: MotionResult,
     innovation: MotionResult,
     study: StudyResult,
+    fullbody: FullBodyResult | None = None,
 ) -> list[Job]:
     """List the rendering jobs the configuration asks for, the longest (measured) first."""
     from rewardlfd.report.fig_human import save_human_figures
@@ -406,6 +421,10 @@ def _jobs(
         jobs.append((save_robot_figures, robot))
         if identification is not None:
             jobs.append((save_identification_figure, (identification, folder, formats)))
+        if fullbody is not None:
+            from rewardlfd.report.fig_fullbody import save_fullbody_figures
+
+            jobs.append((save_fullbody_figures, (fullbody, folder)))
     return jobs
 
 
@@ -438,6 +457,7 @@ def _report(
     demo_set: DemoSet,
     figures: list[tuple[Path, str]],
     config_text: str,
+    fullbody: FullBodyResult | None = None,
 ) -> Path:
     from rewardlfd.report.html import render_report
 
@@ -506,6 +526,12 @@ def _report(
                 ],
             )
         )
+    if fullbody is not None:
+        from rewardlfd.report.fig_fullbody import fullbody_report_parts
+
+        section, (heading, columns, table_rows) = fullbody_report_parts(fullbody)
+        sections.append(section)
+        tables.append((heading, list(columns), table_rows))
     timings = summary.get("timings_s", {})
     if timings:
         cache = summary.get("cache", {})
