@@ -28,9 +28,14 @@ __all__ = ["FullBodyResult", "execute_run", "plan_from_motion"]
 
 
 class _Motion(Protocol):
-    t: NDArray[np.float64]
-    q: NDArray[np.float64]
-    zmp: NDArray[np.float64]
+    @property
+    def t(self) -> NDArray[np.float64]: ...
+
+    @property
+    def q(self) -> NDArray[np.float64]: ...
+
+    @property
+    def zmp(self) -> NDArray[np.float64]: ...
 
     @property
     def feasible(self) -> bool: ...
