@@ -105,8 +105,8 @@ def test_readme_configuration_reference_is_the_default_file() -> None:
         ('[demos]\nparticipants_file = "../p.csv"\n', r"plain file name inside the demonstrations"),
         ('[demos]\nparticipants_file = ""\n', r"demos.participants_file"),
         # accepted, then every trial was excluded
-        ('[demos.labels]\nR_ANK = ""\n', r"demos.labels.R_ANK: expected a non-empty marker label"),
-        ('[demos.labels]\nC7 = "  "\n', r"demos.labels.C7: expected a non-empty"),
+        ('[demos.labels]\nR_ANK = ""\n', r"demos.labels: .*empty labels for the roles \['R_ANK'\]"),
+        ('[demos.labels]\nC7 = "  "\n', r"demos.labels: .*empty labels for the roles \['C7'\]"),
         # sizes that would not fit: sensitivity RTPMs, the identification's population
         ("[rtpm]\nsensitivity_states = [15, 1000000]\n", r"rtpm.sensitivity_states: expected "),
         ("[identify]\npopsize = 100000\n", r"identify.popsize: expected a valid value"),
