@@ -47,7 +47,9 @@ def lab(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
     shutil.copytree(folder, renamed)
     for path in sorted(renamed.glob("*.c3d")):
         m = read_c3d(path)
-        write_c3d(path, [f"LAB_{x}" for x in m.labels], m.points, m.rate_hz, "m", m.descriptions)
+        labels = [f"LAB_{x}" for x in m.labels]
+        # the generated label travels inside the file (issue 13, 4)
+        write_c3d(path, labels, m.points, m.rate_hz, "m", m.descriptions, m.generator)
     labels = "\n".join(f'{role} = "LAB_{role}"' for role in MARKER_ROLES)
     config = root / "lab.toml"
     config.write_text(CONFIG.format(labels=labels), encoding="utf-8")
@@ -75,7 +77,7 @@ def test_run_and_imitate_build_the_same_rtpm(lab: dict[str, Path]) -> None:
 
 def test_imitate_command_uses_the_configuration(lab: dict[str, Path]) -> None:
     out = lab["root"] / "out"
-    args = ["imitate", "--config", str(lab["config"]), "--demos", str(lab["data"])]
+    args = ["imitate", "--config", str(lab["config"]), "--data", str(lab["data"])]
     assert main([*args, "--out", str(out), "--json"]) == 0
     stored = json.loads((out / "imitation.json").read_text(encoding="utf-8"))
     assert stored["provenance"]["rtpm_states"] == 20 and stored["provenance"]["rtpm_steps"] == 60

@@ -24,7 +24,7 @@ def _folder(root: Path) -> Path:
 def test_input_files_are_exactly_what_the_loader_reads(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    import rewardlfd.demos._dataset as dataset
+    import rewardlfd.demos._scan as dataset
 
     folder = _folder(tmp_path / "lab")
     read: list[Path] = []
@@ -38,7 +38,7 @@ def test_input_files_are_exactly_what_the_loader_reads(
         read.append(Path(path))
         return real_participants(path)
 
-    monkeypatch.setattr(dataset, "read_c3d", record_c3d)
+    monkeypatch.setattr(dataset, "read_recording", record_c3d)
     monkeypatch.setattr(dataset, "read_participants", record_table)
     demos = scan_demonstrations(folder, DemoSettings())
     assert len(demos.excluded) == 4

@@ -27,7 +27,6 @@ from rewardlfd.demos._forces import (
     read_c3d_forces,
     read_forces,
 )
-from rewardlfd.demos._generate import GENERATED_MARKER_FILE
 from rewardlfd.demos._participants import (
     FORCE_NAME_PATTERN,
     Participant,
@@ -130,8 +129,8 @@ def input_files(folder: str | Path, settings: DemoSettings | None = None) -> lis
     """Exactly the files :func:`scan_demonstrations` reads from a folder, sorted.
 
     Every recording (``.c3d``, ``.trc`` in any case), every force file (``*_grf.mot``,
-    ``*_grf.sto``), the participants table and the generated-data marker file, when they are
-    readable files. A result cache fingerprints this list.
+    ``*_grf.sto``) and the participants table, when they are readable files (whether data are
+    generated is read from inside each file). A result cache fingerprints this list.
 
     Parameters
     ----------
@@ -149,7 +148,7 @@ def input_files(folder: str | Path, settings: DemoSettings | None = None) -> lis
     root = Path(folder)
     if not root.is_dir():
         return []
-    names = {settings.participants_file, GENERATED_MARKER_FILE}
+    names = {settings.participants_file}
     return sorted(
         p
         for p in root.iterdir()

@@ -35,7 +35,7 @@ if TYPE_CHECKING:
 
 __all__ = ["finish_summary", "render_jobs", "write_all"]
 
-_TIMING_KEYS = ("seconds", "elapsed_s")
+_TIMING_KEYS = ("seconds", "elapsed_s", "seconds_per_execution")
 
 
 def _strip_timings(obj: Any) -> Any:
@@ -250,10 +250,11 @@ def write_all(
         summary, config_text, versions, demo_set, human, identification, chain_name,
         imitation, innovation, study,
     )  # fmt: skip
-    summary["fullbody"] = {"available": False} if fullbody is None else {
-        "available": True,
-        **fullbody.summary(),
-    }
+    summary["fullbody"] = (
+        {"available": False}
+        if fullbody is None
+        else json_ready(_strip_timings({"available": True, **fullbody.summary()}))
+    )
     summary["timings_s"] = {k: round(v, 3) for k, v in timings.items()}
     summary["cache"] = dict(cache_hits)
 
