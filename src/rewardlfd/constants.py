@@ -6,15 +6,17 @@ is derived from others (a total mass, a bound) is computed from them, not typed 
 
 from __future__ import annotations
 
-__all__ = [
+__all__: list[str] = []
+
+# ---------------------------------------------------------------- the paper's reported values
+# For comparison only: printed beside this run's numbers in summaries and the report.
+
+__all__ += [
     "PAPER_GROUP_E",
     "PAPER_GROUP_PE_PERCENT",
     "PAPER_HUMAN_ROBOT_E",
     "PAPER_HUMAN_ROBOT_PE_PERCENT",
 ]
-
-# ---------------------------------------------------------------- the paper's reported values
-# For comparison only: printed beside this run's numbers in summaries and the report.
 
 PAPER_GROUP_E = 0.0264
 """The paper reports e (35) = 0.0264 between the two groups of Appendix A."""
