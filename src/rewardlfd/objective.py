@@ -46,6 +46,7 @@ from __future__ import annotations
 import dataclasses
 import time
 from dataclasses import dataclass
+from pathlib import Path
 from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
@@ -72,6 +73,7 @@ __all__ = [
     "seat_off_index",
     "summary",
     "time_scaled",
+    "validate_folder",
     "validate_objective",
 ]
 
@@ -677,6 +679,42 @@ def validate_objective(
         human_seat_off_fraction=(float(seat.min()), float(np.median(seat)), float(seat.max())),
         elapsed_s=time.perf_counter() - start,
     )
+
+
+def validate_folder(
+    folder: str | Path | None = None,
+    config: Any = None,
+    settings: ObjectiveSettings | None = None,
+) -> ObjectiveValidation:
+    """Load demonstrations and validate the objective on them (``rewardlfd objective check``).
+
+    Parameters
+    ----------
+    folder : str or Path, optional
+        Demonstrations folder (:func:`rewardlfd.demos.load_demonstrations`); default the
+        configuration's ``data.folder``, else the generated default dataset.
+    config : rewardlfd.config.RunConfig, optional
+        Demonstration processing, RTPM and data settings (default configuration).
+    settings : ObjectiveSettings, optional
+        Horizons, motions and fitness form.
+
+    Returns
+    -------
+    ObjectiveValidation
+        As :func:`validate_objective`.
+    """
+    from rewardlfd.config import RunConfig
+    from rewardlfd.demos import default_dataset, load_demonstrations
+
+    cfg = RunConfig() if config is None else config
+    if folder is not None:
+        path = Path(folder)
+    elif cfg.data.folder:
+        path = Path(cfg.data.folder)
+    else:
+        path = default_dataset(cfg.data.cache_dir or None, seed=cfg.data.generator_seed)
+    demos = load_demonstrations(path, cfg.demos)
+    return validate_objective(demos, cfg.rtpm, settings)
 
 
 def recommend_horizon(validation: ObjectiveValidation) -> Horizon:

@@ -15,7 +15,7 @@ from rewardlfd.errors import InputError
 
 __all__ = ["main", "settings_from_options"]
 
-_MODULES = ("run", "demos", "rtpm", "identify", "engine")
+_MODULES = ("run", "demos", "rtpm", "identify", "engine", "objective")
 
 
 def settings_from_options(cls: Any, given: dict[str, Any]) -> Any:

@@ -1,0 +1,94 @@
+"""``rewardlfd objective check``: whether the imitation fitness (10) prefers human motion."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+from typing import Any
+
+__all__ = ["register"]
+
+
+def register(subparsers: Any) -> None:
+    """Register the ``objective`` subcommands on subparsers."""
+    parser = subparsers.add_parser(
+        "objective",
+        help="validate the imitation fitness (10) against non-human motion",
+        description="Validate the imitation objective of the paper on demonstrations.",
+    )
+    sub = parser.add_subparsers(dest="objective_command", metavar="COMMAND")
+    sub.required = True
+    check = sub.add_parser(
+        "check",
+        help="leave one participant out: held-out humans vs non-human motion, per horizon",
+        description=(
+            "Leave each participant out, build the RTPM from the others and score with the "
+            "imitation fitness (10), at every prediction horizon, the held-out participant's "
+            "trials and motions that reach the same postures but are not human-like "
+            "(hold-then-stand, linear and minimum-jerk interpolation; the trials at twice and "
+            "half speed are reported, not counted). Prints the rank AUC and the fraction of "
+            "non-human motions scored better than the median held-out human."
+        ),
+    )
+    check.add_argument(
+        "--data",
+        metavar="DIR",
+        type=Path,
+        default=None,
+        help="demonstrations folder (default: the generated default dataset)",
+    )
+    check.add_argument("--config", metavar="FILE", type=Path, default=None, help="TOML file")
+    check.add_argument(
+        "--fitness",
+        choices=("paper", "paper+time"),
+        default=None,
+        help="fitness form (default: the paper's (10))",
+    )
+    check.add_argument("--json", action="store_true", help="print the summary as JSON")
+    check.set_defaults(handler=_check)
+
+
+def _horizon(h: Any) -> str:
+    return "open loop" if h == "open_loop" else f"n = {h}"
+
+
+def _text(data: dict[str, Any]) -> str:
+    from rewardlfd.objective import MOTION_KINDS
+
+    kind = data["demonstrations"].upper()
+    lines = [
+        f"Demonstrations: {kind} ({data['source']}), {data['n_trials']} trials of participants "
+        f"{data['participants']}; fitness {data['fitness']!r}, each participant held out in turn",
+        f"{'horizon':>10}  {'AUC':>5}  {'better':>6}  "
+        + "  ".join(f"{k:>15}" for k in MOTION_KINDS),
+    ]
+    for r in data["rows"]:
+        cells = "  ".join(
+            f"{r['auc_by_kind'][k]:>6.3f} / {r['better_by_kind'][k]:>5.3f}" for k in MOTION_KINDS
+        )
+        lines.append(
+            f"{_horizon(r['horizon']):>10}  {r['auc']:>5.3f}  {r['better_than_median']:>6.3f}  "
+            + cells
+        )
+    s = data["human_seat_off_fraction"]
+    lines += [
+        "AUC: rank AUC of held-out humans against hold-then-stand, linear and minimum-jerk "
+        "(1 = every human scores better); better: fraction of those scoring better than the "
+        "median held-out human; per kind: AUC / better (time-scaled kinds not counted).",
+        f"Recommended horizon: {_horizon(data['recommended_horizon'])}. Human seat-off at "
+        f"{s['min']:.2f}-{s['max']:.2f} (median {s['median']:.2f}) of the movement duration.",
+    ]
+    return "\n".join(lines)
+
+
+def _check(args: argparse.Namespace) -> int:
+    from rewardlfd import objective
+    from rewardlfd.cli import settings_from_options
+    from rewardlfd.config import load_config
+
+    config = load_config(args.config)
+    settings = settings_from_options(objective.ObjectiveSettings, {"fitness": args.fitness})
+    data = objective.summary(objective.validate_folder(args.data, config, settings))
+    print(json.dumps(data, indent=2) if args.json else _text(data))
+    return 0

@@ -1,0 +1,467 @@
+"""The objective's validation, the baselines and the ρ front: figures, tables, summary, headline.
+
+Inputs are the results of :func:`rewardlfd.objective.validate_objective` (one per data set),
+:func:`rewardlfd.engine._front.imitation_innovation_front` and
+:func:`rewardlfd.engine._baselines.baseline_rows`. Figures use the matplotlib Figure API (no
+pyplot state) and are saved with :func:`rewardlfd.io.save_figure`.
+
+* :func:`objective_summary` — the block for ``summary.json``;
+* :func:`objective_tables` and :func:`objective_sections` — the report's tables (heading,
+  columns, formatted rows) and paragraphs, in the form :func:`rewardlfd.report.html.render_report`
+  takes;
+* :func:`save_objective_figures` — the figures and their captions;
+* :func:`headline_sentence` — which method wins on what, built from the numbers.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+__all__ = [
+    "fig_baseline_trajectories",
+    "fig_front",
+    "fig_objective_auc",
+    "headline_sentence",
+    "objective_sections",
+    "objective_summary",
+    "objective_tables",
+    "save_objective_figures",
+]
+
+_JOINTS = ("ankle", "knee", "hip")
+_COLOURS = {
+    "retargeting": "tab:purple",
+    "dmp": "tab:orange",
+    "reward_only": "tab:red",
+    "imitation": "tab:blue",
+    "innovation": "tab:green",
+}
+
+
+def _figure(width: float, height: float) -> Any:
+    from matplotlib.figure import Figure
+
+    return Figure(figsize=(width, height), layout="constrained")
+
+
+def _state(row: Any) -> str:
+    return "feasible" if row.feasible else "violates " + "+".join(row.violated)
+
+
+def _horizon_label(h: Any) -> str:
+    return "open loop" if h == "open_loop" else f"n = {h}"
+
+
+def _label(validation: Any) -> str:
+    kind = "generated" if validation.generated else "recorded"
+    return f"{kind} ({validation.n_trials} trials, {len(validation.folds)} participants)"
+
+
+def fig_objective_auc(validations: Mapping[str, Any]) -> Any:
+    """AUC of held-out human vs non-human motion, and the fraction scored better than humans.
+
+    Parameters
+    ----------
+    validations : mapping of str to ObjectiveValidation
+        One validation per data set (e.g. ``{"generated": ..., "opencap": ...}``).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        (a) rank AUC per horizon, (b) fraction of hold-then-stand, linear and minimum-jerk
+        motions better than the fold's median human.
+    """
+    fig = _figure(9.0, 3.4)
+    ax_auc, ax_frac = fig.subplots(1, 2)
+    for i, (name, v) in enumerate(validations.items()):
+        labels = [_horizon_label(r.horizon) for r in v.rows]
+        x = np.arange(len(labels))
+        ax_auc.plot(x, [r.auc for r in v.rows], "o-", label=f"{name}: {_label(v)}", color=f"C{i}")
+        ax_frac.plot(x, [r.better_than_median for r in v.rows], "o-", color=f"C{i}", label=name)
+        for ax in (ax_auc, ax_frac):
+            ax.set_xticks(x, labels, rotation=30)
+    ax_auc.axhline(0.5, color="0.5", lw=0.8, ls="--")
+    ax_auc.set_ylim(0.0, 1.02)
+    ax_auc.set_xlabel("prediction horizon of (8)-(9)")
+    ax_auc.set_ylabel("rank AUC, human vs non-human")
+    ax_auc.set_title("(a) separation (1 = every human better)", fontsize=10)
+    ax_auc.legend(fontsize=7)
+    ax_frac.set_ylim(-0.02, 1.02)
+    ax_frac.set_xlabel("prediction horizon of (8)-(9)")
+    ax_frac.set_ylabel("fraction better than median human")
+    ax_frac.set_title("(b) non-human motions scored better than humans", fontsize=10)
+    return fig
+
+
+def fig_front(front: Any, imitation: Any, innovation: Any, baselines: Sequence[Any] = ()) -> Any:
+    """Plot the imitation-innovation front of (14): imitation error (10) against mean reward.
+
+    Parameters
+    ----------
+    front : FrontResult
+        The ρ sweep.
+    imitation, innovation : rewardlfd.engine.MotionResult
+        The paper's two solutions (marked).
+    baselines : sequence of BaselineRow, optional
+        Other methods to mark (feasible filled, infeasible hollow).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        One panel; the front's points labelled with their ρ.
+    """
+    from rewardlfd.engine._front import imitation_error
+
+    fig = _figure(6.4, 4.4)
+    ax = fig.subplots()
+    err = np.array([p.imitation_error for p in front.points])
+    rew = np.array([p.mean_reward for p in front.points])
+    ax.plot(err, rew, "-", color="0.6", zorder=1)
+    ax.scatter(err, rew, c=[p.rho for p in front.points], cmap="viridis", zorder=2, s=28)
+    shown: set[tuple[float, float]] = set()
+    for p in front.points:
+        key = (round(p.imitation_error, 6), round(p.mean_reward, 5))
+        if key not in shown:
+            ax.annotate(f"ρ={p.rho:g}", (p.imitation_error, p.mean_reward), fontsize=7,
+                        xytext=(4, -8), textcoords="offset points")  # fmt: skip
+            shown.add(key)
+    for name, result, marker in (("imitation", imitation, "s"), ("innovation", innovation, "D")):
+        ax.scatter(
+            [imitation_error(result)], [result.mean_reward], marker=marker, s=70,
+            facecolor="none", edgecolor=_COLOURS[name], linewidth=1.8,
+            label=f"paper's {name}", zorder=3,
+        )  # fmt: skip
+    for row in baselines:
+        if row.method in ("imitation", "innovation", "reward_only"):
+            continue
+        ax.scatter(
+            [row.imitation_fitness], [row.mean_reward], marker="^", s=50,
+            color=_COLOURS.get(row.method, "k") if row.feasible else "none",
+            edgecolor=_COLOURS.get(row.method, "k"),
+            label=f"{row.method} ({_state(row)})",
+            zorder=3,
+        )  # fmt: skip
+    ax.set_xscale("log")
+    ax.set_xlabel("imitation error (10) against the human RTPM (log)")
+    ax.set_ylabel("mean reward (31)")
+    ax.set_title("Combined fitness (14) swept over ρ", fontsize=10)
+    ax.legend(fontsize=7, loc="lower right")
+    return fig
+
+
+def fig_baseline_trajectories(baselines: Sequence[Any], limits: Any = None) -> Any:
+    """Plot the simulated joint angles of every method.
+
+    Parameters
+    ----------
+    baselines : sequence of BaselineRow
+        The table's rows (their ``t`` and ``q``).
+    limits : rewardlfd.model.RobotLimits, optional
+        Joint ranges to draw.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        One panel per joint, degrees.
+    """
+    fig = _figure(10.0, 3.2)
+    axes = fig.subplots(1, 3, sharex=True)
+    for j, ax in enumerate(axes):
+        for row in baselines:
+            ax.plot(row.t, np.degrees(row.q[:, j]), color=_COLOURS.get(row.method, "k"),
+                    label=row.method, lw=1.2)  # fmt: skip
+        if limits is not None:
+            for v in (limits.joint_min_rad[j], limits.joint_max_rad[j]):
+                ax.axhline(np.degrees(v), color="0.5", lw=0.8, ls=":")
+        ax.set_title(_JOINTS[j], fontsize=10)
+        ax.set_xlabel("t (s)")
+    axes[0].set_ylabel("joint angle (deg)")
+    axes[0].legend(fontsize=7)
+    return fig
+
+
+def save_objective_figures(
+    out_dir: str | Path,
+    validations: Mapping[str, Any],
+    front: Any,
+    imitation: Any,
+    innovation: Any,
+    baselines: Sequence[Any],
+    limits: Any = None,
+) -> list[tuple[Path, str]]:
+    """Write the three figures (PNG and SVG) and return the PNGs with their captions.
+
+    Parameters
+    ----------
+    out_dir : str or Path
+        Figures folder.
+    validations : mapping of str to ObjectiveValidation
+        One per data set.
+    front : FrontResult
+        The ρ sweep.
+    imitation, innovation : rewardlfd.engine.MotionResult
+        The paper's solutions.
+    baselines : sequence of BaselineRow
+        The baselines table.
+    limits : rewardlfd.model.RobotLimits, optional
+        Joint ranges for the trajectory figure.
+
+    Returns
+    -------
+    list of (Path, str)
+        PNG path and caption of each figure.
+    """
+    from rewardlfd.io import save_figure
+
+    out = Path(out_dir)
+    names = ", ".join(
+        f"{k} ({'generated' if v.generated else 'recorded'})" for k, v in validations.items()
+    )
+    figs = [
+        (
+            fig_objective_auc(validations),
+            "objective_validation",
+            f"Leave-one-participant-out validation of the imitation fitness (10) on {names}: "
+            "rank AUC of held-out human trials against hold-then-stand, linear and minimum-jerk "
+            "motions reaching the same postures, and the fraction of those scored better than "
+            "the median held-out human, per prediction horizon.",
+        ),
+        (
+            fig_front(front, imitation, innovation, baselines),
+            "objective_front",
+            f"The combined fitness (14) optimised at {len(front.points)} values of ρ in [0, 1]: "
+            "imitation error (10) against mean reward, with the paper's imitation and "
+            "innovation and the baselines (hollow: violates a limit).",
+        ),
+        (
+            fig_baseline_trajectories(baselines, limits),
+            "objective_baselines",
+            "Simulated joint angles of every method under the same robot, PD tracking and "
+            "limits (dotted: joint ranges).",
+        ),
+    ]
+    written = []
+    for fig, name, caption in figs:
+        paths = save_figure(fig, out, name)
+        written.append((paths[0], caption))
+    return written
+
+
+# --------------------------------------------------------------------------- numbers and text
+
+
+def objective_summary(
+    validations: Mapping[str, Any], front: Any, baselines: Sequence[Any]
+) -> dict[str, Any]:
+    """Build the ``summary.json`` block: validation per data set, baselines, front.
+
+    Parameters
+    ----------
+    validations : mapping of str to ObjectiveValidation
+        One per data set.
+    front : FrontResult
+        The ρ sweep.
+    baselines : sequence of BaselineRow
+        The baselines table.
+
+    Returns
+    -------
+    dict
+        ``validation`` (per data set, :func:`rewardlfd.objective.summary`), ``baselines``
+        (rows), ``front`` (``rows``, ``monotonicity``, ``popsize``, ``maxiter``,
+        ``evaluations``), ``headline``.
+    """
+    from rewardlfd import objective
+
+    return {
+        "validation": {k: objective.summary(v) for k, v in validations.items()},
+        "baselines": [row.summary() for row in baselines],
+        "front": {
+            "rows": front.table(),
+            "monotonicity": front.monotonicity(),
+            "popsize": front.settings.popsize,
+            "maxiter": front.settings.maxiter,
+            "evaluations": front.evaluations,
+        },
+        "headline": headline_sentence(validations, front, baselines),
+    }
+
+
+def _f(v: float, fmt: str) -> str:
+    return format(v, fmt) if np.isfinite(v) else "—"
+
+
+def objective_tables(
+    validations: Mapping[str, Any], front: Any, baselines: Sequence[Any]
+) -> list[tuple[str, list[str], list[list[str]]]]:
+    """Build the report's tables: validation per data set, baselines, front.
+
+    Parameters
+    ----------
+    validations : mapping of str to ObjectiveValidation
+        One per data set.
+    front : FrontResult
+        The ρ sweep.
+    baselines : sequence of BaselineRow
+        The baselines table.
+
+    Returns
+    -------
+    list of (str, list of str, list of list of str)
+        Heading, column names and formatted rows (the form ``render_report(tables=...)`` takes).
+    """
+    from rewardlfd.objective import MOTION_KINDS
+
+    out: list[tuple[str, list[str], list[list[str]]]] = []
+    for name, v in validations.items():
+        kind = "GENERATED" if v.generated else "recorded"
+        cols = ["horizon", "AUC (b)", "better than median human (b)"]
+        cols += [f"AUC / better: {k}" for k in MOTION_KINDS]
+        rows = [
+            [
+                _horizon_label(r.horizon), f"{r.auc:.3f}", f"{r.better_than_median:.3f}",
+                *(f"{r.auc_by_kind[k]:.2f} / {r.better_by_kind[k]:.2f}" for k in MOTION_KINDS),
+            ]
+            for r in v.rows
+        ]  # fmt: skip
+        out.append(
+            (f"Objective validation on {name} ({kind} data, {v.n_trials} trials)", cols, rows)
+        )
+    out.append(
+        (
+            "Baselines under the same robot, limits and simulation",
+            ["method", "feasible", "violated", "mean reward", "imitation error (10)", "e (35)",
+             "e, common states", "ZMP margin (mm)", "torque margin (N·m)", "lift-off (s)",
+             "standing (s)"],
+            [
+                [
+                    r.method, "yes" if r.feasible else "no", ", ".join(r.violated) or "—",
+                    _f(r.mean_reward, ".4f"), _f(r.imitation_fitness, ".4g"), _f(r.e, ".4f"),
+                    _f(r.e_common, ".4f"), _f(1000.0 * r.zmp_margin_m, ".2f"),
+                    _f(r.torque_margin_nm, ".2f"), _f(r.liftoff_s, ".3f"), _f(r.standing_s, ".3f"),
+                ]
+                for r in baselines
+            ],
+        )
+    )  # fmt: skip
+    out.append(
+        (
+            "Imitation-innovation front of (14)",
+            ["ρ", "imitation error (10)", "mean reward", "feasible", "lift-off (s)"],
+            [
+                [f"{p.rho:g}", _f(p.imitation_error, ".4g"), _f(p.mean_reward, ".4f"),
+                 "yes" if p.feasible else "no", _f(p.liftoff_s, ".3f")]
+                for p in front.points
+            ],
+        )
+    )  # fmt: skip
+    return out
+
+
+def objective_sections(
+    validations: Mapping[str, Any], front: Any, baselines: Sequence[Any]
+) -> list[tuple[str, str]]:
+    """Build the report's paragraphs: what was measured and the headline sentence.
+
+    Parameters
+    ----------
+    validations : mapping of str to ObjectiveValidation
+        One per data set.
+    front : FrontResult
+        The ρ sweep.
+    baselines : sequence of BaselineRow
+        The baselines table.
+
+    Returns
+    -------
+    list of (str, str)
+        Heading and plain text (the form ``render_report(sections=...)`` takes).
+    """
+    from rewardlfd.objective import recommend_horizon
+
+    parts = [headline_sentence(validations, front, baselines)]
+    for name, v in validations.items():
+        h = recommend_horizon(v)
+        r = v.row(h)
+        lo, _, hi = v.human_seat_off_fraction
+        parts.append(
+            f"{name} ({'GENERATED' if v.generated else 'recorded'} data): leaving each of "
+            f"{len(v.folds)} participants out, the fitness (10) at {_horizon_label(h)} ranks "
+            f"held-out human trials above hold-then-stand, linear and minimum-jerk motions "
+            f"reaching the same postures with AUC {r.auc:.3f}; {100 * r.better_than_median:.1f} % "
+            f"of those motions score better than the median held-out human. The humans' "
+            f"seat-off lies at {lo:.2f}-{hi:.2f} of their movement duration."
+        )
+    mono = front.monotonicity()
+    parts.append(
+        f"The front: {len(front.points)} values of ρ, each a differential evolution run "
+        f"(population {front.settings.popsize} × parameters, {front.settings.maxiter} "
+        f"generations, {front.evaluations} evaluations in all); largest step back in imitation "
+        f"error {mono['error_drop']:.3g}, in mean reward {mono['reward_drop']:.3g}."
+    )
+    return [
+        ("Does the objective prefer human motion? Baselines and the ρ front", "\n\n".join(parts))
+    ]
+
+
+def headline_sentence(validations: Mapping[str, Any], front: Any, baselines: Sequence[Any]) -> str:
+    """Which method wins on what, built from the measured numbers only.
+
+    Parameters
+    ----------
+    validations : mapping of str to ObjectiveValidation
+        One per data set (may be empty).
+    front : FrontResult
+        The ρ sweep.
+    baselines : sequence of BaselineRow
+        The baselines table.
+
+    Returns
+    -------
+    str
+        One or a few sentences.
+    """
+    from rewardlfd.objective import recommend_horizon
+
+    feasible = [r for r in baselines if r.feasible]
+    infeasible = [r for r in baselines if not r.feasible]
+    parts = []
+    if feasible:
+        best_r = max(feasible, key=lambda r: r.mean_reward)
+        best_i = min(feasible, key=lambda r: r.imitation_fitness)
+        best_e = min(feasible, key=lambda r: r.e if np.isfinite(r.e) else np.inf)
+        parts.append(
+            f"Of the {len(feasible)} methods within every robot limit, {best_r.method} has the "
+            f"highest mean reward ({best_r.mean_reward:.4f}), {best_i.method} the lowest "
+            f"imitation error (10) ({best_i.imitation_fitness:.4g}; the imitation minimises "
+            f"exactly this), and {best_e.method} the smallest RTPM error e (35) against the "
+            f"humans ({best_e.e:.4f})."
+        )
+    else:
+        parts.append("No method stays within every robot limit.")
+    if infeasible:
+        parts.append(
+            "Outside the limits: "
+            + "; ".join(f"{r.method} ({', '.join(r.violated)})" for r in infeasible)
+            + "."
+        )
+    ends = front.points[0], front.points[-1]
+    parts.append(
+        f"Along the front of (14), ρ = {ends[0].rho:g} gives imitation error "
+        f"{ends[0].imitation_error:.4g} at mean reward {ends[0].mean_reward:.4f}, ρ = "
+        f"{ends[1].rho:g} gives {ends[1].imitation_error:.4g} at {ends[1].mean_reward:.4f}."
+    )
+    for name, v in validations.items():
+        h = recommend_horizon(v)
+        r = v.row(h)
+        parts.append(
+            f"On the {name} data ({'generated' if v.generated else 'recorded'}), the fitness "
+            f"at {_horizon_label(h)} separates held-out humans from non-human motion with "
+            f"AUC {r.auc:.3f} ({100 * r.better_than_median:.1f} % of non-human motions better "
+            "than the median human)."
+        )
+    return " ".join(parts)
