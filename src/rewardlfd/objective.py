@@ -71,6 +71,7 @@ __all__ = [
     "rank_auc",
     "recommend_horizon",
     "seat_off_index",
+    "signal_trials",
     "summary",
     "time_scaled",
     "validate_folder",
@@ -319,7 +320,7 @@ def _motions_of(trial: Any, settings: ObjectiveSettings) -> dict[str, tuple[Arra
 
 
 def motion_profiles(
-    demos: Any,
+    trials: Any,
     signals: HumanSignals,
     rtpm_settings: RtpmSettings,
     settings: ObjectiveSettings,
@@ -335,8 +336,8 @@ def motion_profiles(
 
     Parameters
     ----------
-    demos : rewardlfd.demos.DemoSet
-        The demonstrations ``signals`` was computed from.
+    trials : sequence of rewardlfd.demos.Trial
+        The trials of ``signals``, one per row, in its order (:func:`signal_trials`).
     signals : rewardlfd.behaviour.HumanSignals
         Signals of all trials (:func:`rewardlfd.behaviour.human_signals`).
     rtpm_settings : rewardlfd.behaviour.RtpmSettings
@@ -355,12 +356,13 @@ def motion_profiles(
     from rewardlfd.behaviour import reward_profiles
     from rewardlfd.demos import time_normalise
 
-    by_file = {str(tr.file): tr for tr in demos.trials}
+    if len(trials) != signals.n_trials:
+        raise ValueError(f"{len(trials)} trials given for {signals.n_trials} rows of signals")
     rows = np.flatnonzero(signals.participants == participant)
     per_kind: dict[str, list[tuple[Array, Array, NDArray[np.bool_]]]]
     per_kind = {k: [] for k in MOTION_KINDS}
     for row in rows:
-        trial = by_file[signals.files[row]]
+        trial = trials[row]
         for kind, (q, qd, qdd) in _motions_of(trial, settings).items():
             zmp = np.asarray(trial.chain.zmp(q, qd, qdd), dtype=float)
             tau = np.asarray(trial.chain.inverse_dynamics(q, qd, qdd), dtype=float)
@@ -392,6 +394,46 @@ def motion_profiles(
         )
         out[kind] = reward_profiles(sig, rtpm_settings.spec)
     return out
+
+
+def signal_trials(demos: Any, signals: HumanSignals) -> tuple[Any, ...]:
+    """Return the trials behind the rows of ``signals``, in its order.
+
+    :func:`rewardlfd.behaviour.human_signals` keeps the usable trials in the order of
+    ``demos.trials`` and tests each trial on its own, so when it excluded some, each trial is
+    put through it alone to find which (a recording with several rises has one file for all).
+
+    Parameters
+    ----------
+    demos : rewardlfd.demos.DemoSet
+        The demonstrations.
+    signals : rewardlfd.behaviour.HumanSignals
+        ``human_signals(demos, ...)``.
+
+    Returns
+    -------
+    tuple of rewardlfd.demos.Trial
+        One per row of ``signals``.
+    """
+    from types import SimpleNamespace
+
+    from rewardlfd.behaviour import human_signals
+
+    trials = tuple(demos.trials)
+    if len(trials) != signals.n_trials:
+        kept = []
+        for trial in trials:
+            try:
+                human_signals(SimpleNamespace(trials=(trial,)))
+            except ValueError:
+                continue
+            kept.append(trial)
+        trials = tuple(kept)
+    if len(trials) != signals.n_trials or any(
+        str(t.file) != f for t, f in zip(trials, signals.files, strict=True)
+    ):
+        raise ValueError("the trials of the demonstrations do not match the rows of the signals")
+    return trials
 
 
 # --------------------------------------------------------------------------- scoring
@@ -643,6 +685,7 @@ def validate_objective(
             f"validate_objective needs trials of at least two participants, got {pids}"
         )
     profiles = reward_profiles(signals, rs.spec)
+    trials = signal_trials(demos, signals)
     folds = []
     for pid in pids:
         mine = signals.participants == pid
@@ -651,7 +694,7 @@ def validate_objective(
         human_rs = markov.resample_profiles(profiles[mine], rs.n_steps)
         motion_rs = {
             k: markov.resample_profiles(p, rs.n_steps)
-            for k, p in motion_profiles(demos, signals, rs, st, pid).items()
+            for k, p in motion_profiles(trials, signals, rs, st, pid).items()
         }
         human_scores: dict[Horizon, Array] = {}
         motion_scores: dict[Horizon, dict[str, Array]] = {}
@@ -660,14 +703,7 @@ def validate_objective(
             human_scores[h] = fitness_scores(human_rs, *args)
             motion_scores[h] = {k: fitness_scores(v, *args) for k, v in motion_rs.items()}
         folds.append(FoldScores(pid, int((~mine).sum()), human_scores, motion_scores))
-    by_file = {str(tr.file): tr for tr in demos.trials}
-    seat = np.array(
-        [
-            by_file[f].t[by_file[f].seat_off] / by_file[f].t[-1]
-            for f in signals.files
-            if by_file[f].t[-1] > 0
-        ]
-    )
+    seat = np.array([tr.t[tr.seat_off] / tr.t[-1] for tr in trials if tr.t[-1] > 0])
     folds_t = tuple(folds)
     return ObjectiveValidation(
         settings=st,
