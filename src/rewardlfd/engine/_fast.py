@@ -275,6 +275,7 @@ def _score_lane(
     imitation = 0.0
     innovation = 0.0
     inverse = 0.0
+    timing = 0.0
     anchor_bin = 0
     for i in range(resample_left.shape[0]):
         w = resample_weight[i]
@@ -290,8 +291,12 @@ def _score_lane(
             innovation += np.exp(-mu * (r_i - r_ref[i]))
         elif mode == 2:
             inverse += 1.0 / max(r_i, reward_floor)
+        elif mode == 3:
+            timing += (r_i - r_ref[i]) * (r_i - r_ref[i])
     if mode == 0:
         objective = imitation
+    elif mode == 3:
+        objective = imitation + timing
     elif mode == 1:
         objective = innovation
     else:
@@ -409,9 +414,10 @@ def evaluate_population(
     edges : ndarray, shape (S + 1,)
         Bin edges of the RTPM.
     mode : int
-        0 imitation (10), 1 innovation (12), 2 combined (14).
+        0 imitation (10), 1 innovation (12), 2 combined (14), 3 imitation (10) plus
+        ``Σ (r - r_ref)²`` (``imitation_fitness="paper+time"``).
     r_ref : ndarray, shape (N,)
-        Reward profile of the imitation (innovation mode).
+        Reward profile of the imitation (innovation mode); the mean human profile (mode 3).
     mu, rho, reward_floor : float
         Parameters of (12) and (14); ``reward_floor`` guards ``1 / r``.
     bound : float

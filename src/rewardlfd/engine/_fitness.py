@@ -545,6 +545,11 @@ def make_problem(
         bounds = list(default_via_bounds(settings, limits, q0_a, q_end_a))
         base = np.zeros(3)
         ref = np.zeros(n_steps)
+    timed = mode == "imitation" and settings.imitation_fitness == "paper+time"
+    if timed:  # (10) plus the distance from the mean human profile: kernel mode 3
+        if template.profiles is None:
+            raise ValueError("imitation_fitness='paper+time' needs the human profiles")
+        ref = np.asarray(template.profiles, dtype=float).mean(axis=0)
     if settings.optimise_via_time and mode != "innovation":
         f0, f1 = settings.via_time_bounds
         bounds.append((f0 * duration, f1 * duration))
@@ -563,7 +568,7 @@ def make_problem(
     horizon = n_pred if settings.horizon == "open_loop" else min(int(settings.horizon), n_pred)
     bound = objective_bound(
         mode, n_steps, template.edges, settings.mu, settings.rho, settings.reward_floor
-    )
+    ) + (n_steps if timed else 0.0)
     inputs = KernelInputs(
         q_start=q0_a,
         q_end=q_end_a,
@@ -598,7 +603,7 @@ def make_problem(
         resample_weight=w,
         ahead=expected_rewards_ahead(template.T, template.edges, horizon),
         edges=template.edges,
-        mode=MODES[mode],
+        mode=3 if timed else MODES[mode],
         r_ref=ref,
         mu=float(settings.mu),
         rho=float(settings.rho),

@@ -70,6 +70,11 @@ class EngineSettings(BaseModel):
         the module docstring): a positive integer (1 = one-step prediction from the robot's own
         state at each step; the distribution is re-anchored at the robot's state every ``n``
         steps) or ``"open_loop"`` (from the initial state only).
+    imitation_fitness : {"paper", "paper+time"}
+        The imitation fitness: the paper's (10), or (10) plus ``Σ_k (r(k) - r̄(k))²``, the
+        squared distance of the reward profile from the mean human profile ``r̄`` of the RTPM's
+        trials, which ties the imitation to when the reward changes (``rewardlfd objective
+        check`` measures both).
     zmp_safety_m : float
         The optimiser keeps the ZMP this far inside the support after lift-off (m), so that a
         returned trajectory has at least this ZMP margin; the reported margins are measured
@@ -122,6 +127,7 @@ class EngineSettings(BaseModel):
     rho: float = Field(default=0.5, gt=0.0, lt=1.0)
     reward_floor: float = Field(default=1e-3, gt=0.0, lt=1.0)
     horizon: int | Literal["open_loop"] = 1
+    imitation_fitness: Literal["paper", "paper+time"] = "paper"
     zmp_safety_m: float = Field(default=0.002, ge=0.0, le=0.05)
     liftoff_rise_m: float = Field(default=0.005, gt=0.0, le=0.5)
     n_steps: int | None = Field(default=None, ge=2, le=100_000)

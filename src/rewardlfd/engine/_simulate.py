@@ -376,6 +376,8 @@ def score_simulation(problem: FitnessProblem, sim: Simulation) -> Evaluation:
     imitation = float(np.sum((predicted - rs[1:]) ** 2))
     if problem.mode == "imitation":
         objective = imitation
+        if settings.imitation_fitness == "paper+time":
+            objective += float(np.sum((rs - problem.r_ref) ** 2))
     elif problem.mode == "innovation":
         objective = float(np.sum(np.exp(-settings.mu * (rs - problem.r_ref))))
     else:
