@@ -65,6 +65,7 @@ __all__ = [
     "ObjectiveValidation",
     "fitness_scores",
     "hold_then_stand",
+    "imitation_liftoffs",
     "linear_interpolation",
     "minimum_jerk",
     "motion_profiles",
@@ -753,33 +754,95 @@ def validate_folder(
     return validate_objective(demos, cfg.rtpm, settings)
 
 
-def recommend_horizon(validation: ObjectiveValidation) -> Horizon:
+def imitation_liftoffs(
+    template: Any,
+    settings: Any,
+    chain: Any,
+    limits: Any,
+    horizons: tuple[Horizon, ...],
+    q0: ArrayLike | None = None,
+    q_end: ArrayLike | None = None,
+) -> dict[Horizon, float]:
+    """Lift-off of the robot's imitation at each horizon, as a fraction of its duration.
+
+    Parameters
+    ----------
+    template : rewardlfd.engine.HumanTemplate
+        Human RTPM.
+    settings : rewardlfd.engine.EngineSettings
+        Engine parameters (``horizon`` is replaced).
+    chain : rewardlfd.model.Chain
+        Robot chain.
+    limits : rewardlfd.model.RobotLimits
+        Robot limits.
+    horizons : tuple of (int or "open_loop")
+        Horizons to imitate at.
+    q0, q_end : array-like, shape (3,), optional
+        Start and end postures (default the HOAP-3's).
+
+    Returns
+    -------
+    dict
+        ``{horizon: lift-off time / duration}`` (NaN where the hip never rises).
+    """
+    from rewardlfd.engine import imitate
+
+    out: dict[Horizon, float] = {}
+    for h in horizons:
+        s = type(settings)(**{**settings.model_dump(), "horizon": h})
+        result = imitate(template, s, chain, limits, q0, q_end)
+        out[h] = float(result.liftoff_s / (result.t[-1] - result.t[0]))
+    return out
+
+
+def recommend_horizon(
+    validation: ObjectiveValidation, liftoff_fraction: dict[Horizon, float] | None = None
+) -> Horizon:
     """Choose the horizon: fewest non-human motions better than the median human, then AUC.
 
     Parameters
     ----------
     validation : ObjectiveValidation
         The validation (on the generated default data for the default).
+    liftoff_fraction : dict, optional
+        The robot imitation's lift-off over its duration at each horizon
+        (:func:`imitation_liftoffs`); among the horizons with the fewest non-human motions
+        better than the median human, those whose lift-off lies within the humans' seat-off
+        range are preferred (a hold-then-stand imitation is what the validation guards against).
 
     Returns
     -------
     int or "open_loop"
-        The horizon with the smallest ``better_than_median``; ties broken by the larger AUC,
-        then by the shorter horizon (the settings' order).
+        The horizon with the smallest ``better_than_median``, then (with ``liftoff_fraction``)
+        a lift-off within the humans' range, then the larger AUC, then the shorter horizon (the
+        settings' order).
     """
+    lo, _, hi = validation.human_seat_off_fraction
+
+    def outside(h: Horizon) -> bool:
+        if liftoff_fraction is None or h not in liftoff_fraction:
+            return False
+        return not lo <= liftoff_fraction[h] <= hi
+
     best = min(
-        enumerate(validation.rows), key=lambda ir: (ir[1].better_than_median, -ir[1].auc, ir[0])
+        enumerate(validation.rows),
+        key=lambda ir: (ir[1].better_than_median, outside(ir[1].horizon), -ir[1].auc, ir[0]),
     )
     return best[1].horizon
 
 
-def summary(validation: ObjectiveValidation) -> dict[str, Any]:
+def summary(
+    validation: ObjectiveValidation, liftoff_fraction: dict[Horizon, float] | None = None
+) -> dict[str, Any]:
     """JSON-ready table of the validation: per horizon AUC and fractions, the recommendation.
 
     Parameters
     ----------
     validation : ObjectiveValidation
         The result.
+    liftoff_fraction : dict, optional
+        The robot imitation's lift-off fraction per horizon (:func:`imitation_liftoffs`), used
+        by the recommendation and listed per row.
 
     Returns
     -------
@@ -808,10 +871,11 @@ def summary(validation: ObjectiveValidation) -> dict[str, Any]:
                 "better_by_kind": r.better_by_kind,
                 "median_human": r.median_human,
                 "separates": r.separates,
+                "imitation_liftoff_fraction": (liftoff_fraction or {}).get(r.horizon),
             }
             for r in validation.rows
         ],
-        "recommended_horizon": recommend_horizon(validation),
+        "recommended_horizon": recommend_horizon(validation, liftoff_fraction),
         "human_seat_off_fraction": {"min": lo, "median": med, "max": hi},
         "elapsed_s": validation.elapsed_s,
     }

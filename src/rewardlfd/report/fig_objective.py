@@ -89,7 +89,8 @@ def fig_objective_auc(validations: Mapping[str, Any]) -> Any:
     ax_auc.set_xlabel("prediction horizon of (8)-(9)")
     ax_auc.set_ylabel("rank AUC, human vs non-human")
     ax_auc.set_title("(a) separation (1 = every human better)", fontsize=10)
-    ax_auc.legend(fontsize=7)
+    if validations:
+        ax_auc.legend(fontsize=7)
     ax_frac.set_ylim(-0.02, 1.02)
     ax_frac.set_xlabel("prediction horizon of (8)-(9)")
     ax_frac.set_ylabel("fraction better than median human")
