@@ -216,3 +216,26 @@ def test_report_block(tmp_path, template, paper, front, baselines) -> None:
         tmp_path, {}, front, imitation, innovation, baselines, hoap3_limits()
     )
     assert all(p.is_file() and p.stat().st_size > 1000 for p, _ in written)
+
+
+def test_paper_plus_time_fitness_kernel_matches_reference(template, rng) -> None:
+    """The selectable imitation fitness (10) + Σ (r - r̄)²: compiled kernel = reference path."""
+    from rewardlfd.engine._fast import OUT_COLUMNS
+
+    q0, q_end = default_postures()
+    timed = SMALL.model_copy(update={"imitation_fitness": "paper+time"})
+    args = (template, timed, hoap3_table1(), hoap3_limits(), q0, q_end)
+    problem = make_problem("imitation", *args)
+    paper = make_problem("imitation", template, SMALL, *args[2:])
+    mean = template.profiles.mean(axis=0)
+    lo, hi = np.array(problem.bounds).T
+    for params in rng.uniform(lo, hi, size=(4, 3)):
+        ref = evaluate_reference(problem, params)
+        row = problem.evaluate(params[None])[0]
+        # the kernel's fastmath reassociation differs from numpy's summation order only by
+        # rounding (the engine's own kernel-vs-reference tests use the same tolerance)
+        np.testing.assert_allclose(row[OUT_COLUMNS.index("objective")], ref.objective, rtol=1e-8)
+        base = evaluate_reference(paper, params)
+        if np.isfinite(base.objective):
+            extra = np.sum((ref.resampled - mean) ** 2)
+            assert ref.objective == pytest.approx(base.objective + extra, rel=1e-12)
