@@ -1,8 +1,8 @@
 """The imitation-innovation front: the combined fitness (14) swept over ``ρ ∈ [0, 1]``.
 
-(14) is ``(1 - ρ) Σ (r̂ - r)² + ρ Σ 1 / max(r, floor)``. Its two ends are the imitation (10)
-(``ρ = 0``) and reward alone (``ρ = 1``, no use of the demonstrations beyond the reward
-definition). Each ``ρ`` is one differential evolution run of the via point (the engine's
+(14) is ``(1 - ρ) Σ (r̂ - r)² + ρ Σ 1 / max(r, floor)``. Its two ends are the paper's imitation
+(10) (``ρ = 0``, at the settings' horizon; ``imitation_fitness = "paper+time"`` does not enter
+(14)) and reward alone (``ρ = 1``, no use of the demonstrations beyond the reward definition). Each ``ρ`` is one differential evolution run of the via point (the engine's
 kernel, :func:`rewardlfd.engine.optimise`) with the front's own, cheaper population and
 generations (:class:`FrontSettings`), seeded with the previous ``ρ``'s via point, every result
 checked by the reference path. Each point
@@ -12,7 +12,7 @@ error against mean reward; the paper's imitation and innovation are placed on th
 The two terms of (14) have very different sizes: (10) is a sum of squared reward differences
 over ``N - 1`` steps (of order ``10⁻³ .. 1``), the reward term a sum of ``N`` inverse rewards (of
 order ``N``). So the reward term dominates from small ``ρ`` on; the default values therefore
-include a few small ``ρ`` besides the eleven tenths.
+are dense at small ``ρ``.
 """
 
 from __future__ import annotations
@@ -40,7 +40,7 @@ __all__ = [
     "settings_at_rho",
 ]
 
-_DEFAULT_RHOS = (0.0, 0.001, 0.003, 0.01, 0.03, *(round(0.1 * i, 1) for i in range(1, 11)))
+_DEFAULT_RHOS = (0.0, 0.001, 0.003, 0.01, 0.03, 0.1, 0.3, 0.5, 0.7, 0.9, 1.0)
 
 
 class FrontSettings(BaseModel):
@@ -49,19 +49,19 @@ class FrontSettings(BaseModel):
     Attributes
     ----------
     rhos : tuple of float
-        Values of ``ρ`` in ``[0, 1]``, increasing (default ``0, 0.001, 0.003, 0.01, 0.03`` and
-        ``0.1 .. 1.0`` in tenths: 15 runs).
+        Values of ``ρ`` in ``[0, 1]``, increasing (default 11 values, ``0, 0.001, 0.003, 0.01,
+        0.03, 0.1, 0.3, 0.5, 0.7, 0.9, 1``: dense where the reward term takes over).
     popsize : int
-        DE population multiplier of each run (default 10: 30 candidates for 3 parameters).
+        DE population multiplier of each run (default 8: 24 candidates for 3 parameters).
     maxiter : int
-        DE generations of each run (default 50).
+        DE generations of each run (default 40; each run starts from the previous optimum).
     """
 
     model_config = ConfigDict(frozen=True, extra="forbid")
 
     rhos: tuple[float, ...] = _DEFAULT_RHOS
-    popsize: int = Field(default=10, ge=2, le=1000)
-    maxiter: int = Field(default=50, ge=1, le=100_000)
+    popsize: int = Field(default=8, ge=2, le=1000)
+    maxiter: int = Field(default=40, ge=1, le=100_000)
 
     @field_validator("rhos")
     @classmethod
@@ -248,7 +248,7 @@ def imitation_innovation_front(
     for rho in fs.rhos:
         s = settings_at_rho(settings, rho, popsize=fs.popsize, maxiter=fs.maxiter)
         problem = make_problem(
-            "imitation" if rho == 0.0 else "combined", template, s, chain, limits, q0, q_end
+            "combined", template, s, chain, limits, q0, q_end
         )
         # the previous ρ's via point seeds the population: neighbouring ρ have nearby optima
         x0 = None
