@@ -56,6 +56,15 @@ def _horizon_label(h: Any) -> str:
     return "open loop" if h == "open_loop" else f"n = {h}"
 
 
+def _horizon_of(validation: Any, horizon: Any) -> Any:
+    """Return the run's horizon if the validation scored it, else the validation's choice."""
+    from rewardlfd.objective import recommend_horizon
+
+    if horizon is not None and any(r.horizon == horizon for r in validation.rows):
+        return horizon
+    return recommend_horizon(validation)
+
+
 def _label(validation: Any) -> str:
     kind = "generated" if validation.generated else "recorded"
     return f"{kind} ({validation.n_trials} trials, {len(validation.folds)} participants)"
@@ -256,7 +265,7 @@ def save_objective_figures(
 
 
 def objective_summary(
-    validations: Mapping[str, Any], front: Any, baselines: Sequence[Any]
+    validations: Mapping[str, Any], front: Any, baselines: Sequence[Any], horizon: Any = None
 ) -> dict[str, Any]:
     """Build the ``summary.json`` block: validation per data set, baselines, front.
 
@@ -268,6 +277,9 @@ def objective_summary(
         The ρ sweep.
     baselines : sequence of BaselineRow
         The baselines table.
+    horizon : int or "open_loop", optional
+        The run's prediction horizon (quoted from the validation); default the validation's
+        recommendation.
 
     Returns
     -------
@@ -288,7 +300,7 @@ def objective_summary(
             "maxiter": front.settings.maxiter,
             "evaluations": front.evaluations,
         },
-        "headline": headline_sentence(validations, front, baselines),
+        "headline": headline_sentence(validations, front, baselines, horizon),
     }
 
 
@@ -364,7 +376,7 @@ def objective_tables(
 
 
 def objective_sections(
-    validations: Mapping[str, Any], front: Any, baselines: Sequence[Any]
+    validations: Mapping[str, Any], front: Any, baselines: Sequence[Any], horizon: Any = None
 ) -> list[tuple[str, str]]:
     """Build the report's paragraphs: what was measured and the headline sentence.
 
@@ -376,17 +388,17 @@ def objective_sections(
         The ρ sweep.
     baselines : sequence of BaselineRow
         The baselines table.
+    horizon : int or "open_loop", optional
+        The run's prediction horizon; default the validation's recommendation.
 
     Returns
     -------
     list of (str, str)
         Heading and plain text (the form ``render_report(sections=...)`` takes).
     """
-    from rewardlfd.objective import recommend_horizon
-
-    parts = [headline_sentence(validations, front, baselines)]
+    parts = [headline_sentence(validations, front, baselines, horizon)]
     for name, v in validations.items():
-        h = recommend_horizon(v)
+        h = _horizon_of(v, horizon)
         r = v.row(h)
         lo, _, hi = v.human_seat_off_fraction
         parts.append(
@@ -409,8 +421,10 @@ def objective_sections(
     ]
 
 
-def headline_sentence(validations: Mapping[str, Any], front: Any, baselines: Sequence[Any]) -> str:
-    """Which method wins on what, built from the measured numbers only.
+def headline_sentence(
+    validations: Mapping[str, Any], front: Any, baselines: Sequence[Any], horizon: Any = None
+) -> str:
+    """Say which method wins on what, built from the measured numbers only.
 
     Parameters
     ----------
@@ -420,14 +434,14 @@ def headline_sentence(validations: Mapping[str, Any], front: Any, baselines: Seq
         The ρ sweep.
     baselines : sequence of BaselineRow
         The baselines table.
+    horizon : int or "open_loop", optional
+        The run's prediction horizon; default the validation's recommendation.
 
     Returns
     -------
     str
         One or a few sentences.
     """
-    from rewardlfd.objective import recommend_horizon
-
     feasible = [r for r in baselines if r.feasible]
     infeasible = [r for r in baselines if not r.feasible]
     parts = []
@@ -438,9 +452,10 @@ def headline_sentence(validations: Mapping[str, Any], front: Any, baselines: Seq
         parts.append(
             f"Of the {len(feasible)} methods within every robot limit, {best_r.method} has the "
             f"highest mean reward ({best_r.mean_reward:.4f}), {best_i.method} the lowest "
-            f"imitation error (10) ({best_i.imitation_fitness:.4g}; the imitation minimises "
-            f"exactly this), and {best_e.method} the smallest RTPM error e (35) against the "
-            f"humans ({best_e.e:.4f})."
+            f"imitation error (10) ({best_i.imitation_fitness:.4g}"
+            + ("; the term the imitation itself minimises" if best_i.method == "imitation" else "")
+            + f"), and {best_e.method} the smallest RTPM error e (35) against the humans "
+            f"({best_e.e:.4f})."
         )
     else:
         parts.append("No method stays within every robot limit.")
@@ -457,7 +472,7 @@ def headline_sentence(validations: Mapping[str, Any], front: Any, baselines: Seq
         f"{ends[1].rho:g} gives {ends[1].imitation_error:.4g} at {ends[1].mean_reward:.4f}."
     )
     for name, v in validations.items():
-        h = recommend_horizon(v)
+        h = _horizon_of(v, horizon)
         r = v.row(h)
         parts.append(
             f"On the {name} data ({'generated' if v.generated else 'recorded'}), the fitness "
