@@ -205,7 +205,7 @@ def test_report_block(tmp_path, template, paper, front, baselines) -> None:
     sentence = summary["headline"]
     feasible = [r for r in baselines if r.feasible]
     best = max(feasible, key=lambda r: r.mean_reward)
-    assert f"{best.method} has the highest mean reward ({best.mean_reward:.4f})" in sentence
+    assert f"{best.method} has the highest mean reward ({best.mean_reward:.4f}" in sentence
     for r in baselines:
         if not r.feasible:
             assert r.method in sentence.split("Outside the limits:")[1]

@@ -421,6 +421,17 @@ def objective_sections(
     ]
 
 
+def _best(rows: Sequence[Any], key: Any) -> tuple[Any, str]:
+    """Best row by ``key`` (lower wins) and a note when the runner-up is within 1 %."""
+    ranked = sorted(rows, key=key)
+    note = ""
+    if len(ranked) > 1:
+        a, b = abs(key(ranked[0])), abs(key(ranked[1]))
+        if np.isfinite(a) and np.isfinite(b) and abs(b - a) <= 0.01 * max(a, b):
+            note = f"; {ranked[1].method} within {100 * abs(b - a) / max(a, b):.2g} %"
+    return ranked[0], note
+
+
 def headline_sentence(
     validations: Mapping[str, Any], front: Any, baselines: Sequence[Any], horizon: Any = None
 ) -> str:
@@ -446,16 +457,15 @@ def headline_sentence(
     infeasible = [r for r in baselines if not r.feasible]
     parts = []
     if feasible:
-        best_r = max(feasible, key=lambda r: r.mean_reward)
-        best_i = min(feasible, key=lambda r: r.imitation_fitness)
-        best_e = min(feasible, key=lambda r: r.e if np.isfinite(r.e) else np.inf)
+        best_r, close_r = _best(feasible, lambda r: -r.mean_reward)
+        best_i, close_i = _best(feasible, lambda r: r.imitation_fitness)
+        best_e, close_e = _best(feasible, lambda r: r.e if np.isfinite(r.e) else np.inf)
         parts.append(
             f"Of the {len(feasible)} methods within every robot limit, {best_r.method} has the "
-            f"highest mean reward ({best_r.mean_reward:.4f}), {best_i.method} the lowest "
-            f"imitation error (10) ({best_i.imitation_fitness:.4g}"
-            + ("; the term the imitation itself minimises" if best_i.method == "imitation" else "")
+            f"highest mean reward ({best_r.mean_reward:.4f}{close_r}), {best_i.method} the "
+            f"lowest imitation error (10) ({best_i.imitation_fitness:.4g}{close_i}"
             + f"), and {best_e.method} the smallest RTPM error e (35) against the humans "
-            f"({best_e.e:.4f})."
+            f"({best_e.e:.4f}{close_e})."
         )
     else:
         parts.append("No method stays within every robot limit.")
@@ -471,9 +481,19 @@ def headline_sentence(
         f"{ends[0].imitation_error:.4g} at mean reward {ends[0].mean_reward:.4f}, ρ = "
         f"{ends[1].rho:g} gives {ends[1].imitation_error:.4g} at {ends[1].mean_reward:.4f}."
     )
+    by_method = {r.method: r for r in baselines}
     for name, v in validations.items():
         h = _horizon_of(v, horizon)
         r = v.row(h)
+        lo, _, hi = v.human_seat_off_fraction
+        if "imitation" in by_method and np.isfinite(by_method["imitation"].liftoff_s):
+            im = by_method["imitation"]
+            frac = im.liftoff_s / im.duration_s
+            where = "within" if lo <= frac <= hi else "outside"
+            parts.append(
+                f"The imitation lifts off at {frac:.2f} of its duration, {where} the {name} "
+                f"humans' seat-off range {lo:.2f}-{hi:.2f}."
+            )
         parts.append(
             f"On the {name} data ({'generated' if v.generated else 'recorded'}), the fitness "
             f"at {_horizon_label(h)} separates held-out humans from non-human motion with "
