@@ -20,7 +20,7 @@ from rewardlfd.engine import (
 )
 from rewardlfd.engine._baselines import (
     BASELINE_METHODS,
-    baseline_rows,
+    compare_methods,
     dmp_trajectory,
     evaluate_desired,
     human_mean_trajectory,
@@ -136,12 +136,18 @@ def paper(template):
 
 
 @pytest.fixture(scope="module")
-def front(template):
-    q0, q_end = default_postures()
+def comparison(template, paper):
+    imitation, innovation = paper
     fs = FrontSettings(rhos=(0.0, 0.01, 0.1, 0.5, 1.0), popsize=6, maxiter=12)
-    return imitation_innovation_front(
-        template, SMALL, hoap3_table1(), hoap3_limits(), q0, q_end, fs
-    )
+    return compare_methods(
+        [np.array(q) for q in _human_trials()], template, SMALL, hoap3_table1(), hoap3_limits(),
+        imitation, innovation, fs,
+    )  # fmt: skip
+
+
+@pytest.fixture(scope="module")
+def front(comparison):
+    return comparison.front
 
 
 def test_front_ends_and_monotonicity(front, paper) -> None:
@@ -166,13 +172,19 @@ def test_front_ends_and_monotonicity(front, paper) -> None:
 
 
 @pytest.fixture(scope="module")
-def baselines(template, paper, front):
+def baselines(comparison):
+    return comparison.rows
+
+
+def test_front_alone_is_the_comparison_s(template, front) -> None:
     q0, q_end = default_postures()
-    imitation, innovation = paper
-    return baseline_rows(
-        [np.array(q) for q in _human_trials()], template, SMALL, hoap3_table1(), hoap3_limits(),
-        q0, q_end, imitation, innovation, front.reward_only,
-    )  # fmt: skip
+    fs = FrontSettings(rhos=(0.0, 0.01), popsize=6, maxiter=12)
+    again = imitation_innovation_front(
+        template, SMALL, hoap3_table1(), hoap3_limits(), q0, q_end, fs
+    )
+    # each run depends on ρ and on the previous run only, so the first two points repeat
+    for a, b in zip(again.points, front.points[:2], strict=True):
+        np.testing.assert_array_equal(a.q_via, b.q_via)
 
 
 def test_baselines_table(baselines, paper) -> None:

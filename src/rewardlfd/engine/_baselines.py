@@ -50,7 +50,9 @@ __all__ = [
     "BASELINE_METHODS",
     "BaselineRow",
     "BaselineSettings",
+    "MethodComparison",
     "baseline_rows",
+    "compare_methods",
     "dmp_trajectory",
     "evaluate_desired",
     "human_mean_trajectory",
@@ -567,3 +569,73 @@ def baseline_rows(
     ):
         rows.append(row_from_motion(name, result, template, bs.standing_tol_rad))
     return tuple(rows)
+
+
+@dataclass(frozen=True)
+class MethodComparison:
+    """The ρ front of (14) and the baselines table of one run.
+
+    Attributes
+    ----------
+    front : rewardlfd.engine._front.FrontResult
+        The ρ sweep (its ``ρ = 1`` end is the reward-only baseline).
+    rows : tuple of BaselineRow
+        The baselines table, in the order of :data:`BASELINE_METHODS`.
+    seconds : float
+        Wall time of both, s.
+    """
+
+    front: Any
+    rows: tuple[BaselineRow, ...]
+    seconds: float
+
+
+def compare_methods(
+    trajectories: Sequence[ArrayLike],
+    template: HumanTemplate,
+    settings: EngineSettings,
+    chain: Chain,
+    limits: RobotLimits,
+    imitation: MotionResult,
+    innovation: MotionResult,
+    front_settings: Any = None,
+    baseline_settings: BaselineSettings | None = None,
+) -> MethodComparison:
+    """Sweep the front of (14) and build the baselines table for a run's imitation/innovation.
+
+    Parameters
+    ----------
+    trajectories : sequence of array-like, each shape (n_i, 3)
+        Human joint angles of each trial from onset to end, rad.
+    template : HumanTemplate
+        Human RTPM.
+    settings : EngineSettings
+        The run's engine parameters.
+    chain : rewardlfd.model.Chain
+        Robot chain.
+    limits : rewardlfd.model.RobotLimits
+        Robot limits.
+    imitation, innovation : MotionResult
+        The run's two solutions (their postures are used).
+    front_settings : rewardlfd.engine._front.FrontSettings, optional
+        Values of ρ and the DE budget of each.
+    baseline_settings : BaselineSettings, optional
+        Parameters of the baselines.
+
+    Returns
+    -------
+    MethodComparison
+        Front and table.
+    """
+    import time
+
+    from rewardlfd.engine._front import imitation_innovation_front
+
+    start = time.perf_counter()
+    q0, q_end = imitation.q0, imitation.q_end
+    front = imitation_innovation_front(template, settings, chain, limits, q0, q_end, front_settings)
+    rows = baseline_rows(
+        trajectories, template, settings, chain, limits, q0, q_end, imitation, innovation,
+        front.reward_only, baseline_settings,
+    )  # fmt: skip
+    return MethodComparison(front, rows, time.perf_counter() - start)
