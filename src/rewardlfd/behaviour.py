@@ -713,7 +713,12 @@ def human_behaviour(demos: Any, settings: RtpmSettings | None = None) -> Behavio
     rows: tuple[SensitivityRow, ...] = ()
     present = set(signals.participant_ids())
     missing = [g for g in settings.groups if not present.intersection(g)]
-    if missing:
+    if len(present) < 2:
+        notes.append(
+            f"group comparison skipped: a single participant ({', '.join(map(str, present))}); "
+            "it compares two groups of participants"
+        )
+    elif missing:
         notes.append(f"group comparison skipped: no trials of participants {missing}")
     else:
         rng = np.random.default_rng([settings.seed, 0])
@@ -751,7 +756,7 @@ def human_behaviour(demos: Any, settings: RtpmSettings | None = None) -> Behavio
 
 
 def human_behaviour_from_folder(
-    folder: str | Path, settings: RtpmSettings | None = None
+    folder: str | Path, settings: RtpmSettings | None = None, demo_settings: Any = None
 ) -> BehaviourResult:
     """Load the demonstrations of a folder (:func:`rewardlfd.demos.load_demonstrations`) and run.
 
@@ -761,6 +766,8 @@ def human_behaviour_from_folder(
         Folder with C3D trials and the participants table.
     settings : RtpmSettings, optional
         Parameters of this stage.
+    demo_settings : rewardlfd.demos.DemoSettings, optional
+        Ingest settings (label map, marker set).
 
     Returns
     -------
@@ -769,7 +776,7 @@ def human_behaviour_from_folder(
     """
     from rewardlfd.demos import load_demonstrations
 
-    return human_behaviour(load_demonstrations(folder), settings)
+    return human_behaviour(load_demonstrations(folder, demo_settings), settings)
 
 
 def _floats(a: Array) -> list[Any]:

@@ -81,6 +81,8 @@ class Trial:
     notes : tuple of str
         What the loader did that the user should know (optional markers not used, forces
         resampled, seat-off from kinematics although forces exist).
+    marker_set : str
+        The marker set whose labels were used (``"paper"`` or ``"opencap"``).
     """
 
     file: str
@@ -105,6 +107,7 @@ class Trial:
     weight_kg: float = 0.0
     height_m: float = 0.0
     notes: tuple[str, ...] = ()
+    marker_set: str = "paper"
 
     def zmp(self) -> Array:
         """ZMP (16) of the participant's chain along the trial, shape (n,), m (ankle frame)."""
@@ -116,10 +119,12 @@ class Trial:
 
     def __repr__(self) -> str:
         kind = "generated" if self.generated else "recorded"
+        inside = 0 <= self.seat_off < self.t.size
+        seat_off = f"{self.t[self.seat_off]:.2f} s" if inside else f"index {self.seat_off}"
         return (
             f"Trial({Path(self.file).name!r}, participant={self.participant}, "
             f"trial={self.trial}, rise={self.rise}, {self.t.size} samples at {self.rate_hz:g} Hz, "
-            f"seat-off {self.t[self.seat_off]:.2f} s ({self.seat_off_source}), {kind})"
+            f"seat-off {seat_off} ({self.seat_off_source}), {kind})"
         )
 
 
