@@ -77,8 +77,8 @@ _DESCRIPTIONS = {
     "retargeting": "human mean joint trajectory mapped onto the robot's postures, clipped",
     "dmp": "dynamic movement primitive learned from the human trials, robot start and goal",
     "reward_only": "via-point spline optimised for reward alone (14) at rho = 1, no humans",
-    "imitation": "the paper's imitation (10)",
-    "innovation": "the paper's innovation (12)",
+    "imitation": "the paper's imitation (Alg. 2) with the engine's imitation fitness",
+    "innovation": "the paper's innovation (12) (Alg. 3)",
 }
 
 

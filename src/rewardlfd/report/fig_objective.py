@@ -494,8 +494,10 @@ def headline_sentence(
                 f"The imitation lifts off at {frac:.2f} of its duration, {where} the {name} "
                 f"humans' seat-off range {lo:.2f}-{hi:.2f}."
             )
+        kind = "generated" if v.generated else "recorded"
+        label = f"{name} data" if name == kind else f"{name} data ({kind})"
         parts.append(
-            f"On the {name} data ({'generated' if v.generated else 'recorded'}), the fitness "
+            f"On the {label}, the fitness "
             f"at {_horizon_label(h)} separates held-out humans from non-human motion with "
             f"AUC {r.auc:.3f} ({100 * r.better_than_median:.1f} % of non-human motions better "
             "than the median human)."
