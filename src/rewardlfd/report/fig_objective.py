@@ -134,7 +134,8 @@ def fig_front(front: Any, imitation: Any, innovation: Any, baselines: Sequence[A
     ax.scatter(err, rew, c=[p.rho for p in front.points], cmap="viridis", zorder=2, s=28)
     shown: set[tuple[float, float]] = set()
     for p in front.points:
-        key = (round(p.imitation_error, 6), round(p.mean_reward, 5))
+        # one label per visibly distinct point (DE often returns the same optimum for nearby ρ)
+        key = (round(float(np.log10(max(p.imitation_error, 1e-12))), 2), round(p.mean_reward, 3))
         if key not in shown:
             ax.annotate(f"ρ={p.rho:g}", (p.imitation_error, p.mean_reward), fontsize=7,
                         xytext=(4, -8), textcoords="offset points")  # fmt: skip
@@ -143,7 +144,7 @@ def fig_front(front: Any, imitation: Any, innovation: Any, baselines: Sequence[A
         ax.scatter(
             [imitation_error(result)], [result.mean_reward], marker=marker, s=70,
             facecolor="none", edgecolor=_COLOURS[name], linewidth=1.8,
-            label=f"paper's {name}", zorder=3,
+            label=f"{name} (this run)", zorder=3,
         )  # fmt: skip
     for row in baselines:
         if row.method in ("imitation", "innovation", "reward_only"):
@@ -244,7 +245,7 @@ def save_objective_figures(
             fig_front(front, imitation, innovation, baselines),
             "objective_front",
             f"The combined fitness (14) optimised at {len(front.points)} values of ρ in [0, 1]: "
-            "imitation error (10) against mean reward, with the paper's imitation and "
+            "imitation error (10) against mean reward, with the run's imitation and "
             "innovation and the baselines (hollow: violates a limit).",
         ),
         (
