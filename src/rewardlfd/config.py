@@ -24,9 +24,12 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError
 from rewardlfd.behaviour import RtpmSettings
 from rewardlfd.demos import DemoSettings
 from rewardlfd.engine import EngineSettings
+from rewardlfd.engine._baselines import BaselineSettings
+from rewardlfd.engine._front import FrontSettings
 from rewardlfd.errors import InputError
 from rewardlfd.hoap3 import IdentifySettings
 from rewardlfd.human import HumanSettings
+from rewardlfd.objective import ObjectiveSettings
 
 __all__ = [
     "DataConfig",
@@ -136,6 +139,13 @@ class RunConfig(BaseModel):
         The robot chain used downstream.
     engine : EngineSettings
         Simulation, imitation, innovation and the posture study.
+    objective : ObjectiveSettings
+        The validation of the imitation fitness against held-out human motion (issue: does (10)
+        prefer human-like motion?): horizons, non-human motions, fitness form.
+    front : FrontSettings
+        The imitation-innovation front: the combined fitness (14) over ``rhos``.
+    baselines : BaselineSettings
+        Kinematic retargeting, the DMP and the reward-only spline, under the same robot.
     output : OutputConfig
         Figures, animation and report.
     """
@@ -150,6 +160,9 @@ class RunConfig(BaseModel):
     identify: IdentifySettings = IdentifySettings(mass_ratios="manual")
     robot: RobotConfig = RobotConfig()
     engine: EngineSettings = EngineSettings()
+    objective: ObjectiveSettings = ObjectiveSettings()
+    front: FrontSettings = FrontSettings()
+    baselines: BaselineSettings = BaselineSettings()
     output: OutputConfig = OutputConfig()
 
 

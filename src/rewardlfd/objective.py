@@ -53,6 +53,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from pydantic import BaseModel, ConfigDict, Field, field_validator
 
+from rewardlfd.human import HumanSettings
+
 if TYPE_CHECKING:
     from rewardlfd.behaviour import HumanSignals, RtpmSettings
 
@@ -646,6 +648,7 @@ def validate_objective(
     demos: Any,
     rtpm_settings: RtpmSettings | None = None,
     settings: ObjectiveSettings | None = None,
+    human: HumanSettings | None = None,
 ) -> ObjectiveValidation:
     """Leave one participant out and score human and non-human motion with the fitness (10).
 
@@ -662,6 +665,8 @@ def validate_objective(
         Reward definition, states and steps of the RTPM (the behaviour stage's defaults).
     settings : ObjectiveSettings, optional
         Horizons, motions and fitness form.
+    human : rewardlfd.human.HumanSettings, optional
+        The human ZMP model, as for the behaviour stage (default the segment model).
 
     Returns
     -------
@@ -679,23 +684,34 @@ def validate_objective(
     start = time.perf_counter()
     rs = RtpmSettings() if rtpm_settings is None else rtpm_settings
     st = ObjectiveSettings() if settings is None else settings
-    signals = human_signals(demos, rs.zmp_limits, rs.torque_limits_from_seat_off)
+    signals = human_signals(demos, rs.zmp_limits, rs.torque_limits_from_seat_off, human)
     pids = signals.participant_ids()
     if len(pids) < 2:
         raise ValueError(
             f"validate_objective needs trials of at least two participants, got {pids}"
         )
     profiles = reward_profiles(signals, rs.spec)
-    trials = signal_trials(demos, signals)
+    # Motions are scored from their joint angles through the chain, as the robot's are: the
+    # held-out humans too (their RTPM-building peers keep the run's ZMP model), so that human
+    # and non-human motions are scored alike.
+    scored = signals
+    if human is None or human.zmp_model != "chain":
+        scored = human_signals(
+            demos, rs.zmp_limits, rs.torque_limits_from_seat_off, HumanSettings(zmp_model="chain")
+        )
+        if scored.files != signals.files:
+            raise ValueError("the chain and segment ZMP models kept different trials")
+    scored_profiles = reward_profiles(scored, rs.spec)
+    trials = signal_trials(demos, scored)
     folds = []
     for pid in pids:
         mine = signals.participants == pid
         model = build_rtpm(profiles[~mine], rs.spec, rs.n_states, rs.n_steps)
         mean_profile = model.resampled.mean(axis=0)
-        human_rs = markov.resample_profiles(profiles[mine], rs.n_steps)
+        human_rs = markov.resample_profiles(scored_profiles[mine], rs.n_steps)
         motion_rs = {
             k: markov.resample_profiles(p, rs.n_steps)
-            for k, p in motion_profiles(trials, signals, rs, st, pid).items()
+            for k, p in motion_profiles(trials, scored, rs, st, pid).items()
         }
         human_scores: dict[Horizon, Array] = {}
         motion_scores: dict[Horizon, dict[str, Array]] = {}
@@ -751,7 +767,9 @@ def validate_folder(
     else:
         path = default_dataset(cfg.data.cache_dir or None, seed=cfg.data.generator_seed)
     demos = load_demonstrations(path, cfg.demos)
-    return validate_objective(demos, cfg.rtpm, settings)
+    return validate_objective(
+        demos, cfg.rtpm, cfg.objective if settings is None else settings, cfg.human
+    )
 
 
 def imitation_liftoffs(

@@ -13,11 +13,15 @@ their inputs, so a re-run reuses them when nothing they depend on has changed):
    :func:`~rewardlfd.engine.innovate`;
 6. ``study`` — the 35-posture generality study (Sec. 6.4), its imitations as
    ``dask.distributed`` tasks (:func:`rewardlfd.sweep.study_tasks`);
-7. ``fullbody`` — the recording replayed and every plan (imitation, innovation, the study's
+7. ``objective`` — does the imitation fitness prefer held-out human motion over non-human
+   motion (:func:`rewardlfd.objective.validate_objective`, skipped with one participant); the
+   baselines and the imitation-innovation front
+   (:func:`rewardlfd.engine._baselines.compare_methods`);
+8. ``fullbody`` — the recording replayed and every plan (imitation, innovation, the study's
    postures) executed on a full-body HOAP-3 in MuJoCo (:func:`rewardlfd.robot.execute_run`);
    needs ``mass_properties.json`` (skipped, and said, without it); not cached (it keeps whole
    simulations for the report's frames);
-8. ``outputs`` — trajectories, figures, animation, ``summary.json``, ``report.html``.
+9. ``outputs`` — trajectories, figures, animation, ``summary.json``, ``report.html``.
 
 A cache entry that cannot be read, names a type that is not a result, or holds another
 stage's result is discarded with a note and recomputed (:func:`rewardlfd.cache.cached`). The
@@ -58,6 +62,7 @@ STAGES = (
     "imitation",
     "innovation",
     "study",
+    "objective",
     "fullbody",
     "outputs",
 )
@@ -379,7 +384,43 @@ def _run_stages(
         + (f", p = {study.p_value:.3f}" if study.p_value is not None else "")
     )
 
-    # 7. full-body physics ------------------------------------------------------------------------
+    # 7. the objective, baselines and the front ------------------------------------------------
+    # not cached: the front and the baselines keep whole simulations for the figures
+    with log.stage("objective", "objective validation, baselines and the front"):
+        from rewardlfd import objective
+        from rewardlfd.engine._baselines import compare_methods
+
+        validation = None
+        if len({t.participant for t in demo_set.trials}) >= 2:
+            validation = objective.validate_objective(
+                demo_set, config.rtpm, config.objective, config.human
+            )
+        else:
+            notes.append(
+                "objective validation skipped: it leaves one participant out of two or more"
+            )
+            log.info(f"  note: {notes[-1]}")
+        comparison = compare_methods(
+            [t.q for t in demo_set.trials],
+            template,
+            config.engine,
+            chain,
+            limits,
+            imitation,
+            innovation,
+            config.front,
+            config.baselines,
+        )
+    if validation is not None:
+        for row in validation.rows:
+            if row.horizon == config.engine.horizon:
+                log.info(
+                    f"  objective at the run's horizon {row.horizon}: rank AUC {row.auc:.3f} "
+                    f"human vs non-human, {100 * row.better_than_median:.0f} % of non-human "
+                    "motions better than the median human"
+                )
+
+    # 8. full-body physics ------------------------------------------------------------------------
     fullbody = None
     with log.stage("fullbody", "plans executed on a full-body HOAP-3 (MuJoCo)"):
         if rec is None or rec.mass_properties is None:
@@ -413,7 +454,7 @@ def _run_stages(
                 log.info(f"  full-body physics: {name} {outcomes[name].outcome}")
         log.info(f"  full-body physics: {stood} of {len(study.results)} study postures stood")
 
-    # 8. outputs --------------------------------------------------------------------------------
+    # 9. outputs --------------------------------------------------------------------------------
     with log.stage("outputs", "figures, trajectories, animation, report"):
         from rewardlfd.report import outputs
 
@@ -441,6 +482,8 @@ def _run_stages(
             innovation=innovation,
             study=study,
             fullbody=fullbody,
+            validation=validation,
+            comparison=comparison,
             timings=log.timings,
             cache_hits=log.cache_hits,
             versions=_versions(),

@@ -29,7 +29,9 @@ if TYPE_CHECKING:
     from rewardlfd.config import RunConfig
     from rewardlfd.demos import DemoSet
     from rewardlfd.engine import MotionResult, StudyResult
+    from rewardlfd.engine._baselines import MethodComparison
     from rewardlfd.hoap3 import Identification
+    from rewardlfd.objective import ObjectiveValidation
     from rewardlfd.report.html import Headline
     from rewardlfd.robot import FullBodyResult
 
@@ -203,6 +205,8 @@ def write_all(
     innovation: MotionResult,
     study: StudyResult,
     fullbody: FullBodyResult | None,
+    validation: ObjectiveValidation | None,
+    comparison: MethodComparison,
     timings: Mapping[str, float],
     cache_hits: Mapping[str, bool],
     versions: Mapping[str, str],
@@ -233,6 +237,10 @@ def write_all(
         The posture study.
     fullbody : rewardlfd.robot.FullBodyResult or None
         The plans executed in full-body physics (None when the stage was skipped).
+    validation : rewardlfd.objective.ObjectiveValidation or None
+        The objective's validation on these demonstrations (None with one participant).
+    comparison : rewardlfd.engine._baselines.MethodComparison
+        The baselines and the imitation-innovation front.
     timings, cache_hits : mapping
         Per-stage wall time (s) and whether it came from the cache.
     versions : mapping
@@ -255,6 +263,15 @@ def write_all(
         if fullbody is None
         else json_ready(_strip_timings({"available": True, **fullbody.summary()}))
     )
+    from rewardlfd.report import fig_objective
+
+    label = "generated" if demo_set.generated else "recorded"
+    validations = {} if validation is None else {label: validation}
+    objective_args = (validations, comparison.front, comparison.rows)
+    horizon = config.engine.horizon
+    summary["objective"] = json_ready(
+        _strip_timings(fig_objective.objective_summary(*objective_args, horizon))
+    )
     summary["timings_s"] = {k: round(v, 3) for k, v in timings.items()}
     summary["cache"] = dict(cache_hits)
 
@@ -268,6 +285,13 @@ def write_all(
     paths = sorted({p for group in rendered for p in group})
     written += paths
     figures = [(p, _caption(p.stem)) for p in paths if p.suffix == ".png"]
+    if config.output.figures:
+        objective_figures = fig_objective.save_objective_figures(
+            out / "figures", validations, comparison.front, imitation, innovation,
+            comparison.rows, imitation.limits,
+        )  # fmt: skip
+        figures += objective_figures
+        written += [p for p, _ in objective_figures]
     if config.output.animation:
         figures.append(
             (
@@ -282,7 +306,11 @@ def write_all(
     atomic_write_json(out / "summary.json", summary)
     written.append(out / "summary.json")
     if config.output.report:
-        written.append(_report(out, summary, demo_set, figures, config_text, fullbody))
+        extra = (
+            fig_objective.objective_sections(*objective_args, horizon),
+            fig_objective.objective_tables(*objective_args),
+        )
+        written.append(_report(out, summary, demo_set, figures, config_text, fullbody, extra))
     return written
 
 
@@ -459,6 +487,8 @@ def _report(
     figures: list[tuple[Path, str]],
     config_text: str,
     fullbody: FullBodyResult | None = None,
+    objective: tuple[list[tuple[str, str]], list[tuple[str, list[str], list[list[str]]]]]
+    | None = None,
 ) -> Path:
     from rewardlfd.report.html import render_report
 
@@ -527,6 +557,9 @@ def _report(
                 ],
             )
         )
+    if objective is not None:
+        sections = [*objective[0], *sections]  # the headline sentence first
+        tables += objective[1]
     if fullbody is not None:
         from rewardlfd.report.fig_fullbody import fullbody_report_parts
 
