@@ -69,7 +69,10 @@ class EngineSettings(BaseModel):
         Prediction horizon ``n`` of (8)-(9) in the imitation fitness (10), in RTPM steps: the
         human RTPM's prediction is re-anchored at the robot's own reward state every ``n`` steps
         and propagated open loop between (1 = the one-step prediction from the robot's state at
-        each step); ``"open_loop"`` predicts the whole profile from the initial state.
+        each step); ``"open_loop"`` predicts the whole profile from the initial state. The
+        default, open loop, is the horizon at which ``rewardlfd objective check`` finds the
+        fitness separating held-out human motion from non-human motion best, on the generated
+        data and on the real recordings (README, "Decisions").
     imitation_fitness : {"paper", "paper+time"}
         The imitation fitness: the paper's (10), or (10) plus ``Σ_k (r(k) - r̄(k))²``, the
         squared distance of the reward profile from the mean human profile ``r̄`` of the RTPM's
@@ -133,7 +136,7 @@ class EngineSettings(BaseModel):
     mu: float = Field(default=10.0, gt=0.0, le=1000.0)
     rho: float = Field(default=0.5, gt=0.0, lt=1.0)
     reward_floor: float = Field(default=1e-3, gt=0.0, lt=1.0)
-    horizon: int | Literal["open_loop"] = 1
+    horizon: int | Literal["open_loop"] = "open_loop"
     imitation_fitness: Literal["paper", "paper+time"] = "paper"
     zmp_safety_m: float = Field(default=0.002, ge=0.0, le=0.05)
     liftoff_rise_m: float = Field(default=0.005, gt=0.0, le=0.5)
