@@ -174,15 +174,21 @@ def test_recommendation_rules(small_validation) -> None:
 
 
 def test_human_profiles_are_the_behaviour_stage_s(small_demos, small_validation) -> None:
-    """Held-out humans are scored on the profiles of rewardlfd.behaviour, not a re-derivation."""
+    """Held-out humans are scored on the profiles of rewardlfd.behaviour, not a re-derivation.
+
+    The RTPM comes from the other participants with the run's ZMP model (segments); the
+    held-out trials are scored through the chain, like the non-human motions and the robot.
+    """
     from rewardlfd.behaviour import RtpmSettings, build_rtpm, human_signals, reward_profiles
+    from rewardlfd.human import HumanSettings
 
     rs = RtpmSettings()
     signals = human_signals(small_demos)
+    chain = human_signals(small_demos, human=HumanSettings(zmp_model="chain"))
     profiles = reward_profiles(signals, rs.spec)
     others = signals.participants != 1
     model = build_rtpm(profiles[others], rs.spec, rs.n_states, rs.n_steps)
-    mine = markov.resample_profiles(profiles[~others], rs.n_steps)
+    mine = markov.resample_profiles(reward_profiles(chain, rs.spec)[~others], rs.n_steps)
     np.testing.assert_allclose(
         small_validation.folds[0].human[1], ob.fitness_scores(mine, model.T, model.edges, 1)
     )
