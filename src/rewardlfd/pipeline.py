@@ -278,7 +278,7 @@ def _run_stages(
     ingest_key = cache_key("ingest", fingerprint, config.demos.model_dump(mode="json"))
     demo_set = stages.run(
         "ingest",
-        "ingest C3D trials",
+        "ingest the trials",
         ingest_key,
         lambda _: demos.load_demonstrations(folder, config.demos),
         demos.DemoSet,
@@ -466,6 +466,19 @@ def _run_stages(
                 "label": "GENERATED (not recorded)" if demo_set.generated else "recorded",
                 "folder": str(folder),
                 "n_files": n_trial_files,
+                "trials": [
+                    {
+                        "file": Path(t.file).name,
+                        "rise": t.rise,
+                        "participant": t.participant,
+                        "data": "generated" if t.generated else "recorded",
+                        "onset_s": t.onset_s,
+                        "seat_off_s": float(t.t[t.seat_off]),
+                        "seat_off_source": t.seat_off_source,
+                        "duration_s": float(t.t[-1]),
+                    }
+                    for t in demo_set.trials
+                ],
             },
             "notes": notes,
         }

@@ -566,6 +566,23 @@ def _report(
         section, (heading, columns, table_rows) = fullbody_report_parts(fullbody)
         sections.append(section)
         tables.append((heading, list(columns), table_rows))
+    trials = d.get("trials") or []
+    if trials:
+        tables.append(
+            (
+                "Demonstration trials used (one row per rise of a recording)",
+                ["file", "rise", "participant", "data", "onset (s)", "seat-off (s)",
+                 "seat-off from", "duration (s)"],
+                [
+                    [
+                        t["file"], t["rise"], t["participant"], t["data"].upper()
+                        if t["data"] == "generated" else t["data"], f"{t['onset_s']:.2f}",
+                        f"{t['seat_off_s']:.2f}", t["seat_off_source"], f"{t['duration_s']:.2f}",
+                    ]
+                    for t in trials
+                ],
+            )
+        )  # fmt: skip
     timings = summary.get("timings_s", {})
     if timings:
         cache = summary.get("cache", {})
