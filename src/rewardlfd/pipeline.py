@@ -43,12 +43,21 @@ from contextlib import contextmanager
 from dataclasses import dataclass, field
 from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
-from typing import Any, TypeVar
+from typing import TYPE_CHECKING, Any, TypeVar
 
 from rewardlfd import __version__
 from rewardlfd.cache import cache_key, cached
 from rewardlfd.config import RunConfig, check_config, config_toml
 from rewardlfd.errors import InputError
+
+if TYPE_CHECKING:
+    from rewardlfd.demos import DemoSet
+    from rewardlfd.engine import HumanTemplate, MotionResult, StudyResult
+    from rewardlfd.engine._baselines import MethodComparison
+    from rewardlfd.hoap3 import Identification, Recordings
+    from rewardlfd.model import Chain, RobotLimits
+    from rewardlfd.objective import ObjectiveValidation
+    from rewardlfd.robot import FullBodyResult
 
 __all__ = ["STAGES", "RunResult", "run"]
 
@@ -384,75 +393,15 @@ def _run_stages(
         + (f", p = {study.p_value:.3f}" if study.p_value is not None else "")
     )
 
-    # 7. the objective, baselines and the front ------------------------------------------------
-    # not cached: the front and the baselines keep whole simulations for the figures
+    # 7. the objective, baselines and the front (not cached: they keep whole simulations) ------
     with log.stage("objective", "objective validation, baselines and the front"):
-        from rewardlfd import objective
-        from rewardlfd.engine._baselines import compare_methods
-
-        validation = None
-        if len({t.participant for t in demo_set.trials}) >= 2:
-            validation = objective.validate_objective(
-                demo_set, config.rtpm, config.objective, config.human
-            )
-        else:
-            notes.append(
-                "objective validation skipped: it leaves one participant out of two or more"
-            )
-            log.info(f"  note: {notes[-1]}")
-        comparison = compare_methods(
-            [t.q for t in demo_set.trials],
-            template,
-            config.engine,
-            chain,
-            limits,
-            imitation,
-            innovation,
-            config.front,
-            config.baselines,
+        validation, comparison = _objective_stage(
+            config, demo_set, template, chain, limits, imitation, innovation, notes, log
         )
-    if validation is not None:
-        for row in validation.rows:
-            if row.horizon == config.engine.horizon:
-                log.info(
-                    f"  objective at the run's horizon {row.horizon}: rank AUC {row.auc:.3f} "
-                    f"human vs non-human, {100 * row.better_than_median:.0f} % of non-human "
-                    "motions better than the median human"
-                )
 
     # 8. full-body physics ------------------------------------------------------------------------
-    fullbody = None
     with log.stage("fullbody", "plans executed on a full-body HOAP-3 (MuJoCo)"):
-        if rec is None or rec.mass_properties is None:
-            notes.append(
-                "full-body execution skipped: the HOAP-3 mass properties "
-                "(mass_properties.json) were not found"
-            )
-            log.info(f"  note: {notes[-1]}")
-        else:
-            from rewardlfd import robot as fullbody_robot
-
-            chain_zmp = None
-            if identification is not None:
-                chain_zmp = {
-                    "identified": identification.zmp_identified,
-                    "table1": identification.zmp_table1,
-                }
-            fullbody = fullbody_robot.execute_run(
-                imitation,
-                innovation,
-                study.results,
-                chain_zmp=chain_zmp,
-                mass_properties=rec.mass_properties,
-                recordings=rec.folder,
-            )
-    if fullbody is not None:
-        outcomes = {o.name: o for o in fullbody.outcomes}
-        stood = sum(o.stood for name, o in outcomes.items() if name.startswith("posture_"))
-        for name in ("imitation", "innovation"):
-            if name in outcomes:
-                log.info(f"  full-body physics: {name} {outcomes[name].outcome}")
-        log.info(f"  full-body physics: {stood} of {len(study.results)} study postures stood")
+        fullbody = _fullbody_stage(rec, identification, imitation, innovation, study, notes, log)
 
     # 9. outputs --------------------------------------------------------------------------------
     with log.stage("outputs", "figures, trajectories, animation, report"):
@@ -503,3 +452,89 @@ def _run_stages(
         )
     # the outputs stage's own time is known only now; rewrite summary.json with it
     return outputs.finish_summary(staged, log.timings, log.cache_hits)
+
+
+def _objective_stage(
+    config: RunConfig,
+    demo_set: DemoSet,
+    template: HumanTemplate,
+    chain: Chain,
+    limits: RobotLimits,
+    imitation: MotionResult,
+    innovation: MotionResult,
+    notes: list[str],
+    log: _Log,
+) -> tuple[ObjectiveValidation | None, MethodComparison]:
+    """Validate the objective (two or more participants), compare the methods, sweep the front."""
+    from rewardlfd import objective
+    from rewardlfd.engine._baselines import compare_methods
+
+    validation = None
+    if len({t.participant for t in demo_set.trials}) >= 2:
+        validation = objective.validate_objective(
+            demo_set, config.rtpm, config.objective, config.human
+        )
+        for row in validation.rows:
+            if row.horizon == config.engine.horizon:
+                log.info(
+                    f"  objective at the run's horizon {row.horizon}: rank AUC {row.auc:.3f} "
+                    f"human vs non-human, {100 * row.better_than_median:.0f} % of non-human "
+                    "motions better than the median human"
+                )
+    else:
+        notes.append("objective validation skipped: it leaves one participant out of two or more")
+        log.info(f"  note: {notes[-1]}")
+    comparison = compare_methods(
+        [t.q for t in demo_set.trials],
+        template,
+        config.engine,
+        chain,
+        limits,
+        imitation,
+        innovation,
+        config.front,
+        config.baselines,
+    )
+    return validation, comparison
+
+
+def _fullbody_stage(
+    rec: Recordings | None,
+    identification: Identification | None,
+    imitation: MotionResult,
+    innovation: MotionResult,
+    study: StudyResult,
+    notes: list[str],
+    log: _Log,
+) -> FullBodyResult | None:
+    """Replay the recording and execute every plan in MuJoCo (needs the mass properties)."""
+    if rec is None or rec.mass_properties is None:
+        notes.append(
+            "full-body execution skipped: the HOAP-3 mass properties (mass_properties.json) "
+            "were not found"
+        )
+        log.info(f"  note: {notes[-1]}")
+        return None
+    from rewardlfd import robot
+
+    chain_zmp = None
+    if identification is not None:
+        chain_zmp = {
+            "identified": identification.zmp_identified,
+            "table1": identification.zmp_table1,
+        }
+    result = robot.execute_run(
+        imitation,
+        innovation,
+        study.results,
+        chain_zmp=chain_zmp,
+        mass_properties=rec.mass_properties,
+        recordings=rec.folder,
+    )
+    outcomes = {o.name: o for o in result.outcomes}
+    for name in ("imitation", "innovation"):
+        if name in outcomes:
+            log.info(f"  full-body physics: {name} {outcomes[name].outcome}")
+    stood = sum(o.stood for name, o in outcomes.items() if name.startswith("posture_"))
+    log.info(f"  full-body physics: {stood} of {len(study.results)} study postures stood")
+    return result
