@@ -46,6 +46,7 @@ from rewardlfd.engine._optimise import (
     motion_result,
     optimise,
     summary,
+    verified_result,
 )
 from rewardlfd.engine._outputs import (
     CSV_COLUMNS,
@@ -114,6 +115,7 @@ __all__ = [
     "synthetic_template",
     "track_reference",
     "track_reference_batch",
+    "verified_result",
     "write_motion",
     "write_study",
 ]

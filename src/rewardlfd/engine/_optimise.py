@@ -10,6 +10,7 @@ whose margins and feasible flag are what the result reports.
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
@@ -37,6 +38,7 @@ __all__ = [
     "optimise",
     "search",
     "summary",
+    "verified_result",
 ]
 
 Array = NDArray[np.float64]
@@ -98,6 +100,9 @@ class MotionResult:
         The robot's chain.
     limits : rewardlfd.model.RobotLimits
         The limits used.
+    verification : str
+        With ``verify = "fullbody"``: how the full-body check went (which member of the final
+        DE population was kept, and the outcomes of those tried before it); empty otherwise.
     """
 
     kind: str
@@ -129,6 +134,7 @@ class MotionResult:
     message: str
     chain: Chain
     limits: RobotLimits
+    verification: str = ""
 
     @property
     def feasible(self) -> bool:
@@ -200,6 +206,10 @@ class Search:
         Wall time of the search, s.
     message : str
         DE's termination message.
+    population : ndarray, shape (S, n_params), optional
+        The final DE population (for the full-body verification).
+    population_fitness : ndarray, shape (S,), optional
+        Its kernel fitness.
     """
 
     best: Array
@@ -208,6 +218,8 @@ class Search:
     generations: int
     seconds: float
     message: str
+    population: Array | None = None
+    population_fitness: Array | None = None
 
 
 def search(
@@ -260,7 +272,16 @@ def search(
     best = np.asarray(res.x, dtype=float)
     engine = float(problem.fitness(best[None])[0])
     seconds = time.perf_counter() - start
-    return Search(best, engine, counter[0], int(res.nit), seconds, str(res.message))
+    return Search(
+        best,
+        engine,
+        counter[0],
+        int(res.nit),
+        seconds,
+        str(res.message),
+        np.asarray(res.population, dtype=float),
+        np.asarray(res.population_energies, dtype=float),
+    )
 
 
 def optimise(
@@ -283,9 +304,85 @@ def optimise(
         The trajectory, its fitness, margins and feasibility (reference path), run statistics.
     """
     found = search(problem, maxiter, x0)
+    if problem.settings.verify == "fullbody":
+        return verified_result(problem, found)
     start = time.perf_counter()
     ev = evaluate_reference(problem, found.best)
     return checked_result(problem, found, ev, time.perf_counter() - start)
+
+
+def verified_result(problem: FitnessProblem, found: Search) -> MotionResult:
+    """Keep the best member of the final DE population that stands in full-body physics.
+
+    ``[engine] verify = "fullbody"``: the members of the final population, best fitness first
+    (at most ``settings.verify_candidates``, the best candidate first of all), are checked by
+    the reference path, and those within every limit of the 3-link model are executed on the
+    full-body HOAP-3 in MuJoCo (:func:`rewardlfd.robot.first_standing`) until one stands; that
+    one is returned. When none stands the best candidate is returned and says so in
+    ``verification``.
+
+    Parameters
+    ----------
+    problem : FitnessProblem
+        The problem searched.
+    found : Search
+        From :func:`search`, with its final population.
+
+    Returns
+    -------
+    MotionResult
+        The kept member, checked by the reference path, its full-body outcome in
+        ``verification``.
+
+    Raises
+    ------
+    InputError
+        When the HOAP-3 mass properties (``mass_properties.json``) are not found.
+    """
+    from rewardlfd import robot
+    from rewardlfd.engine._simulate import evaluate_reference_batch
+    from rewardlfd.errors import InputError
+    from rewardlfd.hoap3 import find_recordings
+
+    start = time.perf_counter()
+    folder, rec = find_recordings(None)
+    if rec is None or rec.mass_properties is None:
+        raise InputError(
+            folder, "engine.verify", "the HOAP-3 mass_properties.json for the full-body check"
+        )
+    members = [found.best]
+    if found.population is not None and found.population_fitness is not None:
+        order = np.argsort(found.population_fitness, kind="stable")
+        members += [found.population[i] for i in order]
+    unique: list[Array] = []
+    for m in members:
+        if not any(np.array_equal(m, u) for u in unique):
+            unique.append(np.asarray(m, dtype=float))
+    candidates = unique[: problem.settings.verify_candidates]
+    checks = evaluate_reference_batch([problem] * len(candidates), np.stack(candidates))
+    results = [checked_result(problem, found, ev, 0.0) for ev in checks]
+    feasible = [i for i, r in enumerate(results) if r.feasible]
+    plans = (robot.plan_from_motion(f"member {i + 1}", results[i]) for i in feasible)
+    stood, tried = robot.first_standing(plans, rec.mass_properties)
+    seconds = time.perf_counter() - start
+    if stood is None:
+        kept = results[0]
+        text = (
+            f"none of the {len(tried)} members within the 3-link limits (of the best "
+            f"{len(candidates)}) stood in full-body physics: "
+            + "; ".join(o.outcome for o in tried)
+            + "; the best candidate is kept"
+        )
+    else:
+        index = feasible[stood]
+        kept = results[index]
+        failed = "; ".join(f"{o.name} {o.outcome}" for o in tried[:-1])
+        text = f"member {index + 1} of the final population (best fitness first) stood" + (
+            f" after {failed}" if failed else ""
+        )
+    return dataclasses.replace(
+        kept, seconds=found.seconds + seconds, verification=f"full-body: {text}"
+    )
 
 
 def checked_result(
@@ -566,4 +663,5 @@ def summary(result: MotionResult) -> dict[str, Any]:
         "generations": result.generations,
         "seconds": result.seconds,
         "message": result.message,
+        "verification": result.verification,
     }

@@ -107,6 +107,13 @@ class EngineSettings(BaseModel):
         Sec. 6.4: an initial posture is accepted when its static torques are below
         ``(1 - study_static_margin)`` times the limits; a final posture when its COM lies inside
         the support by at least ``study_static_margin`` of the support length.
+    verify : {"chain", "fullbody"}
+        How a DE result is accepted: by the 3-link model's limits (reference check) alone, or
+        also by standing up on the full-body HOAP-3 in MuJoCo
+        (:func:`rewardlfd.engine.verified_result`: the best member of the final population
+        that stands is kept). Needs ``mass_properties.json``.
+    verify_candidates : int
+        With ``verify = "fullbody"``: members of the final population tried, best first.
     study_workers : int
         The study's imitations run as ``dask.distributed`` tasks (:func:`rewardlfd.sweep.map_tasks`,
         the machinery of ``rewardlfd sweep``) on a local cluster of this many workers, one
@@ -152,6 +159,8 @@ class EngineSettings(BaseModel):
     study_maxiter: int = Field(default=60, ge=1, le=100_000)
     study_static_margin: float = Field(default=0.05, ge=0.0, lt=0.5)
     study_workers: int = Field(default=0, ge=0, le=1024)
+    verify: Literal["chain", "fullbody"] = "chain"
+    verify_candidates: int = Field(default=10, ge=1, le=10_000)
     study_scheduler: str = ""
     n_permutations: int = Field(default=1000, ge=1, le=1_000_000)
 
