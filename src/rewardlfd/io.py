@@ -13,6 +13,9 @@ from typing import IO, TYPE_CHECKING, Any
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
+
 __all__ = [
     "TMP_SUFFIX",
     "atomic_open",
@@ -129,7 +132,7 @@ def atomic_write_json(path: str | Path, obj: Any) -> Path:
 def write_table(
     path: str | Path,
     columns: Sequence[str],
-    data: Any,
+    data: ArrayLike,
     provenance: dict[str, Any] | None = None,
     fmt: str = "%.10g",
     sidecar: str | Path | None = None,

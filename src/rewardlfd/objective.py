@@ -57,6 +57,7 @@ from rewardlfd.human import HumanSettings
 
 if TYPE_CHECKING:
     from rewardlfd.behaviour import HumanSignals, RtpmSettings
+    from rewardlfd.demos import DemoSet
 
 __all__ = [
     "COUNTED_KINDS",
@@ -645,7 +646,7 @@ def _rows(folds: tuple[FoldScores, ...], horizons: tuple[Horizon, ...]) -> tuple
 
 
 def validate_objective(
-    demos: Any,
+    demos: DemoSet,
     rtpm_settings: RtpmSettings | None = None,
     settings: ObjectiveSettings | None = None,
     human: HumanSettings | None = None,

@@ -8,17 +8,22 @@ from __future__ import annotations
 import argparse
 import sys
 from collections.abc import Sequence
-from typing import Any
+from typing import TYPE_CHECKING, Any, TypeVar
 
 from rewardlfd import __version__
 from rewardlfd.errors import InputError
 
+if TYPE_CHECKING:
+    from pydantic import BaseModel
+
 __all__ = ["main", "os_error_message", "settings_from_options"]
+
+M = TypeVar("M", bound="BaseModel")
 
 _MODULES = ("run", "demos", "rtpm", "identify", "engine", "execute", "objective", "sweep")
 
 
-def settings_from_options(cls: Any, given: dict[str, Any]) -> Any:
+def settings_from_options(cls: type[M], given: dict[str, Any]) -> M:
     """Build a stage's settings from command-line options, the options not given left default.
 
     Parameters
@@ -30,8 +35,8 @@ def settings_from_options(cls: Any, given: dict[str, Any]) -> Any:
 
     Returns
     -------
-    object
-        The validated settings.
+    pydantic.BaseModel
+        The validated settings, of type ``cls``.
 
     Raises
     ------

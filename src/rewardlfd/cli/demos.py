@@ -18,7 +18,7 @@ __all__ = ["add_config_option", "demo_settings", "register"]
 _GENERATED_NOTE = "GENERATED data (synthesised by rewardlfd, not recorded from people)"
 
 
-def register(subparsers: Any) -> None:
+def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     """Register ``rewardlfd demos generate|check|angles``."""
     demos = subparsers.add_parser(
         "demos", help="human demonstrations: generate the default dataset, check, angles"

@@ -13,7 +13,7 @@ if TYPE_CHECKING:
 __all__ = ["register"]
 
 
-def register(subparsers: Any) -> None:
+def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     """Register the engine's subcommands on subparsers."""
     from rewardlfd.cli.demos import add_config_option
 

@@ -6,12 +6,15 @@ import argparse
 import json
 import sys
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from rewardlfd.hoap3 import IdentifySettings
 
 __all__ = ["register"]
 
 
-def register(subparsers: Any) -> None:
+def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     """Register the ``identify`` subcommand on subparsers."""
     parser = subparsers.add_parser(
         "identify",
@@ -64,7 +67,7 @@ def register(subparsers: Any) -> None:
     parser.set_defaults(handler=run)
 
 
-def _settings(args: argparse.Namespace) -> Any:
+def _settings(args: argparse.Namespace) -> IdentifySettings:
     from rewardlfd.cli import settings_from_options
     from rewardlfd.hoap3 import IdentifySettings
 

@@ -10,7 +10,7 @@ from typing import Any
 __all__ = ["register"]
 
 
-def register(subparsers: Any) -> None:
+def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     """Register the ``objective`` subcommands on subparsers."""
     parser = subparsers.add_parser(
         "objective",

@@ -6,12 +6,17 @@ import argparse
 import json
 import sys
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from rewardlfd.behaviour import RtpmSettings
+    from rewardlfd.demos import DemoSettings
+    from rewardlfd.human import HumanSettings
 
 __all__ = ["register"]
 
 
-def register(subparsers: Any) -> None:
+def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     """Register the ``rtpm`` subcommand on subparsers."""
     parser = subparsers.add_parser(
         "rtpm",
@@ -56,7 +61,7 @@ def register(subparsers: Any) -> None:
     parser.set_defaults(handler=run)
 
 
-def _settings(args: argparse.Namespace) -> tuple[Any, Any, Any]:
+def _settings(args: argparse.Namespace) -> tuple[RtpmSettings, DemoSettings, HumanSettings]:
     """Return the behaviour settings (``--config``, then the options), demo and human settings."""
     from rewardlfd.behaviour import RtpmSettings
     from rewardlfd.cli import settings_from_options

@@ -41,6 +41,7 @@ from pydantic import BaseModel, ConfigDict, Field
 
 if TYPE_CHECKING:
     from rewardlfd.engine._fitness import FitnessProblem, HumanTemplate
+    from rewardlfd.engine._front import FrontSettings
     from rewardlfd.engine._optimise import MotionResult
     from rewardlfd.engine._settings import EngineSettings
     from rewardlfd.engine._simulate import Evaluation, Margins
@@ -598,7 +599,7 @@ def compare_methods(
     limits: RobotLimits,
     imitation: MotionResult,
     innovation: MotionResult,
-    front_settings: Any = None,
+    front_settings: FrontSettings | None = None,
     baseline_settings: BaselineSettings | None = None,
 ) -> MethodComparison:
     """Sweep the front of (14) and build the baselines table for a run's imitation/innovation.

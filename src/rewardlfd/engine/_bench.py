@@ -187,7 +187,7 @@ def reference_ivp_fitness(problem: FitnessProblem, params: Array) -> float:
     lim = np.asarray(problem.limits.torque_nm, dtype=float)
     knots = (problem.q0, x[:3], problem.q_end, float(x[3]), duration)
 
-    def command(time_s: Any, q: Array, v: Array) -> Array:
+    def command(time_s: float | Array, q: Array, v: Array) -> Array:
         qd, vd, _ = spline_reference(*knots, np.atleast_1d(time_s))
         u: Array = kp * (qd - q) + kd * (vd - v)
         if s.gravity_compensation:

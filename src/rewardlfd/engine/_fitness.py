@@ -42,8 +42,10 @@ from numpy.typing import ArrayLike, NDArray
 from rewardlfd.constants import PENALTY_OFFSET
 
 if TYPE_CHECKING:
+    from rewardlfd.behaviour import RtpmModel
     from rewardlfd.engine._settings import EngineSettings
     from rewardlfd.model import Chain, RobotLimits
+    from rewardlfd.reward import RewardSpec
 
 __all__ = [
     "MODES",
@@ -114,14 +116,14 @@ class HumanTemplate:
         return int(self.T.shape[0])
 
     @property
-    def spec(self) -> Any:
+    def spec(self) -> RewardSpec:
         """The :class:`rewardlfd.reward.RewardSpec` of the template."""
         from rewardlfd.reward import RewardSpec
 
         return RewardSpec(self.kind, self.weights)
 
     @classmethod
-    def from_rtpm(cls, model: Any) -> HumanTemplate:
+    def from_rtpm(cls, model: RtpmModel) -> HumanTemplate:
         """Build from a :class:`rewardlfd.behaviour.RtpmModel` (the human behaviour stage).
 
         Parameters

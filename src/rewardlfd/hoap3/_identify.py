@@ -84,8 +84,8 @@ ROBOT_MASS_KG = 8.80
 """Total mass of the HOAP-3 documented in the README of the recordings (kg); used when
 ``mass_properties.json`` is not available (the file gives 8.8024 kg)."""
 
-TABLE1_TOTAL_MASS_KG = 0.505 + 0.500 + 3.900
-"""Total of the masses of the paper's Table 1 (kg)."""
+TABLE1_TOTAL_MASS_KG = float(sum(hoap3_table1().masses))
+"""Total of the masses of the paper's Table 1 (kg), from the chain preset itself."""
 
 PAPER_LUMPED_TORQUE_NM = 9.0
 """Torque limit per joint the original analysis imposed on the lumped chain (N·m); a HOAP-3

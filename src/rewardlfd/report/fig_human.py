@@ -10,13 +10,15 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import ArrayLike
 
 if TYPE_CHECKING:
+    from matplotlib.axes import Axes
     from matplotlib.figure import Figure
+    from matplotlib.image import AxesImage
 
     from rewardlfd.behaviour import BehaviourResult
 
@@ -43,7 +45,7 @@ def _data_label(generated: bool) -> str:
     return "generated demonstrations" if generated else "recorded demonstrations"
 
 
-def _mean_sd(ax: Any, t: np.ndarray, y: np.ndarray, label: str = "mean ± sd") -> None:
+def _mean_sd(ax: Axes, t: np.ndarray, y: np.ndarray, label: str = "mean ± sd") -> None:
     mean, sd = y.mean(axis=0), y.std(axis=0)
     ax.plot(t, mean, color="red", lw=2, label=label)
     ax.fill_between(t, mean - sd, mean + sd, color="red", alpha=0.2, lw=0)
@@ -227,7 +229,7 @@ def fig_reward_human(
     return fig
 
 
-def draw_rtpm(ax: Any, T: ArrayLike, edges: ArrayLike, title: str) -> Any:
+def draw_rtpm(ax: Axes, T: ArrayLike, edges: ArrayLike, title: str) -> AxesImage:
     """Draw an RTPM as a heatmap on ``ax`` (rows: reward at k, columns: reward at k + 1).
 
     Parameters

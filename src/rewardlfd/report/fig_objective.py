@@ -17,9 +17,14 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from rewardlfd.engine._baselines import BaselineRow
+    from rewardlfd.engine._front import FrontResult
+    from rewardlfd.objective import ObjectiveValidation
 
 __all__ = [
     "fig_baseline_trajectories",
@@ -266,7 +271,10 @@ def save_objective_figures(
 
 
 def objective_summary(
-    validations: Mapping[str, Any], front: Any, baselines: Sequence[Any], horizon: Any = None
+    validations: Mapping[str, ObjectiveValidation],
+    front: FrontResult,
+    baselines: Sequence[BaselineRow],
+    horizon: int | str | None = None,
 ) -> dict[str, Any]:
     """Build the ``summary.json`` block: validation per data set, baselines, front.
 
@@ -310,7 +318,9 @@ def _f(v: float, fmt: str) -> str:
 
 
 def objective_tables(
-    validations: Mapping[str, Any], front: Any, baselines: Sequence[Any]
+    validations: Mapping[str, ObjectiveValidation],
+    front: FrontResult,
+    baselines: Sequence[BaselineRow],
 ) -> list[tuple[str, list[str], list[list[str]]]]:
     """Build the report's tables: validation per data set, baselines, front.
 
@@ -377,7 +387,10 @@ def objective_tables(
 
 
 def objective_sections(
-    validations: Mapping[str, Any], front: Any, baselines: Sequence[Any], horizon: Any = None
+    validations: Mapping[str, ObjectiveValidation],
+    front: FrontResult,
+    baselines: Sequence[BaselineRow],
+    horizon: int | str | None = None,
 ) -> list[tuple[str, str]]:
     """Build the report's paragraphs: what was measured and the headline sentence.
 
@@ -434,7 +447,10 @@ def _best(rows: Sequence[Any], key: Any) -> tuple[Any, str]:
 
 
 def headline_sentence(
-    validations: Mapping[str, Any], front: Any, baselines: Sequence[Any], horizon: Any = None
+    validations: Mapping[str, ObjectiveValidation],
+    front: FrontResult,
+    baselines: Sequence[BaselineRow],
+    horizon: int | str | None = None,
 ) -> str:
     """Say which method wins on what, built from the measured numbers only.
 
