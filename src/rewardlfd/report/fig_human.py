@@ -331,7 +331,15 @@ def save_human_figures(
     save_figure = partial(save_all, formats=formats)
     s = result.signals
     ids = s.participant_ids()
-    pid = participant if participant is not None else (1 if 1 in ids else ids[0])
+    if participant is None:
+        # a participant whose trials have a measured COP, so Fig. 5 can overlay it
+        measured = []
+        if s.cop_x is not None:
+            cop = np.asarray(s.cop_x, dtype=float)
+            measured = [i for i in ids if np.isfinite(cop[s.participants == i]).any()]
+        pid = measured[0] if measured else (1 if 1 in ids else ids[0])
+    else:
+        pid = participant
     if pid not in ids:
         raise ValueError(f"participant {pid} has no trials; available: {ids}")
     rows = s.participants == pid
