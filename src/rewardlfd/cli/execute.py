@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 from pathlib import Path
 from typing import Any
 
@@ -126,6 +127,7 @@ def run(args: argparse.Namespace) -> int:
         print(_text(results))
         if args.out is not None:
             print(
-                f"Written to {args.out}: execution.json" + "".join(f", {f.name}" for f in figures)
+                f"Written to {args.out}: execution.json" + "".join(f", {f.name}" for f in figures),
+                file=sys.stderr,
             )
     return 0
