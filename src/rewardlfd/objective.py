@@ -53,6 +53,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from pydantic import BaseModel, ConfigDict, Field, field_validator
 
+from rewardlfd.engine._settings import check_horizon
 from rewardlfd.human import HumanSettings
 
 if TYPE_CHECKING:
@@ -123,8 +124,7 @@ class ObjectiveSettings(BaseModel):
         if not v:
             raise ValueError("horizons: at least one horizon is needed")
         for h in v:
-            if h != "open_loop" and (isinstance(h, bool) or not isinstance(h, int) or h < 1):
-                raise ValueError(f"every horizon must be a positive integer or 'open_loop': {h}")
+            check_horizon(h)  # the engine's own rule
         return v
 
 

@@ -28,6 +28,33 @@ __all__ = ["EngineSettings"]
 _MOTION_S = 2.972  # the HOAP-3 stand-up log: 1487 samples 2 ms apart (rewardlfd.hoap3.MOTION_S)
 
 
+def check_horizon(v: object) -> int | str:
+    """Return a valid prediction horizon: a positive integer (RTPM steps) or ``"open_loop"``.
+
+    Parameters
+    ----------
+    v : object
+        The value given.
+
+    Returns
+    -------
+    int or str
+        ``v`` itself.
+
+    Raises
+    ------
+    ValueError
+        For anything else (0, negatives, floats, booleans, other strings).
+    """
+    if v == "open_loop":
+        return "open_loop"
+    if isinstance(v, int) and not isinstance(v, bool) and v >= 1:
+        return v
+    raise ValueError(
+        f'horizon must be a positive integer (RTPM steps; 1 = one-step) or "open_loop", got {v!r}'
+    )
+
+
 class EngineSettings(BaseModel):
     """Parameters of the trajectory optimisation (Sec. 3-4, 5.4, 6.3-6.4).
 
@@ -174,14 +201,7 @@ class EngineSettings(BaseModel):
     @field_validator("horizon", mode="before")
     @classmethod
     def _horizon(cls, v: object) -> int | str:
-        if v == "open_loop":
-            return "open_loop"
-        if isinstance(v, int) and not isinstance(v, bool) and v >= 1:
-            return v
-        raise ValueError(
-            f'horizon must be a positive integer (RTPM steps; 1 = one-step) or "open_loop", '
-            f"got {v!r}"
-        )
+        return check_horizon(v)
 
     @field_validator("via_time_bounds")
     @classmethod
