@@ -329,13 +329,7 @@ def _run_stages(
             _fingerprint(rec.folder, rec.files()),
             config.identify.model_dump(mode="json"),
         ),
-        lambda _: (
-            None
-            if rec is None
-            else hoap3.identify_hoap3(
-                rec.log, rec.zmp_left, rec.zmp_right, config.identify, rec.mass_properties
-            )
-        ),
+        lambda _: None if rec is None else rec.identify(config.identify),
         hoap3.Identification,
     )
     robot = hoap3.robot_chain(config.robot.chain, config.identify, identification, hoap3_folder)

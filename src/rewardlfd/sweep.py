@@ -593,9 +593,7 @@ def _robot_chain(config: RunConfig) -> tuple[Chain, RobotLimits, str]:
     folder, rec = hoap3.find_recordings(config.robot.hoap3_dir)
     identification = None
     if rec is not None and config.robot.chain == "identified":
-        identification = hoap3.identify_hoap3(
-            rec.log, rec.zmp_left, rec.zmp_right, config.identify, rec.mass_properties
-        )
+        identification = rec.identify(config.identify)
     robot = hoap3.robot_chain(config.robot.chain, config.identify, identification, folder)
     return robot.chain, robot.limits, robot.name
 

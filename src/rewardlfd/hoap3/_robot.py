@@ -9,6 +9,7 @@ from typing import Literal
 from rewardlfd.hoap3._identify import (
     Identification,
     IdentifySettings,
+    identify_hoap3,
     lumped_torque_limits,
     robot_mass_kg,
 )
@@ -41,6 +42,23 @@ class Recordings:
         """Return every file the identification reads (for the input fingerprint)."""
         found = [self.log, self.zmp_left, self.zmp_right]
         return found + ([self.mass_properties] if self.mass_properties is not None else [])
+
+    def identify(self, settings: IdentifySettings | None = None) -> Identification:
+        """Identify the 3-link chain from these recordings (:func:`identify_hoap3`).
+
+        Parameters
+        ----------
+        settings : IdentifySettings, optional
+            The identification's settings.
+
+        Returns
+        -------
+        Identification
+            The fitted chain, its limits and the comparison with Table 1.
+        """
+        return identify_hoap3(
+            self.log, self.zmp_left, self.zmp_right, settings, self.mass_properties
+        )
 
 
 def find_recordings(folder: str | Path | None = None) -> tuple[Path | None, Recordings | None]:
