@@ -238,7 +238,8 @@ def test_paper_plus_time_fitness_kernel_matches_reference(template, rng) -> None
     timed = SMALL.model_copy(update={"imitation_fitness": "paper+time"})
     args = (template, timed, hoap3_table1(), hoap3_limits(), q0, q_end)
     problem = make_problem("imitation", *args)
-    paper = make_problem("imitation", template, SMALL, *args[2:])
+    paper_only = SMALL.model_copy(update={"imitation_fitness": "paper"})
+    paper = make_problem("imitation", template, paper_only, *args[2:])
     mean = template.profiles.mean(axis=0)
     lo, hi = np.array(problem.bounds).T
     for params in rng.uniform(lo, hi, size=(4, 3)):

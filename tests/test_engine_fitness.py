@@ -46,9 +46,12 @@ def _problem(mode, template, setup, settings=None, **kw):
     return make_problem(mode, template, settings or EngineSettings(), chain, limits, q0, q1, **kw)
 
 
+@pytest.mark.parametrize("form", ["paper", "paper+typicality"])
 @pytest.mark.parametrize("horizon", [1, 5, 17, "open_loop"])
-def test_fast_equals_reference_imitation(template, setup, horizon) -> None:
-    problem = _problem("imitation", template, setup, EngineSettings(horizon=horizon))
+def test_fast_equals_reference_imitation(template, setup, horizon, form) -> None:
+    settings = EngineSettings(horizon=horizon, imitation_fitness=form)
+    problem = _problem("imitation", template, setup, settings)
+    assert (problem.inputs.mode == 4) == (form == "paper+typicality")
     vias = np.array([FEASIBLE_VIA, INFEASIBLE_VIA, (0.55, -1.3, 1.1)])
     out = problem.evaluate(vias)
     for via, row in zip(vias, out, strict=True):
@@ -202,7 +205,8 @@ def test_kernel_equals_the_previous_kernel_bit_for_bit(template, setup, rng) -> 
     vias[:3] = [INFEASIBLE_VIA, (1.5, -2.5, 2.5), (-1.5, 0.5, -2.5)]
     vias[3] = FEASIBLE_VIA
     for horizon in (1, "open_loop"):
-        problem = _problem("imitation", template, setup, EngineSettings(horizon=horizon))
+        settings = EngineSettings(horizon=horizon, imitation_fitness="paper")
+        problem = _problem("imitation", template, setup, settings)
         x = problem.candidates(vias)
         out_new = np.empty((x.shape[0], 8))
         out_old = np.empty((x.shape[0], 8))

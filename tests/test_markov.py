@@ -233,3 +233,58 @@ def test_horizon_prediction_reanchors_every_n_steps(rng: np.random.Generator) ->
         np.testing.assert_allclose(got[a : a + block.size], block, atol=1e-15)
     with pytest.raises(ValueError, match="horizon"):
         markov.horizon_prediction(r, T, edges, 0)
+
+
+def test_smoothed_matrix_keeps_counted_rows_and_fills_empty_ones() -> None:
+    counts = np.zeros((6, 6))
+    counts[1, 1], counts[1, 2] = 900.0, 100.0
+    T = markov.smoothed_transition_matrix(counts, prior_counts=4.0, prior_width_bins=1.0)
+    np.testing.assert_allclose(T.sum(axis=1), 1.0)
+    assert np.all(T > 0)
+    # a row counted 1000 times keeps its frequencies to within the prior's 4 pseudo-counts
+    np.testing.assert_allclose(T[1, [1, 2]], [0.9, 0.1], atol=4.0 / 1000)
+    # an unvisited row is the prior itself: centred on its own state, symmetric inside
+    assert np.argmax(T[3]) == 3 and T[3, 2] == pytest.approx(T[3, 4])
+    with pytest.raises(ValueError, match="positive"):
+        markov.smoothed_transition_matrix(counts, 0.0, 1.0)
+
+
+def test_surprise_excess_has_zero_mean_along_the_chain(rng: np.random.Generator) -> None:
+    T = markov.smoothed_transition_matrix(rng.integers(0, 20, (5, 5)).astype(float), 2.0, 1.5)
+    D = markov.surprise_excess(T)
+    np.testing.assert_allclose(np.sum(T * D, axis=1), 0.0, atol=1e-12)
+    with pytest.raises(ValueError, match="strictly positive"):
+        markov.surprise_excess(np.eye(3))
+
+
+def test_typicality_penalises_paths_more_predictable_than_the_chain(
+    rng: np.random.Generator,
+) -> None:
+    """Paths drawn from the chain are typical; a path that never moves is not."""
+    S, N = 8, 200
+    edges = np.linspace(0.0, 1.0, S + 1)
+    centres = markov.bin_centres(edges)
+    counts = np.full((S, S), 1.0) + 30.0 * np.eye(S)
+    T = markov.smoothed_transition_matrix(counts, 1.0, 1.0)
+    D = markov.surprise_excess(T)
+    paths = np.empty((40, N), dtype=int)
+    paths[:, 0] = rng.integers(0, S, 40)
+    for k in range(1, N):
+        u = rng.random(40)[:, None]
+        paths[:, k] = np.minimum((u > np.cumsum(T[paths[:, k - 1]], axis=1)).sum(axis=1), S - 1)
+    drawn = markov.typicality(centres[paths], D, edges)
+    still = markov.typicality(np.full(N, centres[3]), D, edges)[0]
+    by_hand = (np.sum(D[paths[0, :-1], paths[0, 1:]]) ** 2) / (N - 1)
+    assert drawn[0] == pytest.approx(by_hand)
+    assert still > 10.0 * np.median(drawn)
+
+
+def test_prediction_errors_equal_the_per_profile_prediction(rng: np.random.Generator) -> None:
+    profiles = rng.uniform(0.1, 0.9, size=(5, 40))
+    T, edges = markov.transition_matrix(profiles, 7)
+    for h in (1, 3, 39, None):
+        expected = [
+            np.sum((markov.horizon_prediction(p, T, edges, h) - p[1:]) ** 2) for p in profiles
+        ]
+        np.testing.assert_allclose(markov.prediction_errors(profiles, T, edges, h), expected)
+    assert markov.prediction_errors(profiles[:0], T, edges, None).shape == (0,)

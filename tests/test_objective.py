@@ -180,6 +180,7 @@ def test_human_profiles_are_the_behaviour_stage_s(small_demos, small_validation)
     held-out trials are scored through the chain, like the non-human motions and the robot.
     """
     from rewardlfd.behaviour import RtpmSettings, build_rtpm, human_signals, reward_profiles
+    from rewardlfd.engine import EngineSettings, HumanTemplate, typicality_term
     from rewardlfd.human import HumanSettings
 
     rs = RtpmSettings()
@@ -189,9 +190,18 @@ def test_human_profiles_are_the_behaviour_stage_s(small_demos, small_validation)
     others = signals.participants != 1
     model = build_rtpm(profiles[others], rs.spec, rs.n_states, rs.n_steps)
     mine = markov.resample_profiles(reward_profiles(chain, rs.spec)[~others], rs.n_steps)
+    fold = small_validation.folds[0]
+    assert fold.fitness == small_validation.fitness == EngineSettings().imitation_fitness
+    typical = typicality_term(HumanTemplate.from_rtpm(model), EngineSettings(horizon=1))
     np.testing.assert_allclose(
-        small_validation.folds[0].human[1], ob.fitness_scores(mine, model.T, model.edges, 1)
+        fold.human[1],
+        ob.fitness_scores(mine, model.T, model.edges, 1, fold.fitness, None, typical),  # type: ignore[arg-type]
     )
+    # the paper's form is scored on the same folds, and its rows differ
+    assert set(small_validation.compared) == set(ob.FITNESS_FORMS)
+    assert small_validation.compared[fold.fitness] == small_validation.rows
+    paper = ob.fitness_scores(mine, model.T, model.edges, 1)
+    assert np.all(fold.human[1] > paper)  # the typicality term is non-negative, here positive
 
 
 def test_cli_check_json(small_demos, capsys: pytest.CaptureFixture[str]) -> None:

@@ -49,13 +49,18 @@ __all__ = [
     "permutation_test",
     "permutation_test_result",
     "predict_distribution",
+    "prediction_errors",
     "probability_error",
     "resample_profiles",
     "rtpm_error",
+    "smoothed_transition_matrix",
     "state_occupancy",
     "stationary_distribution",
+    "surprise_excess",
     "transition_counts",
     "transition_matrix",
+    "typicality",
+    "typicality_scale",
 ]
 
 Profiles = NDArray[np.float64] | Sequence[ArrayLike]
@@ -772,3 +777,174 @@ def stationary_distribution(
     pi = np.clip(pi, 0.0, None)
     result: NDArray[np.float64] = pi / pi.sum()
     return result
+
+
+def smoothed_transition_matrix(
+    counts: ArrayLike, prior_counts: float, prior_width_bins: float
+) -> NDArray[np.float64]:
+    """Transition probabilities with a prior over neighbouring states, none of them zero.
+
+    Every row of ``counts`` gets ``prior_counts`` pseudo-transitions spread over the states by
+    a Gaussian of ``prior_width_bins`` states around the row's own state:
+    ``T̃[s] = (C[s] + α K[s]) / (Σ C[s] + α)``, ``K[s, j] ∝ exp(-(j - s)² / (2 w²))``. A row
+    counted from many transitions keeps its frequencies; a sparse or unvisited row leans on
+    the prior, which says that the reward moves to a nearby state. Unlike the RTPM itself
+    (:func:`normalise_counts`), no transition has probability zero, so the surprise
+    ``-log T̃`` of any observed transition is finite.
+
+    Parameters
+    ----------
+    counts : array_like, shape (S, S)
+        Transition counts (:func:`transition_counts`).
+    prior_counts : float
+        ``α`` > 0, pseudo-transitions per row.
+    prior_width_bins : float
+        ``w`` > 0, width of the prior in states.
+
+    Returns
+    -------
+    ndarray, shape (S, S)
+        Row-stochastic, strictly positive.
+    """
+    c = np.asarray(counts, dtype=float)
+    if c.ndim != 2 or c.shape[0] != c.shape[1] or np.any(c < 0):
+        raise ValueError(f"counts must be a non-negative (S, S) array, got shape {c.shape}")
+    if not prior_counts > 0 or not prior_width_bins > 0:
+        raise ValueError(
+            f"prior_counts and prior_width_bins must be positive, got {prior_counts}, "
+            f"{prior_width_bins}"
+        )
+    i = np.arange(c.shape[0])
+    kernel = np.exp(-0.5 * ((i[None, :] - i[:, None]) / prior_width_bins) ** 2)
+    kernel /= kernel.sum(axis=1, keepdims=True)
+    return (c + prior_counts * kernel) / (c.sum(axis=1, keepdims=True) + prior_counts)
+
+
+def surprise_excess(T: ArrayLike) -> NDArray[np.float64]:
+    """Surprise of each transition minus the expected surprise of its row.
+
+    ``D[s, j] = -log T[s, j] - H(T[s])`` with ``H(T[s]) = -Σ_j T[s, j] log T[s, j]``, the
+    entropy of the row (nats). Along a path drawn from ``T`` the excess has mean zero at
+    every step, whatever the state: a path that is more predictable than the chain (it stays
+    where the chain would move) sums to a negative excess, one that is more surprising (it
+    jumps where the chain would not) to a positive one.
+
+    Parameters
+    ----------
+    T : array_like, shape (S, S)
+        Strictly positive row-stochastic matrix (:func:`smoothed_transition_matrix`).
+
+    Returns
+    -------
+    ndarray, shape (S, S)
+        ``D``.
+    """
+    m = _check_stochastic(T)
+    if np.any(m <= 0.0):
+        raise ValueError("surprise_excess needs strictly positive transition probabilities")
+    log_m = np.log(m)
+    return -log_m + np.sum(m * log_m, axis=1, keepdims=True)
+
+
+def typicality(profiles: ArrayLike, excess: ArrayLike, edges: ArrayLike) -> NDArray[np.float64]:
+    """Squared summed surprise excess of each profile, per step: 0 for a typical path.
+
+    ``(Σ_{k=0}^{N-2} D[s(r_k), s(r_{k+1})])² / (N - 1)`` with ``D`` from
+    :func:`surprise_excess`. For a path drawn from the chain the sum is a martingale with mean
+    zero, so the value is about the chain's per-step variance of the surprise; a path that is
+    far more predictable or far more surprising than the chain scores high.
+
+    Parameters
+    ----------
+    profiles : array_like, shape (m, N) or (N,)
+        Reward profiles at the chain's step.
+    excess : array_like, shape (S, S)
+        ``D``.
+    edges : array_like, shape (S + 1,)
+        Bin edges.
+
+    Returns
+    -------
+    ndarray, shape (m,)
+        One value per profile.
+    """
+    r = np.atleast_2d(np.asarray(profiles, dtype=float))
+    d = np.asarray(excess, dtype=float)
+    if r.shape[1] < 2:
+        raise ValueError(f"profiles need at least 2 samples, got shape {r.shape}")
+    s = bin_index(r, edges)
+    total = d[s[:, :-1], s[:, 1:]].sum(axis=1)
+    return np.asarray(total**2 / (r.shape[1] - 1), dtype=float)
+
+
+def prediction_errors(
+    profiles: ArrayLike, T: ArrayLike, edges: ArrayLike, horizon: int | None
+) -> NDArray[np.float64]:
+    """The paper's imitation fitness (10) of each profile: ``Σ_k (r̂(k + 1) - r(k + 1))²``.
+
+    ``r̂`` is :func:`horizon_prediction` (re-anchored every ``horizon`` steps; None: open
+    loop), computed for all profiles at once.
+
+    Parameters
+    ----------
+    profiles : array_like, shape (m, N) or (N,)
+        Reward profiles at the RTPM's step.
+    T : array_like, shape (S, S)
+        RTPM.
+    edges : array_like, shape (S + 1,)
+        Its bin edges.
+    horizon : int or None
+        Steps between re-anchorings; None: open loop.
+
+    Returns
+    -------
+    ndarray, shape (m,)
+        One fitness per profile.
+    """
+    r = np.atleast_2d(np.asarray(profiles, dtype=float))
+    if r.ndim != 2 or r.shape[1] < 2:
+        raise ValueError(f"profiles must be (m, N) with N >= 2, got shape {r.shape}")
+    n_pred = r.shape[1] - 1
+    if horizon is not None and (int(horizon) != horizon or horizon < 1):
+        raise ValueError(f"horizon must be a positive integer or None, got {horizon}")
+    n = n_pred if horizon is None else min(int(horizon), n_pred)
+    ahead = expected_rewards_ahead(T, edges, n)
+    k = np.arange(n_pred)
+    anchor = (k // n) * n
+    r_hat = ahead[(k - anchor)[None, :], bin_index(r[:, anchor], edges)]
+    return np.asarray(np.sum((r_hat - r[:, 1:]) ** 2, axis=1), dtype=float)
+
+
+def typicality_scale(
+    profiles: ArrayLike,
+    T: ArrayLike,
+    edges: ArrayLike,
+    horizon: int | None,
+    excess: ArrayLike,
+) -> float:
+    """Ratio of the medians of (10) and of :func:`typicality` over the RTPM's own profiles.
+
+    Scales the typicality term to the size of (10) at the same horizon, so that its weight is
+    a plain number (the share of the typicality in the fitness of a median human trial).
+
+    Parameters
+    ----------
+    profiles : array_like, shape (m, N)
+        The profiles the RTPM was counted from.
+    T, edges : array_like
+        The RTPM and its edges.
+    horizon : int or None
+        Horizon of (10).
+    excess : array_like, shape (S, S)
+        :func:`surprise_excess` of the smoothed RTPM.
+
+    Returns
+    -------
+    float
+        ``median((10)) / median(typicality)``.
+    """
+    paper = float(np.median(prediction_errors(profiles, T, edges, horizon)))
+    typ = float(np.median(typicality(profiles, excess, edges)))
+    if not typ > 0.0:
+        raise ValueError("the RTPM's own profiles have zero typicality: the scale is undefined")
+    return paper / typ

@@ -39,6 +39,14 @@ Fitness forms (``fitness``)
   time course: ``Σ_k (r(k) - r̄(k))²`` with ``r̄`` the mean profile of the RTPM's trials. The
   smallest change that ties the fitness to *when* the reward changes, which (10) cannot see: a
   motion that stays in a self-looping state predicts itself well whenever it is done.
+* ``"paper+typicality"`` — (10) plus the typicality of the profile's transitions under the
+  smoothed human RTPM (:mod:`rewardlfd.engine._settings`, "The typicality term";
+  :func:`rewardlfd.engine.typicality_term`): a smooth motion predicts its own reward better
+  than any human does, and this term counts that against it.
+
+The validation scores every form of ``compare`` on the same folds (the expensive part, the
+motions' reward profiles, is shared), and reports ``fitness`` (default the engine's
+``imitation_fitness``) as the validated one.
 """
 
 from __future__ import annotations
@@ -59,6 +67,7 @@ from rewardlfd.human import HumanSettings
 if TYPE_CHECKING:
     from rewardlfd.behaviour import HumanSignals, RtpmSettings
     from rewardlfd.demos import DemoSet
+    from rewardlfd.engine import EngineSettings
 
 __all__ = [
     "COUNTED_KINDS",
@@ -85,7 +94,9 @@ __all__ = [
 
 Array = NDArray[np.float64]
 Horizon = int | Literal["open_loop"]
-FitnessForm = Literal["paper", "paper+time"]
+FitnessForm = Literal["paper", "paper+time", "paper+typicality"]
+FITNESS_FORMS: tuple[str, ...] = ("paper", "paper+time", "paper+typicality")
+"""Every imitation fitness form the engine offers (``EngineSettings.imitation_fitness``)."""
 
 COUNTED_KINDS: tuple[str, ...] = ("hold_then_stand", "linear", "minimum_jerk")
 """The non-human motions (b) that the AUC and the fraction count."""
@@ -102,8 +113,11 @@ class ObjectiveSettings(BaseModel):
         Prediction horizons ``n`` of (8)-(9) to score at (RTPM steps).
     hold_fraction : float
         ``hold_then_stand``: fraction of the duration seated before the rise.
-    fitness : {"paper", "paper+time"}
-        Fitness form scored (module docstring).
+    fitness : {"paper", "paper+time", "paper+typicality"} or None
+        The fitness form validated (module docstring); None: the engine's
+        ``imitation_fitness``.
+    compare : tuple of fitness forms
+        Forms scored beside it on the same folds (reported, not used for the recommendation).
     seat_off_rise_m, seat_off_speed_m_s : float
         Seat-off of a generated motion: the hip rises this much above its initial height; the
         last sample before at which its vertical speed was at most this (the demonstrations'
@@ -114,7 +128,8 @@ class ObjectiveSettings(BaseModel):
 
     horizons: tuple[Horizon, ...] = (1, 2, 5, 10, 20, "open_loop")
     hold_fraction: float = Field(default=0.5, gt=0.0, lt=1.0)
-    fitness: FitnessForm = "paper"
+    fitness: FitnessForm | None = None
+    compare: tuple[FitnessForm, ...] = ("paper", "paper+time", "paper+typicality")
     seat_off_rise_m: float = Field(default=0.01, gt=0.0)
     seat_off_speed_m_s: float = Field(default=0.02, gt=0.0)
 
@@ -454,6 +469,7 @@ def fitness_scores(
     horizon: Horizon,
     form: FitnessForm = "paper",
     mean_profile: ArrayLike | None = None,
+    typicality: tuple[ArrayLike, float] | None = None,
 ) -> Array:
     """Imitation fitness (10) of reward profiles at a prediction horizon.
 
@@ -467,27 +483,34 @@ def fitness_scores(
         Its bin edges.
     horizon : int or "open_loop"
         Prediction horizon (:func:`rewardlfd.markov.horizon_prediction`).
-    form : {"paper", "paper+time"}
+    form : {"paper", "paper+time", "paper+typicality"}
         Fitness form (module docstring).
     mean_profile : array-like, shape (N,), optional
         Mean profile of the RTPM's trials (needed by ``"paper+time"``).
+    typicality : (ndarray of shape (S, S), float), optional
+        Surprise excess table and weight of the typicality term (needed by
+        ``"paper+typicality"``; :func:`rewardlfd.engine.typicality_term`).
 
     Returns
     -------
     ndarray, shape (m,)
         Fitness of each profile (lower is better).
     """
-    from rewardlfd.markov import horizon_prediction
+    from rewardlfd import markov
 
+    if form not in FITNESS_FORMS:
+        raise ValueError(f"fitness form must be one of {FITNESS_FORMS}, got {form!r}")
     r = np.atleast_2d(np.asarray(resampled, dtype=float))
-    n = _markov_horizon(horizon)
-    out = np.array([float(np.sum((horizon_prediction(p, T, edges, n) - p[1:]) ** 2)) for p in r])
+    out = markov.prediction_errors(r, T, edges, _markov_horizon(horizon))
     if form == "paper+time":
         if mean_profile is None:
             raise ValueError("the 'paper+time' fitness needs the mean profile of the RTPM")
         out = out + np.sum((r - np.asarray(mean_profile, dtype=float)) ** 2, axis=1)
-    elif form != "paper":
-        raise ValueError(f"fitness form must be 'paper' or 'paper+time', got {form!r}")
+    elif form == "paper+typicality":
+        if typicality is None:
+            raise ValueError("the 'paper+typicality' fitness needs the surprise excess and weight")
+        excess, weight = typicality
+        out = out + weight * markov.typicality(r, excess, edges)
     return out
 
 
@@ -534,12 +557,15 @@ class FoldScores:
         Fitness of the participant's own trials.
     motions : dict of horizon to dict of kind to ndarray, shape (n_trials_p,)
         Fitness of each generated motion kind.
+    fitness : str
+        The fitness form scored.
     """
 
     participant: int
     n_train_trials: int
     human: dict[Horizon, Array]
     motions: dict[Horizon, dict[str, Array]]
+    fitness: str = "paper"
 
 
 @dataclass(frozen=True)
@@ -597,6 +623,10 @@ class ObjectiveValidation:
         Minimum, median and maximum of the humans' seat-off time over their movement duration.
     elapsed_s : float
         Wall time, s.
+    fitness : str
+        The validated fitness form (of ``folds`` and ``rows``).
+    compared : dict of str to tuple of HorizonRow
+        The rows of every form scored (the validated one included), by form.
     """
 
     settings: ObjectiveSettings
@@ -607,6 +637,8 @@ class ObjectiveValidation:
     rows: tuple[HorizonRow, ...]
     human_seat_off_fraction: tuple[float, float, float]
     elapsed_s: float
+    fitness: str = "paper"
+    compared: dict[str, tuple[HorizonRow, ...]] = dataclasses.field(default_factory=dict)
 
     def row(self, horizon: Horizon) -> HorizonRow:
         """Return the row of one horizon."""
@@ -650,6 +682,7 @@ def validate_objective(
     rtpm_settings: RtpmSettings | None = None,
     settings: ObjectiveSettings | None = None,
     human: HumanSettings | None = None,
+    engine: EngineSettings | None = None,
 ) -> ObjectiveValidation:
     """Leave one participant out and score human and non-human motion with the fitness (10).
 
@@ -668,11 +701,15 @@ def validate_objective(
         Horizons, motions and fitness form.
     human : rewardlfd.human.HumanSettings, optional
         The human ZMP model, as for the behaviour stage (default the segment model).
+    engine : rewardlfd.engine.EngineSettings, optional
+        The engine's imitation fitness (the form validated when ``settings.fitness`` is None)
+        and the parameters of its typicality term (default settings).
 
     Returns
     -------
     ObjectiveValidation
-        Scores per fold and the AUC table per horizon.
+        Scores per fold and the AUC table per horizon, for the validated form and each
+        compared one.
 
     Raises
     ------
@@ -681,10 +718,14 @@ def validate_objective(
     """
     from rewardlfd import markov
     from rewardlfd.behaviour import RtpmSettings, build_rtpm, human_signals, reward_profiles
+    from rewardlfd.engine import EngineSettings, HumanTemplate, typicality_term
 
     start = time.perf_counter()
     rs = RtpmSettings() if rtpm_settings is None else rtpm_settings
     st = ObjectiveSettings() if settings is None else settings
+    es = EngineSettings() if engine is None else engine
+    primary = es.imitation_fitness if st.fitness is None else st.fitness
+    forms = tuple(dict.fromkeys((primary, *st.compare)))
     signals = human_signals(demos, rs.zmp_limits, rs.torque_limits_from_seat_off, human)
     pids = signals.participant_ids()
     if len(pids) < 2:
@@ -704,34 +745,43 @@ def validate_objective(
             raise ValueError("the chain and segment ZMP models kept different trials")
     scored_profiles = reward_profiles(scored, rs.spec)
     trials = signal_trials(demos, scored)
-    folds = []
+    folds: dict[str, list[FoldScores]] = {f: [] for f in forms}
     for pid in pids:
         mine = signals.participants == pid
         model = build_rtpm(profiles[~mine], rs.spec, rs.n_states, rs.n_steps)
+        template = HumanTemplate.from_rtpm(model)
         mean_profile = model.resampled.mean(axis=0)
         human_rs = markov.resample_profiles(scored_profiles[mine], rs.n_steps)
         motion_rs = {
             k: markov.resample_profiles(p, rs.n_steps)
             for k, p in motion_profiles(trials, scored, rs, st, pid).items()
         }
-        human_scores: dict[Horizon, Array] = {}
-        motion_scores: dict[Horizon, dict[str, Array]] = {}
-        for h in st.horizons:
-            args = (model.T, model.edges, h, st.fitness, mean_profile)
-            human_scores[h] = fitness_scores(human_rs, *args)
-            motion_scores[h] = {k: fitness_scores(v, *args) for k, v in motion_rs.items()}
-        folds.append(FoldScores(pid, int((~mine).sum()), human_scores, motion_scores))
+        for form in forms:
+            human_scores: dict[Horizon, Array] = {}
+            motion_scores: dict[Horizon, dict[str, Array]] = {}
+            for h in st.horizons:
+                typical = None
+                if form == "paper+typicality":
+                    typical = typicality_term(template, es.model_copy(update={"horizon": h}))
+                args = (model.T, model.edges, h, form, mean_profile, typical)
+                human_scores[h] = fitness_scores(human_rs, *args)
+                motion_scores[h] = {k: fitness_scores(v, *args) for k, v in motion_rs.items()}
+            folds[form].append(
+                FoldScores(pid, int((~mine).sum()), human_scores, motion_scores, form)
+            )
     seat = np.array([tr.t[tr.seat_off] / tr.t[-1] for tr in trials if tr.t[-1] > 0])
-    folds_t = tuple(folds)
+    compared = {f: _rows(tuple(folds[f]), st.horizons) for f in forms}
     return ObjectiveValidation(
         settings=st,
         generated=bool(getattr(demos, "generated", False)),
         source=str(getattr(demos, "source", "")),
         n_trials=signals.n_trials,
-        folds=folds_t,
-        rows=_rows(folds_t, st.horizons),
+        folds=tuple(folds[primary]),
+        rows=compared[primary],
         human_seat_off_fraction=(float(seat.min()), float(np.median(seat)), float(seat.max())),
         elapsed_s=time.perf_counter() - start,
+        fitness=primary,
+        compared=compared,
     )
 
 
@@ -769,7 +819,7 @@ def validate_folder(
         path = default_dataset(cfg.data.cache_dir or None, seed=cfg.data.generator_seed)
     demos = load_demonstrations(path, cfg.demos)
     return validate_objective(
-        demos, cfg.rtpm, cfg.objective if settings is None else settings, cfg.human
+        demos, cfg.rtpm, cfg.objective if settings is None else settings, cfg.human, cfg.engine
     )
 
 
@@ -878,7 +928,7 @@ def summary(
         "source": validation.source,
         "n_trials": validation.n_trials,
         "participants": [f.participant for f in validation.folds],
-        "fitness": validation.settings.fitness,
+        "fitness": validation.fitness,
         "hold_fraction": validation.settings.hold_fraction,
         "counted_kinds": list(COUNTED_KINDS),
         "rows": [
@@ -894,6 +944,19 @@ def summary(
             }
             for r in validation.rows
         ],
+        "compared": {
+            form: [
+                {
+                    "horizon": r.horizon,
+                    "auc": r.auc,
+                    "better_than_median": r.better_than_median,
+                    "better_by_kind": r.better_by_kind,
+                    "separates": r.separates,
+                }
+                for r in rows
+            ]
+            for form, rows in validation.compared.items()
+        },
         "recommended_horizon": recommend_horizon(validation, liftoff_fraction),
         "human_seat_off_fraction": {"min": lo, "median": med, "max": hi},
         "elapsed_s": validation.elapsed_s,

@@ -41,9 +41,10 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
     check.add_argument("--config", metavar="FILE", type=Path, default=None, help="TOML file")
     check.add_argument(
         "--fitness",
-        choices=("paper", "paper+time"),
+        choices=("paper", "paper+time", "paper+typicality"),
         default=None,
-        help="fitness form (default: the paper's (10))",
+        help="fitness form validated (default: the engine's imitation_fitness); every form is "
+        "scored beside it",
     )
     check.add_argument("--json", action="store_true", help="print the summary as JSON")
     check.set_defaults(handler=_check)
@@ -70,6 +71,15 @@ def _text(data: dict[str, Any]) -> str:
         lines.append(
             f"{_horizon(r['horizon']):>10}  {r['auc']:>5.3f}  {r['better_than_median']:>6.3f}  "
             + cells
+        )
+    lines.append("Every form on the same folds (AUC / better than the median human):")
+    forms = list(data["compared"])
+    lines.append(f"{'horizon':>10}  " + "  ".join(f"{f:>17}" for f in forms))
+    for i, r in enumerate(data["rows"]):
+        cells = [data["compared"][f][i] for f in forms]
+        lines.append(
+            f"{_horizon(r['horizon']):>10}  "
+            + "  ".join(f"{c['auc']:>8.3f} / {c['better_than_median']:>5.3f}" for c in cells)
         )
     s = data["human_seat_off_fraction"]
     lines += [

@@ -35,6 +35,7 @@ from rewardlfd.engine._fitness import (
     chain_constants,
     make_problem,
     penalised_fitness,
+    typicality_term,
 )
 from rewardlfd.engine._optimise import (
     MotionResult,
@@ -115,6 +116,7 @@ __all__ = [
     "synthetic_template",
     "track_reference",
     "track_reference_batch",
+    "typicality_term",
     "verified_result",
     "write_motion",
     "write_study",

@@ -308,6 +308,8 @@ def bench(
     from rewardlfd.engine._optimise import defaults
 
     base = EngineSettings(duration_s=3.0) if settings is None else settings
+    # the paper's fitness (10): the previous kernel, timed beside, has no typicality term
+    base = base.model_copy(update={"imitation_fitness": "paper"})
     s, chain, limits, q0, q_end = defaults(base, None, None, None, None)
     tpl = synthetic_template() if template is None else template
     problem = make_problem("imitation", tpl, s, chain, limits, q0, q_end)

@@ -400,6 +400,8 @@ def _score_lane(
     edges,
     mode,
     r_ref,
+    excess,
+    typicality_weight,
     mu,
     rho,
     reward_floor,
@@ -429,7 +431,9 @@ def _score_lane(
     innovation = 0.0
     inverse = 0.0
     timing = 0.0
+    surprise = 0.0
     anchor_bin = 0
+    previous_bin = 0
     for i in range(resample_left.shape[0]):
         w = resample_weight[i]
         r_i = (1.0 - w) * rewards[resample_left[i], lane] + w * rewards[resample_right[i], lane]
@@ -446,10 +450,19 @@ def _score_lane(
             inverse += 1.0 / max(r_i, reward_floor)
         elif mode == 3:
             timing += (r_i - r_ref[i]) * (r_i - r_ref[i])
+        elif mode == 4:
+            current_bin = _bin(r_i, edges)
+            if i > 0:
+                surprise += excess[previous_bin, current_bin]
+            previous_bin = current_bin
     if mode == 0:
         objective = imitation
     elif mode == 3:
         objective = imitation + timing
+    elif mode == 4:
+        objective = imitation + typicality_weight * surprise * surprise / (
+            resample_left.shape[0] - 1
+        )
     elif mode == 1:
         objective = innovation
     else:
@@ -498,6 +511,8 @@ def evaluate_population(
     edges,
     mode,
     r_ref,
+    excess,
+    typicality_weight,
     mu,
     rho,
     reward_floor,
@@ -569,8 +584,15 @@ def evaluate_population(
     mode : int
         0 imitation (10), 1 innovation (12), 2 combined (14), 3 imitation (10) plus
         ``Σ (r - r_ref)²`` (``imitation_fitness="paper+time"``).
+        4 imitation (10) plus the typicality term
+        ``typicality_weight (Σ_k excess[s(r_k), s(r_{k+1})])² / (N - 1)``
+        (``imitation_fitness="paper+typicality"``).
     r_ref : ndarray, shape (N,)
         Reward profile of the imitation (innovation mode); the mean human profile (mode 3).
+    excess : ndarray, shape (S, S)
+        Surprise excess of each transition (:func:`rewardlfd.markov.surprise_excess`; mode 4).
+    typicality_weight : float
+        Weight of the typicality term (mode 4).
     mu, rho, reward_floor : float
         Parameters of (12) and (14); ``reward_floor`` guards ``1 / r``.
     bound : float
@@ -714,6 +736,8 @@ def evaluate_population(
                 edges,
                 mode,
                 r_ref,
+                excess,
+                typicality_weight,
                 mu,
                 rho,
                 reward_floor,

@@ -64,6 +64,11 @@ def previous_arguments(inputs: KernelInputs) -> tuple[Any, ...]:
     ValueError
         For an intermediate horizon.
     """
+    if inputs.mode not in (0, 1, 2, 3):
+        raise ValueError(
+            f"the previous kernel has fitness modes 0-3 only, not {inputs.mode} "
+            "(imitation_fitness='paper+typicality' is the current kernel's alone)"
+        )
     ahead = inputs.ahead
     n_pred = inputs.resample_left.shape[0] - 1
     if ahead.shape[0] == 1 and n_pred > 1:

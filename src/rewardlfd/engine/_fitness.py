@@ -58,6 +58,7 @@ __all__ = [
     "objective_bound",
     "penalised_fitness",
     "resampling_weights",
+    "typicality_term",
 ]
 
 Array = NDArray[np.float64]
@@ -313,6 +314,8 @@ class KernelInputs(NamedTuple):
     edges: Array
     mode: int
     r_ref: Array
+    excess: Array
+    typicality_weight: float
     mu: float
     rho: float
     reward_floor: float
@@ -474,6 +477,44 @@ def check_gains(settings: EngineSettings, chain: Chain, *postures: Array) -> flo
     return number
 
 
+def typicality_term(template: HumanTemplate, settings: EngineSettings) -> tuple[Array, float]:
+    """Surprise excess table and weight of the typicality term of the imitation fitness.
+
+    The human RTPM's transition counts (recounted from the template's profiles) smoothed by
+    :func:`rewardlfd.markov.smoothed_transition_matrix`, their
+    :func:`~rewardlfd.markov.surprise_excess`, and the weight ``λ s`` with ``s`` from
+    :func:`~rewardlfd.markov.typicality_scale` at the settings' horizon (module
+    :mod:`rewardlfd.engine._settings`, "The typicality term").
+
+    Parameters
+    ----------
+    template : HumanTemplate
+        Human RTPM with its profiles.
+    settings : EngineSettings
+        ``horizon``, ``typicality_weight``, ``typicality_prior_counts``,
+        ``typicality_prior_width_bins``.
+
+    Returns
+    -------
+    excess : ndarray, shape (S, S)
+        ``D``.
+    weight : float
+        ``λ s``.
+    """
+    from rewardlfd import markov
+
+    if template.profiles is None:
+        raise ValueError("imitation_fitness='paper+typicality' needs the human profiles")
+    counts = markov.transition_counts(template.profiles, template.edges)
+    smoothed = markov.smoothed_transition_matrix(
+        counts, settings.typicality_prior_counts, settings.typicality_prior_width_bins
+    )
+    excess = markov.surprise_excess(smoothed)
+    horizon = None if settings.horizon == "open_loop" else int(settings.horizon)
+    scale = markov.typicality_scale(template.profiles, template.T, template.edges, horizon, excess)
+    return excess, float(settings.typicality_weight * scale)
+
+
 def make_problem(
     mode: Mode,
     template: HumanTemplate,
@@ -568,9 +609,15 @@ def make_problem(
     slot[idx] = np.arange(idx.size)
     n_pred = n_steps - 1
     horizon = n_pred if settings.horizon == "open_loop" else min(int(settings.horizon), n_pred)
+    typical = mode == "imitation" and settings.imitation_fitness == "paper+typicality"
+    excess = np.zeros((template.n_states, template.n_states))
+    typicality_weight = 0.0
+    if typical:  # (10) plus the typicality of the transitions: kernel mode 4
+        excess, typicality_weight = typicality_term(template, settings)
     bound = objective_bound(
         mode, n_steps, template.edges, settings.mu, settings.rho, settings.reward_floor
     ) + (n_steps if timed else 0.0)
+    bound += typicality_weight * (n_steps - 1) * float(np.max(np.abs(excess))) ** 2
     inputs = KernelInputs(
         q_start=q0_a,
         q_end=q_end_a,
@@ -605,8 +652,10 @@ def make_problem(
         resample_weight=w,
         ahead=expected_rewards_ahead(template.T, template.edges, horizon),
         edges=template.edges,
-        mode=3 if timed else MODES[mode],
+        mode=3 if timed else 4 if typical else MODES[mode],
         r_ref=ref,
+        excess=excess,
+        typicality_weight=float(typicality_weight),
         mu=float(settings.mu),
         rho=float(settings.rho),
         reward_floor=float(settings.reward_floor),

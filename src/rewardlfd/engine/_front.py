@@ -1,8 +1,8 @@
 """The imitation-innovation front: the combined fitness (14) swept over ``ρ ∈ [0, 1]``.
 
 (14) is ``(1 - ρ) Σ (r̂ - r)² + ρ Σ 1 / max(r, floor)``. Its two ends are the paper's imitation
-(10) (``ρ = 0``, at the settings' horizon; ``imitation_fitness = "paper+time"`` does not enter
-(14)) and reward alone (``ρ = 1``, no use of the demonstrations beyond the reward definition).
+(10) (``ρ = 0``, at the settings' horizon; the extra terms of ``imitation_fitness =
+"paper+time"`` and ``"paper+typicality"`` do not enter (14)) and reward alone (``ρ = 1``, no use of the demonstrations beyond the reward definition).
 Each ``ρ`` is one differential evolution run of the via point (the engine's kernel,
 :func:`rewardlfd.engine.optimise`) with the front's own, cheaper population and generations
 (:class:`FrontSettings`), seeded with the previous ``ρ``'s via point, every result checked by

@@ -15,6 +15,19 @@ and the fitness is ``Σ_{k=0}^{N-2} (r̂(k + 1) - r(k + 1))²`` (10). ``horizon 
 prediction from the robot's own state at every step; ``horizon = "open_loop"`` (or any
 ``n ≥ N - 1``) predicts the whole profile from the robot's initial state
 (:func:`rewardlfd.markov.horizon_prediction`).
+
+The typicality term
+-------------------
+A smooth motion predicts its own reward well from any state, so (10) alone can score a linear
+interpolation in joint space better than most humans (``rewardlfd objective check``). The
+typicality term asks whether the profile's transitions are as predictable as the humans' own,
+no more and no less: with ``T̃`` the human RTPM smoothed by a prior over neighbouring states
+(:func:`rewardlfd.markov.smoothed_transition_matrix`) and ``D[s, j] = -log T̃[s, j] - H(T̃[s])``
+the surprise of a transition minus its row's entropy (:func:`rewardlfd.markov.surprise_excess`),
+a path drawn from ``T̃`` has ``E[Σ_k D] = 0``. The term is ``λ s (Σ_k D[s(r_k), s(r_{k+1})])² /
+(N - 1)`` (:func:`rewardlfd.markov.typicality`), with ``s`` the ratio of the medians of (10) and
+of the typicality over the RTPM's own trials (:func:`rewardlfd.markov.typicality_scale`), so that
+``λ`` is the term's share of a median human's fitness.
 """
 
 from __future__ import annotations
@@ -100,11 +113,17 @@ class EngineSettings(BaseModel):
         default, open loop, is the horizon at which ``rewardlfd objective check`` finds the
         fitness separating held-out human motion from non-human motion best, on the generated
         data and on the real recordings (README, "Decisions").
-    imitation_fitness : {"paper", "paper+time"}
-        The imitation fitness: the paper's (10), or (10) plus ``Σ_k (r(k) - r̄(k))²``, the
+    imitation_fitness : {"paper", "paper+time", "paper+typicality"}
+        The imitation fitness: the paper's (10); or (10) plus ``Σ_k (r(k) - r̄(k))²``, the
         squared distance of the reward profile from the mean human profile ``r̄`` of the RTPM's
-        trials, which ties the imitation to when the reward changes (``rewardlfd objective
-        check`` measures both).
+        trials; or (10) plus ``λ s (Σ_k D[s(r_k), s(r_{k+1})])² / (N - 1)``, the typicality of
+        the profile's transitions under the human RTPM (module docstring, "The typicality
+        term"). ``rewardlfd objective check`` measures each.
+    typicality_weight : float
+        ``λ`` of the typicality term: its share of the fitness of a median human trial.
+    typicality_prior_counts, typicality_prior_width_bins : float
+        ``α`` and ``w`` of the smoothed RTPM the typicality term uses
+        (:func:`rewardlfd.markov.smoothed_transition_matrix`).
     zmp_safety_m : float
         The optimiser keeps the ZMP this far inside the support after lift-off (m), so that a
         returned trajectory has at least this ZMP margin; the reported margins are measured
@@ -171,7 +190,10 @@ class EngineSettings(BaseModel):
     rho: float = Field(default=0.5, gt=0.0, lt=1.0)
     reward_floor: float = Field(default=1e-3, gt=0.0, lt=1.0)
     horizon: int | Literal["open_loop"] = "open_loop"
-    imitation_fitness: Literal["paper", "paper+time"] = "paper"
+    imitation_fitness: Literal["paper", "paper+time", "paper+typicality"] = "paper+typicality"
+    typicality_weight: float = Field(default=0.25, gt=0.0, le=100.0)
+    typicality_prior_counts: float = Field(default=8.0, gt=0.0, le=1e6)
+    typicality_prior_width_bins: float = Field(default=2.0, gt=0.0, le=1000.0)
     zmp_safety_m: float = Field(default=0.002, ge=0.0, le=0.05)
     liftoff_rise_m: float = Field(default=0.005, gt=0.0, le=0.5)
     n_steps: int | None = Field(default=None, ge=2, le=100_000)

@@ -484,6 +484,10 @@ def score_simulation(problem: FitnessProblem, sim: Simulation) -> Evaluation:
         objective = imitation
         if settings.imitation_fitness == "paper+time":
             objective += float(np.sum((rs - problem.r_ref) ** 2))
+        elif settings.imitation_fitness == "paper+typicality":
+            inputs = problem.inputs
+            typ = markov.typicality(rs, inputs.excess, template.edges)[0]
+            objective += inputs.typicality_weight * float(typ)
     elif problem.mode == "innovation":
         objective = float(np.sum(np.exp(-settings.mu * (rs - problem.r_ref))))
     else:
