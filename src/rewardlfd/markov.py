@@ -880,7 +880,7 @@ def typicality(profiles: ArrayLike, excess: ArrayLike, edges: ArrayLike) -> NDAr
 def prediction_errors(
     profiles: ArrayLike, T: ArrayLike, edges: ArrayLike, horizon: int | None
 ) -> NDArray[np.float64]:
-    """The paper's imitation fitness (10) of each profile: ``Σ_k (r̂(k + 1) - r(k + 1))²``.
+    """Return the paper's imitation fitness (10) of each profile, ``Σ_k (r̂(k+1) - r(k+1))²``.
 
     ``r̂`` is :func:`horizon_prediction` (re-anchored every ``horizon`` steps; None: open
     loop), computed for all profiles at once.

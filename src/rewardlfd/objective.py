@@ -745,7 +745,7 @@ def validate_objective(
             raise ValueError("the chain and segment ZMP models kept different trials")
     scored_profiles = reward_profiles(scored, rs.spec)
     trials = signal_trials(demos, scored)
-    folds: dict[str, list[FoldScores]] = {f: [] for f in forms}
+    folds: dict[str, list[FoldScores]] = {str(f): [] for f in forms}
     for pid in pids:
         mine = signals.participants == pid
         model = build_rtpm(profiles[~mine], rs.spec, rs.n_states, rs.n_steps)
@@ -770,7 +770,9 @@ def validate_objective(
                 FoldScores(pid, int((~mine).sum()), human_scores, motion_scores, form)
             )
     seat = np.array([tr.t[tr.seat_off] / tr.t[-1] for tr in trials if tr.t[-1] > 0])
-    compared = {f: _rows(tuple(folds[f]), st.horizons) for f in forms}
+    compared: dict[str, tuple[HorizonRow, ...]] = {
+        f: _rows(tuple(folds[f]), st.horizons) for f in forms
+    }
     return ObjectiveValidation(
         settings=st,
         generated=bool(getattr(demos, "generated", False)),

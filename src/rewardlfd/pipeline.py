@@ -466,12 +466,13 @@ def _objective_stage(
     validation = None
     if len({t.participant for t in demo_set.trials}) >= 2:
         validation = objective.validate_objective(
-            demo_set, config.rtpm, config.objective, config.human
+            demo_set, config.rtpm, config.objective, config.human, config.engine
         )
         for row in validation.rows:
             if row.horizon == config.engine.horizon:
                 log.info(
-                    f"  objective at the run's horizon {row.horizon}: rank AUC {row.auc:.3f} "
+                    f"  objective '{validation.fitness}' at the run's horizon {row.horizon}: "
+                    f"rank AUC {row.auc:.3f} "
                     f"human vs non-human, {100 * row.better_than_median:.0f} % of non-human "
                     "motions better than the median human"
                 )

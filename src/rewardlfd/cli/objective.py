@@ -76,10 +76,10 @@ def _text(data: dict[str, Any]) -> str:
     forms = list(data["compared"])
     lines.append(f"{'horizon':>10}  " + "  ".join(f"{f:>17}" for f in forms))
     for i, r in enumerate(data["rows"]):
-        cells = [data["compared"][f][i] for f in forms]
+        row_of = [data["compared"][f][i] for f in forms]
         lines.append(
             f"{_horizon(r['horizon']):>10}  "
-            + "  ".join(f"{c['auc']:>8.3f} / {c['better_than_median']:>5.3f}" for c in cells)
+            + "  ".join(f"{c['auc']:>8.3f} / {c['better_than_median']:>5.3f}" for c in row_of)
         )
     s = data["human_seat_off_fraction"]
     lines += [

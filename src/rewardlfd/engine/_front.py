@@ -2,13 +2,13 @@
 
 (14) is ``(1 - ρ) Σ (r̂ - r)² + ρ Σ 1 / max(r, floor)``. Its two ends are the paper's imitation
 (10) (``ρ = 0``, at the settings' horizon; the extra terms of ``imitation_fitness =
-"paper+time"`` and ``"paper+typicality"`` do not enter (14)) and reward alone (``ρ = 1``, no use of the demonstrations beyond the reward definition).
-Each ``ρ`` is one differential evolution run of the via point (the engine's kernel,
-:func:`rewardlfd.engine.optimise`) with the front's own, cheaper population and generations
-(:class:`FrontSettings`), seeded with the previous ``ρ``'s via point, every result checked by
-the reference path. Each point reports the imitation error (10) and the mean reward of its
-motion, so the front is imitation error against mean reward; the paper's imitation and
-innovation are placed on the same axes.
+"paper+time"`` and ``"paper+typicality"`` do not enter (14)) and reward alone (``ρ = 1``, no
+use of the demonstrations beyond the reward definition). Each ``ρ`` is one differential
+evolution run of the via point (the engine's kernel, :func:`rewardlfd.engine.optimise`) with
+the front's own, cheaper population and generations (:class:`FrontSettings`), seeded with the
+previous ``ρ``'s via point, every result checked by the reference path. Each point reports the
+imitation error (10) and the mean reward of its motion, so the front is imitation error against
+mean reward; the paper's imitation and innovation are placed on the same axes.
 
 The two terms of (14) have very different sizes: (10) is a sum of squared reward differences
 over ``N - 1`` steps (of order ``10⁻³ .. 1``), the reward term a sum of ``N`` inverse rewards (of

@@ -191,7 +191,7 @@ class EngineSettings(BaseModel):
     reward_floor: float = Field(default=1e-3, gt=0.0, lt=1.0)
     horizon: int | Literal["open_loop"] = "open_loop"
     imitation_fitness: Literal["paper", "paper+time", "paper+typicality"] = "paper+typicality"
-    typicality_weight: float = Field(default=0.25, gt=0.0, le=100.0)
+    typicality_weight: float = Field(default=0.1, gt=0.0, le=100.0)
     typicality_prior_counts: float = Field(default=8.0, gt=0.0, le=1e6)
     typicality_prior_width_bins: float = Field(default=2.0, gt=0.0, le=1000.0)
     zmp_safety_m: float = Field(default=0.002, ge=0.0, le=0.05)

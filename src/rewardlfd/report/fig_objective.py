@@ -343,14 +343,17 @@ def objective_tables(
     out: list[tuple[str, list[str], list[list[str]]]] = []
     for name, v in validations.items():
         kind = "GENERATED" if v.generated else "recorded"
-        cols = ["horizon", "AUC (b)", "better than median human (b)"]
+        cols = ["fitness", "horizon", "AUC (b)", "better than median human (b)"]
         cols += [f"AUC / better: {k}" for k in MOTION_KINDS]
+        compared = v.compared or {v.fitness: v.rows}
         rows = [
             [
+                form + (" (the run's)" if form == v.fitness else ""),
                 _horizon_label(r.horizon), f"{r.auc:.3f}", f"{r.better_than_median:.3f}",
                 *(f"{r.auc_by_kind[k]:.2f} / {r.better_by_kind[k]:.2f}" for k in MOTION_KINDS),
             ]
-            for r in v.rows
+            for form, form_rows in compared.items()
+            for r in form_rows
         ]  # fmt: skip
         out.append(
             (f"Objective validation on {name} ({kind} data, {v.n_trials} trials)", cols, rows)
@@ -415,13 +418,22 @@ def objective_sections(
         h = _horizon_of(v, horizon)
         r = v.row(h)
         lo, _, hi = v.human_seat_off_fraction
-        parts.append(
+        text = (
             f"{name} ({'GENERATED' if v.generated else 'recorded'} data): leaving each of "
-            f"{len(v.folds)} participants out, the fitness (10) at {_horizon_label(h)} ranks "
-            f"held-out human trials above hold-then-stand, linear and minimum-jerk motions "
+            f"{len(v.folds)} participants out, the fitness '{v.fitness}' at {_horizon_label(h)} "
+            f"ranks held-out human trials above hold-then-stand, linear and minimum-jerk motions "
             f"reaching the same postures with AUC {r.auc:.3f}; {100 * r.better_than_median:.1f} % "
-            f"of those motions score better than the median held-out human. The humans' "
-            f"seat-off lies at {lo:.2f}-{hi:.2f} of their movement duration."
+            f"of those motions score better than the median held-out human."
+        )
+        paper = v.compared.get("paper")
+        if v.fitness != "paper" and paper is not None:
+            pr = next(x for x in paper if x.horizon == h)
+            text += (
+                f" The paper's (10) alone on the same folds: AUC {pr.auc:.3f}, "
+                f"{100 * pr.better_than_median:.1f} % better than the median human."
+            )
+        parts.append(
+            text + f" The humans' seat-off lies at {lo:.2f}-{hi:.2f} of their movement duration."
         )
     mono = front.monotonicity()
     parts.append(
@@ -514,7 +526,7 @@ def headline_sentence(
         kind = "generated" if v.generated else "recorded"
         label = f"{name} data" if name == kind else f"{name} data ({kind})"
         parts.append(
-            f"On the {label}, the fitness "
+            f"On the {label}, the fitness '{v.fitness}' "
             f"at {_horizon_label(h)} separates held-out humans from non-human motion with "
             f"AUC {r.auc:.3f} ({100 * r.better_than_median:.1f} % of non-human motions better "
             "than the median human)."
