@@ -87,15 +87,23 @@ def fig_objective_auc(validations: Mapping[str, Any]) -> Any:
     -------
     matplotlib.figure.Figure
         (a) rank AUC per horizon, (b) fraction of hold-then-stand, linear and minimum-jerk
-        motions better than the fold's median human.
+        motions better than the fold's median human; one line per fitness form scored (the
+        run's solid).
     """
     fig = _figure(9.0, 3.4)
     ax_auc, ax_frac = fig.subplots(1, 2)
+    styles = ("o-", "s--", "^:", "d-.")
     for i, (name, v) in enumerate(validations.items()):
         labels = [_horizon_label(r.horizon) for r in v.rows]
         x = np.arange(len(labels))
-        ax_auc.plot(x, [r.auc for r in v.rows], "o-", label=f"{name}: {_label(v)}", color=f"C{i}")
-        ax_frac.plot(x, [r.better_than_median for r in v.rows], "o-", color=f"C{i}", label=name)
+        # the run's form solid, every other form scored on the same folds dashed or dotted
+        forms = [v.fitness, *(f for f in (v.compared or {}) if f != v.fitness)]
+        for j, form in enumerate(forms):
+            rows = v.rows if form == v.fitness else v.compared[form]
+            style = styles[j % len(styles)]
+            label = f"{name}, {form}" + (f": {_label(v)}" if j == 0 else "")
+            ax_auc.plot(x, [r.auc for r in rows], style, label=label, color=f"C{i}", ms=4)
+            ax_frac.plot(x, [r.better_than_median for r in rows], style, color=f"C{i}", ms=4)
         for ax in (ax_auc, ax_frac):
             ax.set_xticks(x, labels, rotation=30)
     ax_auc.axhline(0.5, color="0.5", lw=0.8, ls="--")
@@ -104,7 +112,7 @@ def fig_objective_auc(validations: Mapping[str, Any]) -> Any:
     ax_auc.set_ylabel("rank AUC, human vs non-human")
     ax_auc.set_title("(a) separation (1 = every human better)", fontsize=10)
     if validations:
-        ax_auc.legend(fontsize=7)
+        ax_auc.legend(fontsize=6, loc="lower left")
     ax_frac.set_ylim(-0.02, 1.02)
     ax_frac.set_xlabel("prediction horizon of (8)-(9)")
     ax_frac.set_ylabel("fraction better than median human")
