@@ -272,7 +272,7 @@ def test_batched_reference_refuses_mixed_problems(template, setup) -> None:
 
     problem = _problem("imitation", template, setup)
     slower = _problem("imitation", template, setup, EngineSettings(kp=(200.0, 200.0, 200.0)))
-    with pytest.raises(ValueError, match="share the chain, limits and settings"):
+    with pytest.raises(ValueError, match="share the chain, limits and the simulation's"):
         evaluate_reference_batch([problem, slower], np.array([FEASIBLE_VIA, FEASIBLE_VIA]))
     with pytest.raises(ValueError, match="params must have shape"):
         evaluate_reference_batch([problem, problem], np.array([FEASIBLE_VIA]))
@@ -319,3 +319,18 @@ def test_chain_constants_are_the_chains_own(setup) -> None:
     np.testing.assert_allclose(cc["mu_g"], m @ a, rtol=1e-14)
     assert cc["total_mass"] == pytest.approx(6.0)
     assert cc["mass_m"] is not chain.mass_moments  # a copy: the kernel's inputs are its own
+
+
+def test_batched_reference_scores_each_with_its_own_settings(template, setup) -> None:
+    """Problems that differ only in how they score (ρ of (14)) are simulated together."""
+    from rewardlfd.engine import evaluate_reference_batch
+
+    low = _problem("combined", template, setup, EngineSettings(rho=0.1))
+    high = _problem("combined", template, setup, EngineSettings(rho=0.9))
+    vias = np.array([FEASIBLE_VIA, FEASIBLE_VIA])
+    batch = evaluate_reference_batch([low, high], vias)
+    np.testing.assert_array_equal(batch[0].simulation.q, batch[1].simulation.q)
+    for ev, p in zip(batch, (low, high), strict=True):
+        alone = evaluate_reference(p, FEASIBLE_VIA)
+        assert (ev.objective, ev.fitness) == (alone.objective, alone.fitness)
+    assert batch[0].objective != batch[1].objective

@@ -31,7 +31,7 @@ time after which every joint stays within ``standing_tol_rad`` of the standing p
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, Literal
 
@@ -56,6 +56,7 @@ __all__ = [
     "compare_methods",
     "dmp_trajectory",
     "evaluate_desired",
+    "evaluate_desired_batch",
     "human_mean_trajectory",
     "retarget",
     "row_from_evaluation",
@@ -276,6 +277,34 @@ def evaluate_desired(problem: FitnessProblem, q_des: ArrayLike, qd_des: ArrayLik
 
     sim = track_reference(problem.chain, problem.limits, problem.settings, q_des, qd_des)
     return score_simulation(problem, sim)
+
+
+def evaluate_desired_batch(
+    problem: FitnessProblem, desired: Iterable[tuple[ArrayLike, ArrayLike]]
+) -> list[Evaluation]:
+    """:func:`evaluate_desired` of several desired trajectories, simulated together.
+
+    Parameters
+    ----------
+    problem : FitnessProblem
+        The imitation problem.
+    desired : iterable of (q_des, qd_des)
+        Desired angles and speeds of each, shape (n_samples, 3).
+
+    Returns
+    -------
+    list of Evaluation
+        One per trajectory, each as :func:`evaluate_desired` gives it alone.
+    """
+    from rewardlfd.engine._simulate import score_simulation, track_reference_batch
+
+    pairs = [(np.asarray(q, dtype=float), np.asarray(qd, dtype=float)) for q, qd in desired]
+    if not pairs:
+        return []
+    q_des = np.stack([q for q, _ in pairs])
+    qd_des = np.stack([qd for _, qd in pairs])
+    sims = track_reference_batch(problem.chain, problem.limits, problem.settings, q_des, qd_des)
+    return [score_simulation(problem, sim) for sim in sims]
 
 
 def time_to_standing(t: ArrayLike, q: ArrayLike, q_end: ArrayLike, tol: float) -> float:
@@ -560,8 +589,8 @@ def baseline_rows(
         ),
     }
     rows = [
-        row_from_evaluation(name, problem, evaluate_desired(problem, *qs), bs.standing_tol_rad)
-        for name, qs in desired.items()
+        row_from_evaluation(name, problem, ev, bs.standing_tol_rad)
+        for name, ev in zip(desired, evaluate_desired_batch(problem, desired.values()), strict=True)
     ]
     for name, result in (
         ("reward_only", reward_only),

@@ -23,7 +23,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
-from numpy.typing import ArrayLike
+from numpy.typing import ArrayLike, NDArray
 from pydantic import BaseModel, ConfigDict, Field, field_validator
 
 if TYPE_CHECKING:
@@ -31,6 +31,8 @@ if TYPE_CHECKING:
     from rewardlfd.engine._optimise import MotionResult
     from rewardlfd.engine._settings import EngineSettings
     from rewardlfd.model import Chain, RobotLimits
+
+Array = NDArray[np.float64]
 
 __all__ = [
     "FrontPoint",
@@ -240,32 +242,56 @@ def imitation_innovation_front(
         One checked motion per ``ρ``.
     """
     from rewardlfd.engine._fitness import make_problem
-    from rewardlfd.engine._optimise import optimise
+    from rewardlfd.engine._optimise import checked_result, optimise, search
+    from rewardlfd.engine._simulate import evaluate_reference_batch
 
     fs = FrontSettings() if front_settings is None else front_settings
     start = time.perf_counter()
-    points: list[FrontPoint] = []
-    evaluations = 0
-    for rho in fs.rhos:
-        s = settings_at_rho(settings, rho, popsize=fs.popsize, maxiter=fs.maxiter)
-        problem = make_problem(
-            "combined", template, s, chain, limits, q0, q_end
+    results: list[MotionResult] = []
+    if settings.verify == "fullbody":  # each result verified in full-body physics on its own
+        previous = None
+        for rho in fs.rhos:
+            s = settings_at_rho(settings, rho, popsize=fs.popsize, maxiter=fs.maxiter)
+            problem = make_problem("combined", template, s, chain, limits, q0, q_end)
+            x0: Array | None = None if previous is None else _seed(problem, previous)
+            results.append(optimise(problem, x0=x0))
+            previous = results[-1].q_via
+    else:
+        problems: list[Any] = []
+        found: list[Any] = []
+        for rho in fs.rhos:
+            s = settings_at_rho(settings, rho, popsize=fs.popsize, maxiter=fs.maxiter)
+            problem = make_problem("combined", template, s, chain, limits, q0, q_end)
+            # the previous ρ's via point seeds the population: neighbouring ρ, nearby optima
+            x0 = None if not found else _seed(problem, problem.candidates(found[-1].best)[0, :3])
+            problems.append(problem)
+            found.append(search(problem, x0=x0))
+        # every ρ's best candidate checked by the reference path, all simulated together
+        check_start = time.perf_counter()
+        checks = evaluate_reference_batch(problems, np.stack([f.best for f in found]))
+        share = (time.perf_counter() - check_start) / max(len(found), 1)
+        results = [
+            checked_result(p, f, ev, share)
+            for p, f, ev in zip(problems, found, checks, strict=True)
+        ]
+    points = tuple(
+        FrontPoint(
+            rho=float(rho),
+            imitation_error=imitation_error(result),
+            mean_reward=float(result.mean_reward),
+            feasible=result.feasible,
+            liftoff_s=float(result.liftoff_s),
+            q_via=result.q_via.copy(),
+            result=result,
         )
-        # the previous ρ's via point seeds the population: neighbouring ρ have nearby optima
-        x0 = None
-        if points and problem.n_params == 3:
-            x0 = np.clip(points[-1].q_via, *np.array(problem.bounds).T)
-        result = optimise(problem, x0=x0)
-        evaluations += result.evaluations
-        points.append(
-            FrontPoint(
-                rho=float(rho),
-                imitation_error=imitation_error(result),
-                mean_reward=float(result.mean_reward),
-                feasible=result.feasible,
-                liftoff_s=float(result.liftoff_s),
-                q_via=result.q_via.copy(),
-                result=result,
-            )
-        )
-    return FrontResult(fs, tuple(points), evaluations, time.perf_counter() - start)
+        for rho, result in zip(fs.rhos, results, strict=True)
+    )
+    evaluations = sum(r.evaluations for r in results)
+    return FrontResult(fs, points, evaluations, time.perf_counter() - start)
+
+
+def _seed(problem: Any, q_via: Array) -> Array | None:
+    """Return the previous via point as a member of the initial population (3 parameters)."""
+    if problem.n_params != 3:
+        return None
+    return np.clip(np.asarray(q_via, dtype=float), *np.array(problem.bounds).T)

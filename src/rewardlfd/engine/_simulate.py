@@ -344,14 +344,24 @@ def evaluate_reference(problem: FitnessProblem, params: ArrayLike) -> Evaluation
     return evaluate_reference_batch(problem, row)[0]
 
 
+SIMULATION_FIELDS: tuple[str, ...] = ("dt_s", "duration_s", "kp", "kd", "gravity_compensation")
+"""The settings the simulation of a candidate depends on; the rest only score it."""
+
+
+def _simulation_settings(settings: EngineSettings) -> tuple[object, ...]:
+    return tuple(getattr(settings, f) for f in SIMULATION_FIELDS)
+
+
 def evaluate_reference_batch(
     problems: FitnessProblem | Sequence[FitnessProblem], params: ArrayLike
 ) -> list[Evaluation]:
     """Evaluate several candidates with the reference path, simulated together.
 
     The candidates may belong to one problem or each to its own (e.g. the posture pairs of the
-    study), as long as all share the chain, the limits and the settings; each evaluation is the
-    one :func:`evaluate_reference` gives for it alone.
+    study, or the values of ``ρ`` of the front), as long as all share the chain, the limits and
+    the settings the simulation depends on (:data:`SIMULATION_FIELDS`); each is scored with its
+    own problem's settings, and each evaluation is the one :func:`evaluate_reference` gives for
+    it alone.
 
     Parameters
     ----------
@@ -385,12 +395,15 @@ def evaluate_reference_batch(
         return []
     first = problem_of[0]
     for other in problem_of[1:]:
-        if (other.chain, other.limits, other.settings) != (
+        if (other.chain, other.limits, _simulation_settings(other.settings)) != (
             first.chain,
             first.limits,
-            first.settings,
+            _simulation_settings(first.settings),
         ):
-            raise ValueError("the problems of one batch must share the chain, limits and settings")
+            raise ValueError(
+                "the problems of one batch must share the chain, limits and the simulation's "
+                f"settings ({', '.join(SIMULATION_FIELDS)})"
+            )
     settings = first.settings
     n = settings.n_samples
     t = np.arange(n, dtype=np.float64) * float(settings.dt_s)
