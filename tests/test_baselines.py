@@ -154,14 +154,18 @@ def test_front_ends_and_monotonicity(front, paper) -> None:
     imitation, _ = paper
     pts = front.points
     assert [p.rho for p in pts] == [0.0, 0.01, 0.1, 0.5, 1.0]
-    # ρ = 0 is the imitation (10) itself: with the same settings and seed, the same result
+    # ρ = 0 is the imitation itself (its fitness is (14)'s imitation part): with the same
+    # settings and seed, the same result
     np.testing.assert_array_equal(pts[0].q_via, imitation.q_via)
     assert pts[0].imitation_error == pytest.approx(imitation_error(imitation))
+    assert pts[0].imitation_term == pytest.approx(imitation.fitness)
+    assert front.imitation_term_of(imitation) == pytest.approx(imitation.fitness)
+    assert all(p.typicality > 0 for p in pts)  # the default fitness has the typicality term
     # reward alone raises the mean reward above the imitation's (12 generations are far from
     # converged, so the points in between need not be monotone: monotonicity() reports it)
     assert pts[-1].mean_reward > pts[0].mean_reward
     assert all(p.feasible for p in pts)
-    err = [p.imitation_error for p in pts]
+    err = [p.imitation_term for p in pts]
     rew = [p.mean_reward for p in pts]
     mono = front.monotonicity()
     assert mono["error_drop"] == max(0.0, *(a - b for a, b in itertools.pairwise(err)))

@@ -51,7 +51,7 @@ def _problem(mode, template, setup, settings=None, **kw):
 def test_fast_equals_reference_imitation(template, setup, horizon, form) -> None:
     settings = EngineSettings(horizon=horizon, imitation_fitness=form)
     problem = _problem("imitation", template, setup, settings)
-    assert (problem.inputs.mode == 4) == (form == "paper+typicality")
+    assert (problem.inputs.typicality_weight > 0) == (form == "paper+typicality")
     vias = np.array([FEASIBLE_VIA, INFEASIBLE_VIA, (0.55, -1.3, 1.1)])
     out = problem.evaluate(vias)
     for via, row in zip(vias, out, strict=True):

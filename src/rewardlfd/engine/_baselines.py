@@ -353,6 +353,9 @@ class BaselineRow:
         Mean of the resampled reward profile.
     imitation_fitness : float
         (10) against the human RTPM at the engine's prediction.
+    typicality : float
+        The typicality term of the engine's imitation fitness (``"paper+typicality"``), else 0;
+        ``imitation_fitness + typicality`` is the fitness the imitation minimises.
     e, e_common : float
         RTPM error (35) of the profile's transitions against the human RTPM, over all states and
         over the states both visit (NaN if none).
@@ -374,6 +377,7 @@ class BaselineRow:
     violated: tuple[str, ...]
     mean_reward: float
     imitation_fitness: float
+    typicality: float
     e: float
     e_common: float
     zmp_margin_m: float
@@ -399,6 +403,7 @@ class BaselineRow:
             "violated": list(self.violated),
             "mean_reward": num(self.mean_reward),
             "imitation_fitness": num(self.imitation_fitness),
+            "typicality": num(self.typicality),
             "e": num(self.e),
             "e_common": num(self.e_common),
             "zmp_margin_m": num(self.zmp_margin_m),
@@ -449,7 +454,10 @@ def _row(
     margins: Margins,
     liftoff_s: float,
     standing_tol: float,
+    typicality: tuple[Array, float] | None = None,
 ) -> BaselineRow:
+    from rewardlfd.engine._front import typicality_of
+
     e, e_common = _rtpm_errors(resampled, template)
     fit = float(np.sum((predicted - resampled[1:]) ** 2))
     return BaselineRow(
@@ -459,6 +467,7 @@ def _row(
         violated=_violated(margins),
         mean_reward=float(np.mean(resampled)),
         imitation_fitness=fit,
+        typicality=typicality_of(resampled, typicality, template.edges),
         e=e,
         e_common=e_common,
         zmp_margin_m=float(margins.zmp_m),
@@ -498,14 +507,20 @@ def row_from_evaluation(
     """
     sim = ev.simulation
     lift = float(sim.t[ev.liftoff_index]) if ev.liftoff_index >= 0 else float("nan")
+    inputs = problem.inputs
+    typical = (inputs.excess, inputs.typicality_weight) if inputs.typicality_weight > 0 else None
     return _row(
         method, problem.template, sim.t, sim.q, problem.q_end, ev.resampled, ev.predicted,
-        ev.margins, lift, standing_tol,
+        ev.margins, lift, standing_tol, typical,
     )  # fmt: skip
 
 
 def row_from_motion(
-    method: str, result: MotionResult, template: HumanTemplate, standing_tol: float = 0.05
+    method: str,
+    result: MotionResult,
+    template: HumanTemplate,
+    standing_tol: float = 0.05,
+    typicality: tuple[Array, float] | None = None,
 ) -> BaselineRow:
     """Table row of an optimised motion (imitation, innovation, reward-only).
 
@@ -519,6 +534,8 @@ def row_from_motion(
         The human RTPM.
     standing_tol : float
         Tolerance of the time to standing, rad.
+    typicality : (ndarray, float), optional
+        Surprise excess table and weight of the imitation fitness's typicality term.
 
     Returns
     -------
@@ -527,7 +544,7 @@ def row_from_motion(
     """
     return _row(
         method, template, result.t, result.q, result.q_end, result.resampled, result.predicted,
-        result.margins, result.liftoff_s, standing_tol,
+        result.margins, result.liftoff_s, standing_tol, typicality,
     )  # fmt: skip
 
 
@@ -597,7 +614,9 @@ def baseline_rows(
         ("imitation", imitation),
         ("innovation", innovation),
     ):
-        rows.append(row_from_motion(name, result, template, bs.standing_tol_rad))
+        inputs = problem.inputs
+        typical = (inputs.excess, inputs.typicality_weight) if inputs.typicality_weight else None
+        rows.append(row_from_motion(name, result, template, bs.standing_tol_rad, typical))
     return tuple(rows)
 
 

@@ -450,19 +450,17 @@ def _score_lane(
             inverse += 1.0 / max(r_i, reward_floor)
         elif mode == 3:
             timing += (r_i - r_ref[i]) * (r_i - r_ref[i])
-        elif mode == 4:
+        if typicality_weight > 0.0:
             current_bin = _bin(r_i, edges)
             if i > 0:
                 surprise += excess[previous_bin, current_bin]
             previous_bin = current_bin
+    # the typicality term joins the imitation part of (10) and (14) (0 when its weight is 0)
+    imitation += typicality_weight * surprise * surprise / (resample_left.shape[0] - 1)
     if mode == 0:
         objective = imitation
     elif mode == 3:
         objective = imitation + timing
-    elif mode == 4:
-        objective = imitation + typicality_weight * surprise * surprise / (
-            resample_left.shape[0] - 1
-        )
     elif mode == 1:
         objective = innovation
     else:
@@ -584,15 +582,14 @@ def evaluate_population(
     mode : int
         0 imitation (10), 1 innovation (12), 2 combined (14), 3 imitation (10) plus
         ``Σ (r - r_ref)²`` (``imitation_fitness="paper+time"``).
-        4 imitation (10) plus the typicality term
-        ``typicality_weight (Σ_k excess[s(r_k), s(r_{k+1})])² / (N - 1)``
-        (``imitation_fitness="paper+typicality"``).
     r_ref : ndarray, shape (N,)
         Reward profile of the imitation (innovation mode); the mean human profile (mode 3).
     excess : ndarray, shape (S, S)
-        Surprise excess of each transition (:func:`rewardlfd.markov.surprise_excess`; mode 4).
+        Surprise excess of each transition (:func:`rewardlfd.markov.surprise_excess`).
     typicality_weight : float
-        Weight of the typicality term (mode 4).
+        Weight of the typicality term ``typicality_weight (Σ_k excess[s(r_k), s(r_{k+1})])² /
+        (N - 1)`` added to the imitation part of modes 0 and 2
+        (``imitation_fitness="paper+typicality"``); 0: none.
     mu, rho, reward_floor : float
         Parameters of (12) and (14); ``reward_floor`` guards ``1 / r``.
     bound : float

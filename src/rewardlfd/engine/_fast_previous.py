@@ -64,9 +64,9 @@ def previous_arguments(inputs: KernelInputs) -> tuple[Any, ...]:
     ValueError
         For an intermediate horizon.
     """
-    if inputs.mode not in (0, 1, 2, 3):
+    if inputs.typicality_weight != 0.0:
         raise ValueError(
-            f"the previous kernel has fitness modes 0-3 only, not {inputs.mode} "
+            "the previous kernel has no typicality term "
             "(imitation_fitness='paper+typicality' is the current kernel's alone)"
         )
     ahead = inputs.ahead

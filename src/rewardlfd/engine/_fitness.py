@@ -609,10 +609,10 @@ def make_problem(
     slot[idx] = np.arange(idx.size)
     n_pred = n_steps - 1
     horizon = n_pred if settings.horizon == "open_loop" else min(int(settings.horizon), n_pred)
-    typical = mode == "imitation" and settings.imitation_fitness == "paper+typicality"
+    typical = mode != "innovation" and settings.imitation_fitness == "paper+typicality"
     excess = np.zeros((template.n_states, template.n_states))
     typicality_weight = 0.0
-    if typical:  # (10) plus the typicality of the transitions: kernel mode 4
+    if typical:  # (10) plus the typicality of the transitions, in (10) and in (14)
         excess, typicality_weight = typicality_term(template, settings)
     bound = objective_bound(
         mode, n_steps, template.edges, settings.mu, settings.rho, settings.reward_floor
@@ -652,7 +652,7 @@ def make_problem(
         resample_weight=w,
         ahead=expected_rewards_ahead(template.T, template.edges, horizon),
         edges=template.edges,
-        mode=3 if timed else 4 if typical else MODES[mode],
+        mode=3 if timed else MODES[mode],
         r_ref=ref,
         excess=excess,
         typicality_weight=float(typicality_weight),

@@ -41,6 +41,7 @@ __all__ = [
     "imitation_error",
     "imitation_innovation_front",
     "settings_at_rho",
+    "typicality_of",
 ]
 
 _DEFAULT_RHOS = (0.0, 0.001, 0.003, 0.01, 0.03, 0.1, 0.3, 0.5, 0.7, 0.9, 1.0)
@@ -117,6 +118,37 @@ def imitation_error(result: MotionResult) -> float:
     return float(np.sum((result.predicted - result.resampled[1:]) ** 2))
 
 
+def typicality_of(
+    resampled: ArrayLike, typicality: tuple[Array, float] | None, edges: Array
+) -> float:
+    """Return the typicality term of a reward profile, ``λ s (Σ D)² / (N - 1)`` (or 0).
+
+    Parameters
+    ----------
+    resampled : array-like, shape (N,)
+        Reward profile at the RTPM's step.
+    typicality : (ndarray, float) or None
+        Surprise excess table and weight (:func:`rewardlfd.engine.typicality_term`); None when
+        the imitation fitness has no typicality term.
+    edges : ndarray, shape (S + 1,)
+        RTPM bin edges.
+
+    Returns
+    -------
+    float
+        The term (0 for None).
+    """
+    from rewardlfd.markov import typicality as typicality_values
+
+    if typicality is None:
+        return 0.0
+    excess, weight = typicality
+    r = np.asarray(resampled, dtype=float)
+    if not np.all(np.isfinite(r)):
+        return float("nan")
+    return float(weight * typicality_values(r, excess, edges)[0])
+
+
 @dataclass(frozen=True)
 class FrontPoint:
     """One ``ρ`` of the front.
@@ -127,6 +159,9 @@ class FrontPoint:
         Weight of the reward term in (14).
     imitation_error : float
         (10) of the optimised motion.
+    typicality : float
+        Its typicality term when the imitation fitness has one (``"paper+typicality"``), else 0;
+        the imitation part of (14) is ``imitation_error + typicality``.
     mean_reward : float
         Its mean reward.
     feasible : bool
@@ -141,11 +176,17 @@ class FrontPoint:
 
     rho: float
     imitation_error: float
+    typicality: float
     mean_reward: float
     feasible: bool
     liftoff_s: float
     q_via: Any
     result: MotionResult
+
+    @property
+    def imitation_term(self) -> float:
+        """The imitation part of (14) as optimised: (10) plus the typicality term."""
+        return self.imitation_error + self.typicality
 
 
 @dataclass(frozen=True)
@@ -162,12 +203,26 @@ class FrontResult:
         Fitness evaluations of all runs.
     seconds : float
         Wall time, s.
+    typicality : (ndarray, float) or None
+        Surprise excess table and weight of the imitation fitness's typicality term, None
+        without one.
+    edges : ndarray or None
+        RTPM bin edges (for :meth:`imitation_term_of`).
     """
 
     settings: FrontSettings
     points: tuple[FrontPoint, ...]
     evaluations: int
     seconds: float
+    typicality: tuple[Array, float] | None = None
+    edges: Array | None = None
+
+    def imitation_term_of(self, result: MotionResult) -> float:
+        """Return the imitation part of (14), as the front optimises it, of any motion."""
+        if self.typicality is None or self.edges is None:
+            return imitation_error(result)
+        extra = typicality_of(result.resampled, self.typicality, self.edges)
+        return imitation_error(result) + extra
 
     @property
     def reward_only(self) -> MotionResult:
@@ -180,11 +235,12 @@ class FrontResult:
         Returns
         -------
         dict
-            ``error_drop``: largest decrease of the imitation error from one ``ρ`` to the next;
+            ``error_drop``: largest decrease of the imitation term
+            (:attr:`FrontPoint.imitation_term`) from one ``ρ`` to the next;
             ``reward_drop``: largest decrease of the mean reward (both 0 for a monotone front;
             DE with few generations can leave small drops).
         """
-        err = np.array([p.imitation_error for p in self.points])
+        err = np.array([p.imitation_term for p in self.points])
         rew = np.array([p.mean_reward for p in self.points])
         return {
             "error_drop": float(max(0.0, -np.min(np.diff(err)))),
@@ -192,7 +248,11 @@ class FrontResult:
         }
 
     def table(self) -> list[dict[str, Any]]:
-        """Rows ``rho, imitation_error, mean_reward, feasible, liftoff_s, q_via_rad``."""
+        """Rows ``rho, imitation_error, typicality, imitation_term, mean_reward, feasible, ...``.
+
+        ``imitation_error`` is (10), ``imitation_term`` the imitation part of (14) as optimised
+        ((10) plus ``typicality``); then ``liftoff_s`` and ``q_via_rad``.
+        """
 
         def num(v: float) -> float | None:
             return float(v) if np.isfinite(v) else None
@@ -201,6 +261,8 @@ class FrontResult:
             {
                 "rho": p.rho,
                 "imitation_error": num(p.imitation_error),
+                "typicality": num(p.typicality),
+                "imitation_term": num(p.imitation_term),
                 "mean_reward": num(p.mean_reward),
                 "feasible": p.feasible,
                 "liftoff_s": num(p.liftoff_s),
@@ -274,10 +336,16 @@ def imitation_innovation_front(
             checked_result(p, f, ev, share)
             for p, f, ev in zip(problems, found, checks, strict=True)
         ]
+    typical = None
+    if settings.imitation_fitness == "paper+typicality":
+        from rewardlfd.engine._fitness import typicality_term
+
+        typical = typicality_term(template, settings)
     points = tuple(
         FrontPoint(
             rho=float(rho),
             imitation_error=imitation_error(result),
+            typicality=typicality_of(result.resampled, typical, template.edges),
             mean_reward=float(result.mean_reward),
             feasible=result.feasible,
             liftoff_s=float(result.liftoff_s),
@@ -287,7 +355,8 @@ def imitation_innovation_front(
         for rho, result in zip(fs.rhos, results, strict=True)
     )
     evaluations = sum(r.evaluations for r in results)
-    return FrontResult(fs, points, evaluations, time.perf_counter() - start)
+    seconds = time.perf_counter() - start
+    return FrontResult(fs, points, evaluations, seconds, typical, template.edges)
 
 
 def _seed(problem: Any, q_via: Array) -> Array | None:

@@ -493,14 +493,13 @@ def score_simulation(problem: FitnessProblem, sim: Simulation) -> Evaluation:
     horizon = None if settings.horizon == "open_loop" else int(settings.horizon)
     predicted = markov.horizon_prediction(rs, template.T, template.edges, horizon)
     imitation = float(np.sum((predicted - rs[1:]) ** 2))
+    weight = problem.inputs.typicality_weight
+    if weight > 0.0:  # "paper+typicality": in (10) and in the imitation part of (14)
+        imitation += weight * float(markov.typicality(rs, problem.inputs.excess, template.edges)[0])
     if problem.mode == "imitation":
         objective = imitation
         if settings.imitation_fitness == "paper+time":
             objective += float(np.sum((rs - problem.r_ref) ** 2))
-        elif settings.imitation_fitness == "paper+typicality":
-            inputs = problem.inputs
-            typ = markov.typicality(rs, inputs.excess, template.edges)[0]
-            objective += inputs.typicality_weight * float(typ)
     elif problem.mode == "innovation":
         objective = float(np.sum(np.exp(-settings.mu * (rs - problem.r_ref))))
     else:

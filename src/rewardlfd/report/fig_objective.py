@@ -137,25 +137,23 @@ def fig_front(front: Any, imitation: Any, innovation: Any, baselines: Sequence[A
     matplotlib.figure.Figure
         One panel; the front's points labelled with their ρ.
     """
-    from rewardlfd.engine._front import imitation_error
-
     fig = _figure(6.4, 4.4)
     ax = fig.subplots()
-    err = np.array([p.imitation_error for p in front.points])
+    err = np.array([p.imitation_term for p in front.points])
     rew = np.array([p.mean_reward for p in front.points])
     ax.plot(err, rew, "-", color="0.6", zorder=1)
     ax.scatter(err, rew, c=[p.rho for p in front.points], cmap="viridis", zorder=2, s=28)
     shown: set[tuple[float, float]] = set()
     for p in front.points:
         # one label per visibly distinct point (DE often returns the same optimum for nearby ρ)
-        key = (round(float(np.log10(max(p.imitation_error, 1e-12))), 2), round(p.mean_reward, 3))
+        key = (round(float(np.log10(max(p.imitation_term, 1e-12))), 2), round(p.mean_reward, 3))
         if key not in shown:
-            ax.annotate(f"ρ={p.rho:g}", (p.imitation_error, p.mean_reward), fontsize=7,
+            ax.annotate(f"ρ={p.rho:g}", (p.imitation_term, p.mean_reward), fontsize=7,
                         xytext=(4, -8), textcoords="offset points")  # fmt: skip
             shown.add(key)
     for name, result, marker in (("imitation", imitation, "s"), ("innovation", innovation, "D")):
         ax.scatter(
-            [imitation_error(result)], [result.mean_reward], marker=marker, s=70,
+            [front.imitation_term_of(result)], [result.mean_reward], marker=marker, s=70,
             facecolor="none", edgecolor=_COLOURS[name], linewidth=1.8,
             label=f"{name} (this run)", zorder=3,
         )  # fmt: skip
@@ -163,14 +161,16 @@ def fig_front(front: Any, imitation: Any, innovation: Any, baselines: Sequence[A
         if row.method in ("imitation", "innovation", "reward_only"):
             continue
         ax.scatter(
-            [row.imitation_fitness], [row.mean_reward], marker="^", s=50,
+            [row.imitation_fitness + row.typicality], [row.mean_reward], marker="^", s=50,
             color=_COLOURS.get(row.method, "k") if row.feasible else "none",
             edgecolor=_COLOURS.get(row.method, "k"),
             label=f"{row.method} ({_state(row)})",
             zorder=3,
         )  # fmt: skip
     ax.set_xscale("log")
-    ax.set_xlabel("imitation error (10) against the human RTPM (log)")
+    typical = front.typicality is not None
+    term = "imitation term of (14): (10) + typicality" if typical else "imitation error (10)"
+    ax.set_xlabel(f"{term} against the human RTPM (log)")
     ax.set_ylabel("mean reward (31)")
     ax.set_title("Combined fitness (14) swept over ρ", fontsize=10)
     ax.legend(fontsize=7, loc="lower right")
@@ -369,13 +369,14 @@ def objective_tables(
     out.append(
         (
             "Baselines under the same robot, limits and simulation",
-            ["method", "feasible", "violated", "mean reward", "imitation error (10)", "e (35)",
-             "e, common states", "ZMP margin (mm)", "torque margin (N·m)", "lift-off (s)",
-             "standing (s)"],
+            ["method", "feasible", "violated", "mean reward", "imitation error (10)",
+             "typicality term", "e (35)", "e, common states", "ZMP margin (mm)",
+             "torque margin (N·m)", "lift-off (s)", "standing (s)"],
             [
                 [
                     r.method, "yes" if r.feasible else "no", ", ".join(r.violated) or "—",
-                    _f(r.mean_reward, ".4f"), _f(r.imitation_fitness, ".4g"), _f(r.e, ".4f"),
+                    _f(r.mean_reward, ".4f"), _f(r.imitation_fitness, ".4g"),
+                    _f(r.typicality, ".4g"), _f(r.e, ".4f"),
                     _f(r.e_common, ".4f"), _f(1000.0 * r.zmp_margin_m, ".2f"),
                     _f(r.torque_margin_nm, ".2f"), _f(r.liftoff_s, ".3f"), _f(r.standing_s, ".3f"),
                 ]
@@ -386,10 +387,11 @@ def objective_tables(
     out.append(
         (
             "Imitation-innovation front of (14)",
-            ["ρ", "imitation error (10)", "mean reward", "feasible", "lift-off (s)"],
+            ["ρ", "imitation error (10)", "typicality term", "mean reward", "feasible",
+             "lift-off (s)"],
             [
-                [f"{p.rho:g}", _f(p.imitation_error, ".4g"), _f(p.mean_reward, ".4f"),
-                 "yes" if p.feasible else "no", _f(p.liftoff_s, ".3f")]
+                [f"{p.rho:g}", _f(p.imitation_error, ".4g"), _f(p.typicality, ".4g"),
+                 _f(p.mean_reward, ".4f"), "yes" if p.feasible else "no", _f(p.liftoff_s, ".3f")]
                 for p in front.points
             ],
         )
@@ -495,12 +497,13 @@ def headline_sentence(
     parts = []
     if feasible:
         best_r, close_r = _best(feasible, lambda r: -r.mean_reward)
-        best_i, close_i = _best(feasible, lambda r: r.imitation_fitness)
+        best_i, close_i = _best(feasible, lambda r: r.imitation_fitness + r.typicality)
         best_e, close_e = _best(feasible, lambda r: r.e if np.isfinite(r.e) else np.inf)
         parts.append(
             f"Of the {len(feasible)} methods within every robot limit, {best_r.method} has the "
             f"highest mean reward ({best_r.mean_reward:.4f}{close_r}), {best_i.method} the "
-            f"lowest imitation error (10) ({best_i.imitation_fitness:.4g}{close_i}"
+            f"lowest imitation fitness ({best_i.imitation_fitness + best_i.typicality:.4g}"
+            f"{close_i}"
             + f"), and {best_e.method} the smallest RTPM error e (35) against the humans "
             f"({best_e.e:.4f}{close_e})."
         )
@@ -514,9 +517,9 @@ def headline_sentence(
         )
     ends = front.points[0], front.points[-1]
     parts.append(
-        f"Along the front of (14), ρ = {ends[0].rho:g} gives imitation error "
-        f"{ends[0].imitation_error:.4g} at mean reward {ends[0].mean_reward:.4f}, ρ = "
-        f"{ends[1].rho:g} gives {ends[1].imitation_error:.4g} at {ends[1].mean_reward:.4f}."
+        f"Along the front of (14), ρ = {ends[0].rho:g} gives imitation term "
+        f"{ends[0].imitation_term:.4g} at mean reward {ends[0].mean_reward:.4f}, ρ = "
+        f"{ends[1].rho:g} gives {ends[1].imitation_term:.4g} at {ends[1].mean_reward:.4f}."
     )
     by_method = {r.method: r for r in baselines}
     for name, v in validations.items():
