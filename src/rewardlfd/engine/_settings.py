@@ -118,7 +118,8 @@ class EngineSettings(BaseModel):
         squared distance of the reward profile from the mean human profile ``r̄`` of the RTPM's
         trials; or (10) plus ``λ s (Σ_k D[s(r_k), s(r_{k+1})])² / (N - 1)``, the typicality of
         the profile's transitions under the human RTPM (module docstring, "The typicality
-        term"). ``rewardlfd objective check`` measures each.
+        term"), which also makes the imitation part of the combined fitness (14).
+        ``rewardlfd objective check`` measures each.
     typicality_weight : float
         ``λ`` of the typicality term: its share of the fitness of a median human trial.
     typicality_prior_counts, typicality_prior_width_bins : float
