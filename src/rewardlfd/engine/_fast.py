@@ -18,12 +18,18 @@ Speed comes from the structure of the chain and from the machine's vector width:
 * those are advanced by a rotation through the step's angle increment (:func:`_rotate`, a short
   Taylor series, exact to rounding below :data:`rewardlfd.constants.SMALL_ANGLE_RAD`) instead of
   calling ``sin``/``cos``; the 3x3 system is solved by its adjugate (one division);
-* candidates run in blocks of :data:`LANES` lanes whose body is branch-free (selects instead of
-  ``continue`` and conditional stores; the reward in its own loop), so that the compiler turns
-  the loop over lanes into SIMD code of whatever width the CPU has (numba compiles for the host
-  and caches per target; nothing here asks for a particular instruction set);
-* the population is cut into a multiple of the thread count of equally full blocks (45
-  candidates on 2 threads: 4 blocks of 11-12), handed out one at a time across the threads.
+* candidates run in blocks of up to :data:`LANES` lanes whose body is branch-free (selects
+  instead of ``continue`` and conditional stores; the reward in its own loop), so that the
+  compiler turns the loop over lanes into SIMD code of whatever width the CPU has (numba compiles
+  for the host and caches per target; nothing here asks for a particular instruction set);
+* every memory access of the lane body is a contiguous row of the block's arrays (struct of
+  arrays, lanes contiguous): each lane's spline coefficients are those of the segment it is in,
+  copied in when the lane passes its via time (:func:`_switch_segments`, a few times per block),
+  so that no lane selects between rows (which the compiler would turn into gathers);
+* the population is cut into a multiple of the thread count of equally full blocks whose lane
+  counts are rounded up to whole vectors (:data:`VECTOR_LANES`) with as few lanes as possible
+  in all (45 candidates on 2 threads: 6 blocks of 7-8 on 8 lanes), handed out one at a time
+  across the threads.
 
 The plain numpy reference of the same computation is :mod:`rewardlfd.engine._simulate`; the tests
 keep the two equal, and equal bit for bit to the previous kernel
@@ -49,7 +55,7 @@ from rewardlfd.constants import (
 )
 from rewardlfd.engine._spline import cubic_at, via_spline
 
-__all__ = ["LANES", "OUT_COLUMNS", "evaluate_population"]
+__all__ = ["LANES", "OUT_COLUMNS", "VECTOR_LANES", "evaluate_population"]
 
 OUT_COLUMNS = (
     "fitness",
@@ -63,7 +69,11 @@ OUT_COLUMNS = (
 )
 
 LANES = 16
-"""Candidates per block: the trip count of the vectorised loop over lanes."""
+"""Most candidates per block: the longest trip count of the vectorised loop over lanes."""
+
+VECTOR_LANES = 8
+"""A block runs a multiple of this many lanes, so that the vectorised loop over lanes has no
+scalar remainder with 4 or 8 doubles per vector (AVX2, AVX-512)."""
 
 # Reassociation and contraction only: keep NaN/inf semantics so that divergence is detected.
 _FASTMATH = {"nsz", "arcp", "contract", "reassoc"}
@@ -73,13 +83,15 @@ _GAUSS_EXPONENT = -0.5 * GAUSSIAN_WIDTH
 _I6, _I12, _I20, _I30, _I42, _I56 = 1 / 6, 1 / 12, 1 / 20, 1 / 30, 1 / 42, 1 / 56
 # rows of the per-block lane state: joint angles and speeds, sin/cos of the link angles, ...
 (_Q1, _Q2, _Q3, _V1, _V2, _V3, _S1, _C1, _S2, _C2, _S3, _C3) = range(12)
-# ... initial hip height, lift-off sample, violation sum and max, margins, fastest turn, via time
-(_HIP0, _LIFT, _VSUM, _VMAX, _ZMARG, _TMARG, _JMARG, _TURN, _TVIA) = range(12, 21)
+# ... initial hip height, lift-off sample, violation sum and max, margins, fastest turn
+(_HIP0, _LIFT, _VSUM, _VMAX, _ZMARG, _TMARG, _JMARG, _TURN) = range(12, 20)
 # ... and what the reward of the step reads: applied torques and vertical ground force
-(_TAU1, _TAU2, _TAU3, _FZ) = range(21, 25)
-_N_STATE = 25
-# rows of the per-block spline coefficients: (segment * 4 + power) * 3 + joint
-_N_COEF = 24
+(_TAU1, _TAU2, _TAU3, _FZ) = range(20, 24)
+_N_STATE = 24
+# rows of the per-block spline coefficients of a segment: power * 3 + joint, then the time at
+# which the segment starts
+_T0 = 12
+_N_COEF = 13
 
 _via_spline = njit(inline="always")(via_spline)
 _cubic_at = njit(inline="always")(cubic_at)
@@ -101,32 +113,50 @@ def _cos_sin_difference(sin_a, cos_a, sin_b, cos_b):  # pragma: no cover - compi
 
 
 @njit(inline="always")
-def _desired(coef, lane, late, s, joint, q_start_joint):  # pragma: no cover - compiled
-    # desired angle and speed of a joint on the segment the lane is in (selects, no branch);
-    # the first segment starts at rest in the initial posture, the same for every lane
-    second = (
-        coef[12 + joint, lane],
-        coef[15 + joint, lane],
-        coef[18 + joint, lane],
-        coef[21 + joint, lane],
+def _desired(coef, lane, s, joint):  # pragma: no cover - compiled
+    # desired angle and speed of a joint on the lane's current segment, s after its start
+    value, rate, _ = _cubic_at(
+        coef[joint, lane], coef[3 + joint, lane], coef[6 + joint, lane], coef[9 + joint, lane], s
     )
-    c0 = second[0] if late else q_start_joint
-    c1 = second[1] if late else 0.0
-    c2 = second[2] if late else coef[6 + joint, lane]
-    c3 = second[3] if late else coef[9 + joint, lane]
-    value, rate, _ = _cubic_at(c0, c1, c2, c3, s)
     return value, rate
 
 
 @njit(inline="always")
-def _spline_targets(coef, lane, t, t_via, start):  # pragma: no cover - compiled
-    # desired posture and joint speeds of the spline (Sec. 5.4) at time t
-    late = t >= t_via
-    s = t - t_via if late else t
-    q1, qd1 = _desired(coef, lane, late, s, 0, start[0])
-    q2, qd2 = _desired(coef, lane, late, s, 1, start[1])
-    q3, qd3 = _desired(coef, lane, late, s, 2, start[2])
+def _spline_targets(coef, lane, t):  # pragma: no cover - compiled
+    # desired posture and joint speeds of the spline (Sec. 5.4) at time t; before the via time
+    # the segment starts at 0 and t - 0.0 is t exactly
+    s = t - coef[_T0, lane]
+    q1, qd1 = _desired(coef, lane, s, 0)
+    q2, qd2 = _desired(coef, lane, s, 1)
+    q3, qd3 = _desired(coef, lane, s, 2)
     return q1, q2, q3, qd1, qd2, qd3
+
+
+@njit(inline="always")
+def _first_late_sample(t_via, dt, n_samples):  # pragma: no cover - compiled
+    # the first sample k with k * dt >= t_via, compared as the time loop computes t (n_samples
+    # if there is none); the quotient is a guess within a step or two
+    k = min(max(int(t_via / dt), 0), n_samples)
+    while k > 0 and (k - 1) * dt >= t_via:
+        k -= 1
+    while k < n_samples and not (k * dt >= t_via):
+        k += 1
+    return k
+
+
+@njit(inline="always")
+def _switch_segments(coef, second, switch_at, k, n_samples, active):
+    # pragma: no cover - compiled
+    # lanes whose via time is reached at sample k move to their second segment; returns the
+    # next sample at which a lane does
+    following = n_samples
+    for lane in range(active):
+        if switch_at[lane] == k:
+            for row in range(_N_COEF):
+                coef[row, lane] = second[row, lane]
+        elif switch_at[lane] > k:
+            following = min(following, switch_at[lane])
+    return following
 
 
 @njit(inline="always")
@@ -324,15 +354,36 @@ def _bin(r, edges):  # pragma: no cover - compiled
 
 
 @njit(inline="always")
-def _block_count(n_cand, n_threads):  # pragma: no cover - compiled
-    # a multiple of the threads, each block at most LANES full, never an empty block
-    per_thread = (n_cand + n_threads * LANES - 1) // (n_threads * LANES)
-    return min(n_cand, n_threads * per_thread)
+def _active_lanes(count):  # pragma: no cover - compiled
+    # lanes a block of count candidates runs: whole vectors, at most LANES
+    return min(LANES, (count + VECTOR_LANES - 1) // VECTOR_LANES * VECTOR_LANES)
 
 
 @njit(inline="always")
-def _start_lane(x_p, q_start, q_end, duration, hip_lengths, state, coef, lane):
+def _block_count(n_cand, n_threads):  # pragma: no cover - compiled
+    # a multiple of the threads (never an empty block), each block at most LANES full, with the
+    # fewest lanes in all (blocks rounded up to whole vectors), then the fewest blocks
+    if n_cand <= n_threads:
+        return n_cand
+    best_blocks = 0
+    best_lanes = 0
+    per_thread = (n_cand + n_threads * LANES - 1) // (n_threads * LANES)
+    while per_thread * n_threads <= n_cand:
+        n_blocks = per_thread * n_threads
+        lanes = n_blocks * _active_lanes((n_cand + n_blocks - 1) // n_blocks)
+        if best_blocks == 0 or lanes < best_lanes:
+            best_blocks = n_blocks
+            best_lanes = lanes
+        if (n_cand + n_blocks - 1) // n_blocks <= VECTOR_LANES:
+            break  # more blocks cannot save lanes
+        per_thread += 1
+    return best_blocks
+
+
+@njit(inline="always")
+def _start_lane(x_p, q_start, q_end, duration, hip_lengths, state, coef, second, lane):
     # pragma: no cover - compiled
+    # the first segment starts at rest in the initial posture, the second at the via point
     t_via = x_p[3]
     h0 = t_via
     h1 = duration - t_via
@@ -342,10 +393,12 @@ def _start_lane(x_p, q_start, q_end, duration, hip_lengths, state, coef, lane):
         coef[3 + joint, lane] = 0.0
         coef[6 + joint, lane] = c2a
         coef[9 + joint, lane] = c3a
-        coef[12 + joint, lane] = x_p[joint]
-        coef[15 + joint, lane] = v_via
-        coef[18 + joint, lane] = c2b
-        coef[21 + joint, lane] = c3b
+        second[joint, lane] = x_p[joint]
+        second[3 + joint, lane] = v_via
+        second[6 + joint, lane] = c2b
+        second[9 + joint, lane] = c3b
+    coef[_T0, lane] = 0.0
+    second[_T0, lane] = t_via
     phi1 = q_start[0]
     phi2 = phi1 + q_start[1]
     phi3 = phi2 + q_start[2]
@@ -369,7 +422,6 @@ def _start_lane(x_p, q_start, q_end, duration, hip_lengths, state, coef, lane):
     state[_TMARG, lane] = np.inf
     state[_JMARG, lane] = np.inf
     state[_TURN, lane] = 0.0
-    state[_TVIA, lane] = t_via
 
 
 @njit(inline="always")
@@ -605,7 +657,6 @@ def evaluate_population(
         joint_max[1],
         joint_max[2],
     )
-    start = (q_start[0], q_start[1], q_start[2])
     support = (zmp_lo, zmp_hi, 1.0 / (zmp_hi - zmp_lo))
     hip = (hip_lengths[0], hip_lengths[1], liftoff_rise)
     body_weight = total_mass * gravity
@@ -613,16 +664,23 @@ def evaluate_population(
     for block in prange(n_blocks):
         first = (block * n_cand) // n_blocks
         count = ((block + 1) * n_cand) // n_blocks - first
+        active = _active_lanes(count)
         state = np.empty((_N_STATE, LANES))
         coef = np.empty((_N_COEF, LANES))
+        second = np.empty((_N_COEF, LANES))
+        switch_at = np.empty(LANES, dtype=np.int64)
         rewards = np.empty((n_slots, LANES))
-        for lane in range(LANES):
+        for lane in range(active):
             # idle lanes repeat the block's last candidate
             p = first + min(lane, count - 1)
-            _start_lane(x[p], q_start, q_end, duration, hip_lengths, state, coef, lane)
+            _start_lane(x[p], q_start, q_end, duration, hip_lengths, state, coef, second, lane)
+            switch_at[lane] = _first_late_sample(x[p, 3], dt, n_samples)
+        next_switch = 0
         for k in range(n_samples):
             t = k * dt
-            for lane in range(LANES):
+            if k == next_switch:
+                next_switch = _switch_segments(coef, second, switch_at, k, n_samples, active)
+            for lane in range(active):
                 q = (state[_Q1, lane], state[_Q2, lane], state[_Q3, lane])
                 v = (state[_V1, lane], state[_V2, lane], state[_V3, lane])
                 sc = (
@@ -633,7 +691,7 @@ def evaluate_population(
                     state[_S3, lane],
                     state[_C3, lane],
                 )
-                targets = _spline_targets(coef, lane, t, state[_TVIA, lane], start)
+                targets = _spline_targets(coef, lane, t)
                 terms = _velocity_terms(inertia, weights, sc, v)
                 w = (v[0], terms[0], terms[1])
                 cos_diff = (terms[2], terms[3], terms[4])
@@ -690,13 +748,13 @@ def evaluate_population(
                 weight_zmp = zmp_weight[k]
                 # one loop per reward function, so that the polynomial one vectorises too
                 if reward_kind == 0:
-                    for lane in range(LANES):
+                    for lane in range(active):
                         rewards[slot_k, lane] = _step_reward(
                             state, lane, weight_zmp, torque_weight, 0, reward_coef,
                             reward_lo, reward_med, reward_hi,
                         )  # fmt: skip
                 else:
-                    for lane in range(LANES):
+                    for lane in range(active):
                         rewards[slot_k, lane] = _step_reward(
                             state, lane, weight_zmp, torque_weight, 1, reward_coef,
                             reward_lo, reward_med, reward_hi,
