@@ -26,6 +26,10 @@ Speed comes from the structure of the chain and from the machine's vector width:
   arrays, lanes contiguous): each lane's spline coefficients are those of the segment it is in,
   copied in when the lane passes its via time (:func:`_switch_segments`, a few times per block),
   so that no lane selects between rows (which the compiler would turn into gathers);
+* a step is three passes over the lanes (:func:`_lane_dynamics`, :func:`_lane_limits`,
+  :func:`_lane_euler`) that hand their results on through rows of the block's state: each pass
+  is short enough for the CPU to overlap the long dependency chain of one group of lanes with
+  the next group's, where one long body keeps the vector units waiting;
 * the population is cut into a multiple of the thread count of equally full blocks whose lane
   counts are rounded up to whole vectors (:data:`VECTOR_LANES`) with as few lanes as possible
   in all (45 candidates on 2 threads: 6 blocks of 7-8 on 8 lanes), handed out one at a time
@@ -85,9 +89,10 @@ _I6, _I12, _I20, _I30, _I42, _I56 = 1 / 6, 1 / 12, 1 / 20, 1 / 30, 1 / 42, 1 / 5
 (_Q1, _Q2, _Q3, _V1, _V2, _V3, _S1, _C1, _S2, _C2, _S3, _C3) = range(12)
 # ... initial hip height, lift-off sample, violation sum and max, margins, fastest turn
 (_HIP0, _LIFT, _VSUM, _VMAX, _ZMARG, _TMARG, _JMARG, _TURN) = range(12, 20)
-# ... and what the reward of the step reads: applied torques and vertical ground force
-(_TAU1, _TAU2, _TAU3, _FZ) = range(20, 24)
-_N_STATE = 24
+# ... and what one pass of a step hands to the next: applied torques and vertical ground force
+# (also read by the reward), link accelerations, torque violation
+(_TAU1, _TAU2, _TAU3, _FZ, _ACC1, _ACC2, _ACC3, _VNOW) = range(20, 28)
+_N_STATE = 28
 # rows of the per-block spline coefficients of a segment: power * 3 + joint, then the time at
 # which the segment starts
 _T0 = 12
@@ -425,6 +430,119 @@ def _start_lane(x_p, q_start, q_end, duration, hip_lengths, state, coef, second,
 
 
 @njit(inline="always")
+def _lane_dynamics(
+    state,
+    coef,
+    lane,
+    t,
+    inertia,
+    weights,
+    gains,
+    gravity_compensation,
+    limits,
+    inv_limits,
+    body_weight,
+    levers,
+):  # pragma: no cover - compiled
+    # PD command of the spline at t, its torque limit (11), the saturated torques, the links'
+    # accelerations (21) and the vertical ground force (16) of the lane's current state
+    q = (state[_Q1, lane], state[_Q2, lane], state[_Q3, lane])
+    v = (state[_V1, lane], state[_V2, lane], state[_V3, lane])
+    sc = (
+        state[_S1, lane],
+        state[_C1, lane],
+        state[_S2, lane],
+        state[_C2, lane],
+        state[_S3, lane],
+        state[_C3, lane],
+    )
+    targets = _spline_targets(coef, lane, t)
+    terms = _velocity_terms(inertia, weights, sc, v)
+    w = (v[0], terms[0], terms[1])
+    cos_diff = (terms[2], terms[3], terms[4])
+    coriolis = (terms[5], terms[6], terms[7])
+    g_abs = (terms[8], terms[9], terms[10])
+    u = _pd_command(gains, targets, q, v, g_abs, gravity_compensation)
+    torque_margin, violation = _torque_limit(u, limits, inv_limits)
+    state[_TMARG, lane] = min(state[_TMARG, lane], torque_margin)
+    tau = _saturate(u, limits)
+    acc = _link_accelerations(inertia, cos_diff, coriolis, g_abs, tau)
+    fz = _vertical_force(body_weight, levers, sc, w, acc)
+    # what the limits, the Euler step and the reward (at the resampled samples) read
+    state[_TAU1, lane] = tau[0]
+    state[_TAU2, lane] = tau[1]
+    state[_TAU3, lane] = tau[2]
+    state[_FZ, lane] = fz
+    state[_ACC1, lane] = acc[0]
+    state[_ACC2, lane] = acc[1]
+    state[_ACC3, lane] = acc[2]
+    state[_VNOW, lane] = violation
+
+
+@njit(inline="always")
+def _lane_limits(state, lane, k, hip, support, joint_range):  # pragma: no cover - compiled
+    # lift-off, the ZMP (13) and joint (15) limits of the lane's step k, added to its torque
+    # violation; the sum and the largest violation so far
+    q = (state[_Q1, lane], state[_Q2, lane], state[_Q3, lane])
+    sc = (
+        state[_S1, lane],
+        state[_C1, lane],
+        state[_S2, lane],
+        state[_C2, lane],
+        state[_S3, lane],
+        state[_C3, lane],
+    )
+    # lift-off: the first sample at which the hip has risen liftoff_rise
+    liftoff = state[_LIFT, lane]
+    rises = (liftoff < 0.0) & _hip_risen(hip, sc, state[_HIP0, lane])
+    state[_LIFT, lane] = float(k) if rises else liftoff
+    lifted = (liftoff >= 0.0) | rises
+    zmp_margin, zmp_violation = _zmp_limit(
+        support, state[_TAU1, lane], state[_FZ, lane], lifted, state[_ZMARG, lane]
+    )
+    state[_ZMARG, lane] = zmp_margin
+    joint_margin, joint_violation = _joint_limit(q, joint_range)
+    state[_JMARG, lane] = min(state[_JMARG, lane], joint_margin)
+    violation = state[_VNOW, lane]
+    violation += zmp_violation
+    violation += joint_violation
+    state[_VSUM, lane] += violation
+    state[_VMAX, lane] = max(state[_VMAX, lane], violation)
+
+
+@njit(inline="always")
+def _lane_euler(state, lane, dt):  # pragma: no cover - compiled
+    # semi-implicit Euler; a lane whose link turns too far in one step is frozen (diverged: no
+    # overflow, no slow non-finite arithmetic)
+    q = (state[_Q1, lane], state[_Q2, lane], state[_Q3, lane])
+    v = (state[_V1, lane], state[_V2, lane], state[_V3, lane])
+    sc = (
+        state[_S1, lane],
+        state[_C1, lane],
+        state[_S2, lane],
+        state[_C2, lane],
+        state[_S3, lane],
+        state[_C3, lane],
+    )
+    acc = (state[_ACC1, lane], state[_ACC2, lane], state[_ACC3, lane])
+    q1, q2, q3, v1, v2, v3, sin1, cos1, sin2, cos2, sin3, cos3, ok = _euler(q, v, sc, acc, dt)
+    turn = state[_TURN, lane]
+    state[_TURN, lane] = turn if ok else max(turn, SMALL_ANGLE_RAD)
+    state[_Q1, lane] = q1 if ok else q[0]
+    state[_Q2, lane] = q2 if ok else q[1]
+    state[_Q3, lane] = q3 if ok else q[2]
+    state[_V1, lane] = v1 if ok else v[0]
+    state[_V2, lane] = v2 if ok else v[1]
+    state[_V3, lane] = v3 if ok else v[2]
+    state[_S1, lane] = sin1 if ok else sc[0]
+    state[_C1, lane] = cos1 if ok else sc[1]
+    state[_S2, lane] = sin2 if ok else sc[2]
+    state[_C2, lane] = cos2 if ok else sc[3]
+    state[_S3, lane] = sin3 if ok else sc[4]
+    state[_C3, lane] = cos3 if ok else sc[5]
+
+
+@njit(inline="always")
 def _step_reward(state, lane, weight_zmp, torque_weight, kind, coef, lo, med, hi):
     # pragma: no cover - compiled
     # total reward (31) of the lane's last step: ZMP reward from lift-off on, mean torque reward
@@ -680,68 +798,17 @@ def evaluate_population(
             t = k * dt
             if k == next_switch:
                 next_switch = _switch_segments(coef, second, switch_at, k, n_samples, active)
+            # three passes over the lanes per step, each a vectorised loop short enough for the
+            # CPU to overlap its lanes' dependency chains: dynamics, limits, integration
             for lane in range(active):
-                q = (state[_Q1, lane], state[_Q2, lane], state[_Q3, lane])
-                v = (state[_V1, lane], state[_V2, lane], state[_V3, lane])
-                sc = (
-                    state[_S1, lane],
-                    state[_C1, lane],
-                    state[_S2, lane],
-                    state[_C2, lane],
-                    state[_S3, lane],
-                    state[_C3, lane],
-                )
-                targets = _spline_targets(coef, lane, t)
-                terms = _velocity_terms(inertia, weights, sc, v)
-                w = (v[0], terms[0], terms[1])
-                cos_diff = (terms[2], terms[3], terms[4])
-                coriolis = (terms[5], terms[6], terms[7])
-                g_abs = (terms[8], terms[9], terms[10])
-                u = _pd_command(gains, targets, q, v, g_abs, gravity_compensation)
-                torque_margin, violation = _torque_limit(u, limits, inv_limits)
-                state[_TMARG, lane] = min(state[_TMARG, lane], torque_margin)
-                tau = _saturate(u, limits)
-                acc = _link_accelerations(inertia, cos_diff, coriolis, g_abs, tau)
-                fz = _vertical_force(body_weight, levers, sc, w, acc)
-                # lift-off: the first sample at which the hip has risen liftoff_rise
-                liftoff = state[_LIFT, lane]
-                rises = (liftoff < 0.0) & _hip_risen(hip, sc, state[_HIP0, lane])
-                state[_LIFT, lane] = float(k) if rises else liftoff
-                lifted = (liftoff >= 0.0) | rises
-                zmp_margin, zmp_violation = _zmp_limit(
-                    support, tau[0], fz, lifted, state[_ZMARG, lane]
-                )
-                state[_ZMARG, lane] = zmp_margin
-                joint_margin, joint_violation = _joint_limit(q, joint_range)
-                state[_JMARG, lane] = min(state[_JMARG, lane], joint_margin)
-                violation += zmp_violation
-                violation += joint_violation
-                state[_VSUM, lane] += violation
-                state[_VMAX, lane] = max(state[_VMAX, lane], violation)
-                # what the reward of this step reads (computed below, at the resampled samples)
-                state[_TAU1, lane] = tau[0]
-                state[_TAU2, lane] = tau[1]
-                state[_TAU3, lane] = tau[2]
-                state[_FZ, lane] = fz
-                # semi-implicit Euler; a lane whose link turns too far in one step is frozen
-                # (diverged: no overflow, no slow non-finite arithmetic)
-                q1, q2, q3, v1, v2, v3, sin1, cos1, sin2, cos2, sin3, cos3, ok = _euler(
-                    q, v, sc, acc, dt
-                )
-                turn = state[_TURN, lane]
-                state[_TURN, lane] = turn if ok else max(turn, SMALL_ANGLE_RAD)
-                state[_Q1, lane] = q1 if ok else q[0]
-                state[_Q2, lane] = q2 if ok else q[1]
-                state[_Q3, lane] = q3 if ok else q[2]
-                state[_V1, lane] = v1 if ok else v[0]
-                state[_V2, lane] = v2 if ok else v[1]
-                state[_V3, lane] = v3 if ok else v[2]
-                state[_S1, lane] = sin1 if ok else sc[0]
-                state[_C1, lane] = cos1 if ok else sc[1]
-                state[_S2, lane] = sin2 if ok else sc[2]
-                state[_C2, lane] = cos2 if ok else sc[3]
-                state[_S3, lane] = sin3 if ok else sc[4]
-                state[_C3, lane] = cos3 if ok else sc[5]
+                _lane_dynamics(
+                    state, coef, lane, t, inertia, weights, gains, gravity_compensation, limits,
+                    inv_limits, body_weight, levers,
+                )  # fmt: skip
+            for lane in range(active):
+                _lane_limits(state, lane, k, hip, support, joint_range)
+            for lane in range(active):
+                _lane_euler(state, lane, dt)
             slot_k = slot[k]
             if slot_k >= 0:
                 # reward (31), only at the samples the resampling reads
