@@ -7,7 +7,8 @@ a motion of ``duration_s`` (default 3 s) with output at ``dt_s`` (1 kHz):
   a warm-up call (so compilation is excluded; with ``cache=True`` it is a one-off per machine);
 * **previous kernel** — the kernel before the branch-free 16-lane blocks
   (:mod:`._fast_previous`, kept for this comparison only), on the same candidates, timed in
-  alternating rounds with the engine so that both see the same load of a shared machine;
+  alternating rounds with the engine so that both see the same load of a shared machine; each
+  rate is the median over the rounds, so that a burst of other work in one round does not set it;
 * **reference** — the straightforward implementation: per candidate,
   :func:`scipy.integrate.solve_ivp` (RK45, ``rtol=1e-6``, ``atol=1e-8``) of the same PD closed
   loop on :class:`rewardlfd.model.Chain`, sampled at 1 kHz, then ZMP, inverse dynamics, reward,
@@ -56,6 +57,8 @@ Array = NDArray[np.float64]
 class BenchResult:
     """Outcome of :func:`bench`.
 
+    The timed rates are medians over the alternating rounds (:attr:`rounds`).
+
     Attributes
     ----------
     engine_evals_per_s : float
@@ -81,14 +84,16 @@ class BenchResult:
         Engine over previous kernel per core (CPU time), on one thread and on all threads.
     population : int
         Candidates per kernel call.
+    rounds : int
+        Alternating timing rounds per kernel and thread count.
     reference_evals_per_s : float
         Fitness evaluations per second of the ``solve_ivp`` reference.
     ratio : float
         ``engine_evals_per_s / reference_evals_per_s``.
     engine_evaluations, reference_evaluations : int
-        Evaluations timed.
+        Evaluations timed (the engine's on all threads, over all rounds).
     engine_seconds, reference_seconds : float
-        Time measured, s.
+        Time measured, s (the engine's on all threads, over all rounds).
     compile_seconds : float
         First call of the kernel (compilation or loading from the cache), s.
     duration_s, dt_s : float
@@ -115,6 +120,7 @@ class BenchResult:
     speedup_one_thread: float
     speedup_all_threads: float
     population: int
+    rounds: int
     reference_evals_per_s: float
     ratio: float
     engine_evaluations: int
@@ -248,26 +254,25 @@ def _previous_kernel(problem: FitnessProblem, x: Array) -> Callable[[], Array]:
 
 
 def _timings(
-    calls: dict[str, Callable[[], object]], seconds: float, threads: int, rounds: int = 3
-) -> dict[tuple[str, int], tuple[int, float, float]]:
+    calls: dict[str, Callable[[], object]], seconds: float, threads: int, rounds: int
+) -> dict[tuple[str, int], list[tuple[int, float, float]]]:
     """Time each call on ``threads`` and on 1 thread, in alternating rounds.
 
     Every call runs ``seconds / rounds`` per round and thread count, so that all of them share
-    whatever else the machine is doing. Returns (calls, wall s, CPU s) per (name, threads).
+    whatever else the machine is doing. Returns the (calls, wall s, CPU s) of every round per
+    (name, threads).
     """
     import numba
 
-    done: dict[tuple[str, int], tuple[int, float, float]] = {
-        (name, n): (0, 0.0, 0.0) for name in calls for n in (threads, 1)
+    done: dict[tuple[str, int], list[tuple[int, float, float]]] = {
+        (name, n): [] for name in calls for n in (threads, 1)
     }
     for _ in range(rounds):
         for n in (threads, 1):
             numba.set_num_threads(n)
             try:
                 for name, call in calls.items():
-                    c, wall, cpu = _time_calls(call, seconds / rounds)
-                    total = done[name, n]
-                    done[name, n] = (total[0] + c, total[1] + wall, total[2] + cpu)
+                    done[name, n].append(_time_calls(call, seconds / rounds))
             finally:
                 numba.set_num_threads(threads)
     return done
@@ -280,6 +285,7 @@ def bench(
     engine_seconds: float = 2.0,
     reference_candidates: int = 3,
     seed: int = 0,
+    rounds: int = 5,
 ) -> BenchResult:
     """Measure the engine and the reference in the same run.
 
@@ -297,6 +303,8 @@ def bench(
         Candidates evaluated by the reference.
     seed : int
         Seed of the random candidates (uniform in the DE box).
+    rounds : int
+        Alternating rounds the timings are split into (medians over them).
 
     Returns
     -------
@@ -322,10 +330,20 @@ def bench(
     previous_first = previous()[:, 0].copy()
     threads = int(numba.get_num_threads())
     timings = _timings(
-        {"engine": lambda: problem.fitness(pop), "previous": previous}, engine_seconds, threads
+        {"engine": lambda: problem.fitness(pop), "previous": previous},
+        engine_seconds,
+        threads,
+        rounds,
     )
-    wall = {key: calls * population / w for key, (calls, w, _) in timings.items()}
-    cpu = {key: calls * population / c for key, (calls, _, c) in timings.items()}
+    wall = {
+        key: float(np.median([calls * population / w for calls, w, _ in done]))
+        for key, done in timings.items()
+    }
+    cpu = {
+        key: float(np.median([calls * population / c for calls, _, c in done]))
+        for key, done in timings.items()
+    }
+    engine_calls, engine_wall, _ = np.sum(timings["engine", threads], axis=0)
     n_samples = s.n_samples
     diffs = []
     start = time.perf_counter()
@@ -348,11 +366,12 @@ def bench(
         speedup_one_thread=cpu["engine", 1] / cpu["previous", 1],
         speedup_all_threads=cpu["engine", threads] / cpu["previous", threads],
         population=population,
+        rounds=rounds,
         reference_evals_per_s=ref_rate,
         ratio=wall["engine", threads] / ref_rate,
-        engine_evaluations=timings["engine", threads][0] * population,
+        engine_evaluations=int(engine_calls) * population,
         reference_evaluations=reference_candidates,
-        engine_seconds=timings["engine", threads][1],
+        engine_seconds=float(engine_wall),
         reference_seconds=ref_elapsed,
         compile_seconds=compile_s,
         duration_s=float(s.n_samples - 1) * s.dt_s,

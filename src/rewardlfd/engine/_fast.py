@@ -30,10 +30,10 @@ Speed comes from the structure of the chain and from the machine's vector width:
   :func:`_lane_euler`) that hand their results on through rows of the block's state: each pass
   is short enough for the CPU to overlap the long dependency chain of one group of lanes with
   the next group's, where one long body keeps the vector units waiting;
-* the population is cut into a multiple of the thread count of equally full blocks whose lane
-  counts are rounded up to whole vectors (:data:`VECTOR_LANES`) with as few lanes as possible
-  in all (45 candidates on 2 threads: 6 blocks of 7-8 on 8 lanes), handed out one at a time
-  across the threads.
+* the population is cut into a multiple of the thread count of equally full blocks, each run on
+  its candidates rounded up to whole vectors (:data:`VECTOR_LANES`), with the fewest lanes per
+  thread (45 candidates on 2 threads: 6 blocks of 7-8 on 8 lanes, 24 lanes per thread instead of
+  32 in 4 blocks of 11-12 on 16), handed out one at a time across the threads.
 
 The plain numpy reference of the same computation is :mod:`rewardlfd.engine._simulate`; the tests
 keep the two equal, and equal bit for bit to the previous kernel
@@ -367,7 +367,8 @@ def _active_lanes(count):  # pragma: no cover - compiled
 @njit(inline="always")
 def _block_count(n_cand, n_threads):  # pragma: no cover - compiled
     # a multiple of the threads (never an empty block), each block at most LANES full, with the
-    # fewest lanes in all (blocks rounded up to whole vectors), then the fewest blocks
+    # fewest lanes per thread (each block counted as its largest, in whole vectors), then the
+    # fewest blocks
     if n_cand <= n_threads:
         return n_cand
     best_blocks = 0
@@ -375,7 +376,7 @@ def _block_count(n_cand, n_threads):  # pragma: no cover - compiled
     per_thread = (n_cand + n_threads * LANES - 1) // (n_threads * LANES)
     while per_thread * n_threads <= n_cand:
         n_blocks = per_thread * n_threads
-        lanes = n_blocks * _active_lanes((n_cand + n_blocks - 1) // n_blocks)
+        lanes = per_thread * _active_lanes((n_cand + n_blocks - 1) // n_blocks)
         if best_blocks == 0 or lanes < best_lanes:
             best_blocks = n_blocks
             best_lanes = lanes
