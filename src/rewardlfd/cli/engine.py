@@ -51,6 +51,13 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
     bench.add_argument("--json", action="store_true", help="print the numbers as JSON")
     bench.add_argument("--seconds", type=float, default=2.0, help="engine timing (s)")
     bench.add_argument(
+        "--rounds",
+        metavar="N",
+        type=int,
+        default=5,
+        help="alternating timing rounds the seconds are split into (the rates are medians)",
+    )
+    bench.add_argument(
         "--reference", type=int, default=3, help="candidates evaluated by the reference"
     )
     bench.add_argument(
@@ -174,11 +181,14 @@ def _study(args: argparse.Namespace) -> int:
 def _bench(args: argparse.Namespace) -> int:
     from rewardlfd.engine import bench
 
-    result = bench(engine_seconds=args.seconds, reference_candidates=args.reference)
+    result = bench(
+        engine_seconds=args.seconds, reference_candidates=args.reference, rounds=args.rounds
+    )
     d = result.as_dict()
     lines = [
         f"3 s motion at 1 kHz ({d['duration_s']:.3f} s, dt {1000 * d['dt_s']:.1f} ms), "
-        f"{d['population']} candidates per call, same fitness, same run:",
+        f"{d['population']} candidates per call, same fitness, same run, "
+        f"medians of {d['rounds']} alternating rounds:",
         f"  {'kernel':<10} {'threads':>7} {'evals/s':>10} {'per core':>10} {'ns/step':>8}"
         "   (evals/s: wall clock; per core: per CPU second)",
     ]

@@ -1,0 +1,74 @@
+"""The benchmark's rounds: alternating, every kernel on every thread count, medians reported."""
+
+from __future__ import annotations
+
+import itertools
+import json
+
+import numpy as np
+import pytest
+
+from rewardlfd.engine import EngineSettings, _bench
+
+
+def test_rounds_alternate_the_kernels_and_the_thread_counts(monkeypatch) -> None:
+    import numba
+
+    order = []
+
+    def fake(call, seconds):
+        order.append((call(), numba.get_num_threads(), seconds))
+        return 1, 1.0, 1.0
+
+    monkeypatch.setattr(_bench, "_time_calls", fake)
+    threads = numba.get_num_threads()
+    done = _bench._timings({"a": lambda: "a", "b": lambda: "b"}, 3.0, threads, rounds=3)
+    assert set(done) == {("a", threads), ("b", threads), ("a", 1), ("b", 1)}
+    assert all(len(rounds) == 3 for rounds in done.values())
+    # each round runs both kernels on all threads, then both on one, seconds / rounds each
+    one_round = [("a", threads, 1.0), ("b", threads, 1.0), ("a", 1, 1.0), ("b", 1, 1.0)]
+    assert order == one_round * 3
+    assert numba.get_num_threads() == threads
+
+
+def test_rates_are_medians_over_the_rounds(monkeypatch) -> None:
+    # a round slowed by other work (the 10 s one) moves a mean but not the median
+    seconds = itertools.cycle([1.0, 10.0, 1.0, 2.0, 1.0])
+    per_round = {}
+
+    def fake_timings(calls, total, threads, rounds):
+        per_round["rounds"] = rounds
+        return {
+            (name, n): [(100, (s := next(seconds)), 2 * s) for _ in range(rounds)]
+            for name in calls
+            for n in (threads, 1)
+        }
+
+    monkeypatch.setattr(_bench, "_timings", fake_timings)
+    result = _bench.bench(
+        EngineSettings(duration_s=0.5), population=8, reference_candidates=1, rounds=5
+    )
+    d = result.as_dict()
+    assert per_round["rounds"] == d["rounds"] == 5
+    # per round: 100 calls of 8 candidates in s seconds of wall clock and 2 s of CPU time
+    assert d["engine_evals_per_s"] == pytest.approx(800.0)
+    assert d["engine_evals_per_s_per_core"] == pytest.approx(400.0)
+    assert d["engine_evaluations"] == 5 * 100 * 8
+    assert d["engine_evals_per_s_per_core_one_thread"] == pytest.approx(400.0)
+    n_samples = EngineSettings(duration_s=0.5).n_samples
+    assert d["engine_ns_per_step"] == pytest.approx(1e9 / (400.0 * n_samples))
+    assert np.isfinite(d["max_previous_difference"])
+
+
+def test_cli_bench_reports_its_rounds(capsys) -> None:
+    from rewardlfd.cli import main
+
+    assert main(["bench", "--seconds", "0.04", "--rounds", "2", "--reference", "1"]) == 0
+    text = capsys.readouterr().out
+    assert "medians of 2 alternating rounds" in text
+    assert main(["bench", "--json", "--seconds", "0.04", "--rounds", "2", "--reference", "1"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["rounds"] == 2
+    for name in ("engine", "previous"):
+        assert data[f"{name}_evals_per_s_per_core"] > 0
+        assert data[f"{name}_evals_per_s_per_core_one_thread"] > 0
