@@ -113,3 +113,38 @@ def test_lane_loops_compile_to_vector_code_without_gathers() -> None:
     assert "llvm.masked.gather" not in ir
     vector_ops = [line for line in ir.splitlines() if "x double>" in line and "fmul" in line]
     assert len(vector_ops) > 100  # the dynamics and the Euler step of a group of lanes
+
+
+_SHOW_POLICY = """
+import os
+import numba
+import numpy as np
+import rewardlfd.engine._fast
+
+@numba.njit(parallel=True)
+def touch(a):
+    for i in numba.prange(a.shape[0]):
+        a[i] += 1.0
+
+touch(np.zeros(4))
+print(os.environ["OMP_WAIT_POLICY"], numba.threading_layer())
+"""
+
+
+@pytest.mark.parametrize(("given", "expected"), [(None, "PASSIVE"), ("ACTIVE", "ACTIVE")])
+def test_threads_wait_asleep_unless_the_environment_says_otherwise(given, expected) -> None:
+    import os
+    import subprocess
+    import sys
+
+    env = {k: v for k, v in os.environ.items() if k != "OMP_WAIT_POLICY"}
+    if given is not None:
+        env["OMP_WAIT_POLICY"] = given
+    env["OMP_DISPLAY_ENV"] = "TRUE"  # the OpenMP runtime prints what it read when it starts
+    run = subprocess.run(
+        [sys.executable, "-c", _SHOW_POLICY], env=env, capture_output=True, text=True, check=True
+    )
+    policy, layer = run.stdout.split()
+    assert policy == expected
+    if layer == "omp":
+        assert f"OMP_WAIT_POLICY = '{expected}'" in run.stderr

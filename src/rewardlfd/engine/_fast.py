@@ -33,7 +33,11 @@ Speed comes from the structure of the chain and from the machine's vector width:
 * the population is cut into a multiple of the thread count of equally full blocks, each run on
   its candidates rounded up to whole vectors (:data:`VECTOR_LANES`), with the fewest lanes per
   thread (45 candidates on 2 threads: 6 blocks of 7-8 on 8 lanes, 24 lanes per thread instead of
-  32 in 4 blocks of 11-12 on 16), handed out one at a time across the threads.
+  32 in 4 blocks of 11-12 on 16), handed out one at a time across the threads;
+* numba's OpenMP threads wait for work asleep (``OMP_WAIT_POLICY=PASSIVE`` unless the environment
+  says otherwise, set when this module is imported, before numba starts its threads): a thread
+  that spins while it waits holds a core that, on a machine shared with other work, the call's
+  other thread needs to finish its block, so that a call could take several times its work.
 
 The plain numpy reference of the same computation is :mod:`rewardlfd.engine._simulate`; the tests
 keep the two equal, and equal bit for bit to the previous kernel
@@ -46,6 +50,8 @@ lift-off, to the limits passed in), torque margin (N·m, of the demanded PD torq
 """
 
 from __future__ import annotations
+
+import os
 
 import numpy as np
 from numba import njit, prange
@@ -60,6 +66,9 @@ from rewardlfd.constants import (
 from rewardlfd.engine._spline import cubic_at, via_spline
 
 __all__ = ["LANES", "OUT_COLUMNS", "VECTOR_LANES", "evaluate_population"]
+
+# read by the OpenMP runtime when numba first starts its threads (see the module docstring)
+os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 
 OUT_COLUMNS = (
     "fitness",
