@@ -148,3 +148,36 @@ def test_threads_wait_asleep_unless_the_environment_says_otherwise(given, expect
     assert policy == expected
     if layer == "omp":
         assert f"OMP_WAIT_POLICY = '{expected}'" in run.stderr
+
+
+@pytest.mark.parametrize(
+    ("kind", "weights", "fitness"),
+    [("gaussian", "constant", "paper"), ("polynomial", "cubic", "paper+time")],
+)
+def test_other_rewards_and_the_timed_imitation_agree_with_the_reference(
+    kind, weights, fitness
+) -> None:
+    import dataclasses
+
+    from rewardlfd.engine import _fast_previous, evaluate_reference
+
+    template = dataclasses.replace(synthetic_template(), kind=kind, weights=weights)
+    q0, q1 = default_postures()
+    settings = EngineSettings(imitation_fitness=fitness)
+    problem = make_problem("imitation", template, settings, hoap3_table1(), hoap3_limits(), q0, q1)
+    vias = np.array([(0.4855, -1.2706, 1.1797), (0.55, -1.3, 1.1), (0.30, -1.75, 1.40)])
+    out = problem.evaluate(vias)
+    # the last one saturates the knee exactly at its limit, the end of the reward's interval,
+    # where the reference's torque (inverse dynamics of the motion) falls either side by rounding
+    for row, via in zip(out[:2], vias[:2], strict=True):
+        ref = evaluate_reference(problem, via)
+        np.testing.assert_allclose(row[0], ref.fitness, rtol=1e-8)
+        np.testing.assert_allclose(
+            row[_fast.OUT_COLUMNS.index("mean_reward")], ref.mean_reward, rtol=1e-8
+        )
+    if fitness == "paper":  # the previous kernel knows the three fitness functions of the paper
+        previous = np.empty_like(out)
+        _fast_previous.evaluate_population(
+            problem.candidates(vias), *_fast_previous.previous_arguments(problem.inputs), previous
+        )
+        np.testing.assert_allclose(out, previous, rtol=1e-9)
