@@ -47,11 +47,14 @@ def test_blocks_use_the_fewest_lanes_per_thread(n_threads) -> None:
 
 
 def test_the_pipelines_population_runs_on_whole_vectors() -> None:
-    # 45 candidates on 2 threads: 6 blocks of 7-8 on 8 lanes, 24 lanes per thread (not 32 in
-    # 4 blocks of 11-12 on 16); 64 stay in 4 full blocks of 16
-    assert _fast._block_count.py_func(45, 2) == 6
-    assert _lanes_per_thread(45, 6, 2) == 24
+    # 45 candidates on 2 threads: 2 blocks of 22-23 on 24 lanes, one per thread, no thread idle
+    # and no block under 16 lanes; 64 stay in 4 full blocks of 16
+    assert _fast._block_count.py_func(45, 2) == 2
+    assert _lanes_per_thread(45, 2, 2) == 24
     assert _fast._block_count.py_func(64, 2) == 4
+    for n_cand in (20, 45, 64, 90, 150):
+        blocks = _fast._block_count.py_func(n_cand, 2)
+        assert blocks % 2 == 0 and _fast._active_lanes.py_func(-(-n_cand // blocks)) >= 16
     for count in range(1, _fast.LANES + 1):
         active = _fast._active_lanes.py_func(count)
         assert count <= active <= _fast.LANES and active % _fast.VECTOR_LANES == 0

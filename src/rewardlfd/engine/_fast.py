@@ -32,8 +32,8 @@ Speed comes from the structure of the chain and from the machine's vector width:
   the next group's, where one long body keeps the vector units waiting;
 * the population is cut into a multiple of the thread count of equally full blocks, each run on
   its candidates rounded up to whole vectors (:data:`VECTOR_LANES`), with the fewest lanes per
-  thread (45 candidates on 2 threads: 6 blocks of 7-8 on 8 lanes, 24 lanes per thread instead of
-  32 in 4 blocks of 11-12 on 16), handed out one at a time across the threads;
+  thread, then the fewest blocks (45 candidates on 2 threads: 2 blocks of 22-23 on 24 lanes, one
+  per thread; 64: 4 full blocks of 16), handed out one at a time across the threads;
 * numba's OpenMP threads wait for work asleep (``OMP_WAIT_POLICY=PASSIVE`` unless the environment
   says otherwise, set when this module is imported, before numba starts its threads): a thread
   that spins while it waits holds a core that, on a machine shared with other work, the call's
@@ -81,8 +81,9 @@ OUT_COLUMNS = (
     "liftoff_index",
 )
 
-LANES = 16
-"""Most candidates per block: the longest trip count of the vectorised loop over lanes."""
+LANES = 24
+"""Most candidates per block: the longest trip count of the vectorised loop over lanes (the
+pipeline's 45 candidates on 2 threads run as 2 blocks of 24 lanes; 64 as 4 of 16)."""
 
 VECTOR_LANES = 8
 """A block runs a multiple of this many lanes, so that the vectorised loop over lanes has no
