@@ -174,10 +174,26 @@ def test_replay_of_the_recording(hoap3_data: Path, props) -> None:
         - replay.zmp_measured[replay.liftoff_index :]
     )
     assert replay.cop_rmse_m == pytest.approx(float(np.sqrt(np.mean(direct**2))))
-    # Regression bound: the manual's mass properties give 24 mm; a broken sensor model or
-    # tree (sign, axis or frame error) gives errors of the ZMP's own size, > 40 mm.
-    assert replay.cop_rmse_m < 0.03
+    # Regression bounds: the manual's mass properties give 11 mm RMSE with a mean within a few
+    # mm; the chest's COM taken 35 mm further back (BODY_LINK2) gave 24 mm with a −21 mm mean,
+    # and a sign, axis or frame error gives errors of the ZMP's own size, > 40 mm.
+    assert replay.cop_rmse_m < 0.013
+    assert abs(replay.cop_bias_m) < 0.005
     assert replay.chain_rmse_m["table1"] == pytest.approx(0.0103, abs=0.0005)  # Table 1: 10.3 mm
+    # Each foot against its own sensors, on the samples where it carries load.
+    after = slice(replay.liftoff_index, n)
+    for k, foot in enumerate(("right", "left")):
+        d = replay.execution.simulation.cop[after, k] - replay.zmp_measured_feet[after, k]
+        assert replay.feet[foot]["rmse_m"] == pytest.approx(float(np.sqrt(np.nanmean(d**2))))
+    # The split adds up: (COM − measured) + (COP − COM) = COP − measured, sample by sample.
+    split = replay.decomposition
+    assert split["static"]["mean_m"] + split["dynamic"]["mean_m"] == pytest.approx(
+        replay.cop_bias_m, abs=1e-9
+    )
+    assert split["dynamic"]["rmse_m"] < split["static"]["rmse_m"]  # a slow motion: mostly static
+    assert set(replay.standing_com_x_m) == {"fullbody", "table1"}
+    lo, hi = replay.execution.model.settings.sole_x_m
+    assert lo < replay.standing_com_x_m["fullbody"] < hi
 
 
 def test_execute_command(tmp_path: Path, hoap3_data: Path, capsys) -> None:

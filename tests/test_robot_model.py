@@ -153,9 +153,47 @@ def test_seated_on_the_chair_with_flat_feet(props, log) -> None:
     # Every pad centre one radius above the floor (a sole flat to the recording's ~2° of roll).
     heights = d.geom_xpos[pads, 2] - model.settings.pad_radius_m
     assert np.all(np.abs(heights) < 0.003)
-    seated_com = d.subtree_com[1]
-    assert seated_com[0] < model.settings.sole_x_m[0] + 0.02  # sitting: COM near/behind heels
+    # The chair's top meets the seat contact at the buttocks (no gap, no overlap).
+    gap = mujoco.mj_geomDistance(
+        m, d, m.geom("seat_contact").id, m.geom("chair").id, 0.01, np.zeros(6)
+    )
+    assert abs(gap) < 1e-6
     assert 0.05 < model.seat_top_z < 0.25
+    # Seated, the COM is further back than standing up (the hips behind the ankles).
+    seated = kinematic_pose(props, values)[0][0]
+    standing = kinematic_pose(props, joint_values_from_counts(model.joints, log.raw[-1]))[0][0]
+    assert seated < standing - 0.01
+
+
+def test_trunk_carries_body_and_head_in_their_own_frames(props, log) -> None:
+    """Body links 1-2 and head links 1-2 combined: mass, COM and inertia of the trunk body."""
+    from rewardlfd.robot._model import _trunk_inertial
+    from rewardlfd.robot._tree import trunk_link_frames
+
+    mass, com, inertia = _trunk_inertial(props)
+    parts = [link for limb in ("body", "head") for link in props.links[limb]]
+    assert mass == pytest.approx(sum(link.mass for link in parts))
+    lengths = props.lengths
+    # Trunk frame: x forward, y up, origin on the waist joint; the hips and shoulders lie
+    # WAIST_LINK2 = BODY_LINK2 behind it. The chest's COM (manual: 49.5 mm behind the waist
+    # joint) puts the upper body's COM within 2 cm of the hip–shoulder line, between the hips
+    # and the shoulders.
+    assert abs(com[0] + lengths["BODY_LINK2"]) < 0.02
+    assert -lengths["WAIST_LINK1"] < com[1] < lengths["BODY_LINK1"]
+    # Head link 2 sits HEAD_LINK1 above the neck: the head raises the COM above the chest's.
+    chest_up = props.links["body"][0].com[2]
+    assert com[1] > chest_up
+    # Parallel axes: the combination is stiffer than its parts about their own COMs.
+    frames = trunk_link_frames(lengths)
+    own = sum(
+        np.trace(frames[f"{limb}[{i}]"][0] @ link.inertia @ frames[f"{limb}[{i}]"][0].T)
+        for limb in ("body", "head")
+        for i, link in enumerate(props.links[limb])
+    )
+    assert np.trace(inertia) > own
+    assert np.all(np.linalg.eigvalsh(inertia) > 0)
+    m = build_model(props, log.raw[0]).compile()
+    assert m.body("trunk").mass[0] == pytest.approx(mass)
 
 
 def test_settings_refuse_nonsense() -> None:

@@ -56,6 +56,16 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
     parser.set_defaults(handler=run)
 
 
+_PARTS = {
+    "static": "static (simulated COM − measured)",
+    "dynamic": "dynamic (simulated COP − COM)",
+}
+
+
+def _chain_part(key: str) -> str:
+    return f"3-link {key.split(':', 1)[1]} COM − measured" if key.startswith("chain_") else key
+
+
 def _mm(value: float | None) -> str:
     # + 0.0 turns a rounded −0.0 (a COP exactly on the edge) into 0.0.
     return "n/a" if value is None else f"{round(1000 * value, 1) + 0.0:.1f} mm"
@@ -85,6 +95,20 @@ def _text(results: list[dict[str, Any]]) -> str:
                 f"{_mm(rp['cop_max_m'])}, mean {_mm(rp['cop_bias_m'])} (RMSE about the mean "
                 f"{_mm(rp['cop_rmse_without_bias_m'])}); 3-link chain on the same samples: "
                 f"{chains}",
+                "  each foot's COP − its measured ZMP: "
+                + "; ".join(
+                    f"{foot} RMSE {_mm(d['rmse_m'])}, max {_mm(d['max_m'])}, mean "
+                    f"{_mm(d['mean_m'])}"
+                    for foot, d in rp["feet"].items()
+                ),
+                "  where it arises: "
+                + "; ".join(
+                    f"{_PARTS.get(k) or _chain_part(k)} RMSE {_mm(d['rmse_m'])}, "
+                    f"mean {_mm(d['mean_m'])}"
+                    for k, d in rp["decomposition"].items()
+                ),
+                "  COM ahead of the ankles in the final standing posture (= ZMP when static): "
+                + ", ".join(f"{k} {_mm(v)}" for k, v in rp["standing_com_x_m"].items()),
                 f"  final COM height {_mm(rp['final_com_z_m'])} (recorded kinematics "
                 f"{_mm(rp['reference_com_z_m'])}), trunk lean "
                 f"{rp['final_trunk_pitch_deg']:.1f}° (recorded "

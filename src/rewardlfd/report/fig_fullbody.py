@@ -331,8 +331,13 @@ def fullbody_report_parts(
             f"{r['reference_trunk_pitch_deg']:.1f}°, slip {1000 * r['outcome']['max_slip_m']:.1f}"
             f" mm, sole tilt at most {r['outcome']['max_sole_tilt_deg']:.1f}°. Its sole COP "
             f"against the force sensors after lift-off: RMSE {1000 * r['cop_rmse_m']:.1f} mm, "
-            f"max {1000 * r['cop_max_m']:.1f} mm, mean {1000 * r['cop_bias_m']:+.1f} mm; the "
-            f"3-link chain on the same samples: {chains}."
+            f"max {1000 * r['cop_max_m']:.1f} mm, mean {1000 * r['cop_bias_m']:+.1f} mm "
+            f"(mean of both feet, as the recordings' ZMP; each foot against its own sensors: "
+            + ", ".join(
+                f"{foot} {1000 * d['rmse_m']:.1f} mm RMSE, mean {1000 * d['mean_m']:+.1f} mm"
+                for foot, d in r["feet"].items()
+            )
+            + f"); the 3-link chain on the same samples: {chains}."
         )
     study = block.get("study")
     if study is not None:

@@ -24,10 +24,10 @@ from __future__ import annotations
 import math
 import tempfile
 import time
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -44,6 +44,9 @@ from rewardlfd.robot._model import (
 )
 from rewardlfd.robot._simulate import Simulation, simulate
 from rewardlfd.robot._tree import LEG_RANGES_DEG
+
+if TYPE_CHECKING:
+    from rewardlfd.model import Chain
 
 __all__ = [
     "Execution",
@@ -64,6 +67,7 @@ __all__ = [
 FloatArray = NDArray[np.float64]
 
 _LEG_COLUMNS = {"right": 2, "left": 12}
+_FEET = ("right", "left")
 _LEG_NAMES = ("hip yaw", "hip roll", "hip pitch", "knee pitch", "ankle pitch", "ankle roll")
 
 
@@ -590,6 +594,18 @@ class Replay:
         The last row's posture from kinematics alone, feet flat (m, degrees).
     chain_zmp : dict of str to ndarray
         The chains' ZMP of every sample (m).
+    feet : dict of str to dict of str to float
+        ``right``, ``left``: each foot's simulated COP minus that foot's measured ZMP after
+        lift-off, ``rmse_m``, ``max_m``, ``mean_m`` (samples where the foot carries load).
+    decomposition : dict of str to dict of str to float
+        The difference split where it arises (after lift-off, ``rmse_m``/``max_m``/``mean_m``
+        each): ``static`` = the simulated COM's ground projection (relative to the mean ankle)
+        minus the measured ZMP, i.e. the mass distribution; ``dynamic`` = the simulated COP
+        minus that projection, i.e. the accelerations; ``chain_static:<name>`` = a chain's COM
+        minus the measured ZMP, for the chains given.
+    standing_com_x_m : dict of str to float
+        COM ahead of the ankles in the last row's posture, feet flat, from kinematics alone:
+        ``fullbody`` and each chain given (m); in static standing each is that model's ZMP.
     """
 
     execution: Execution
@@ -604,6 +620,9 @@ class Replay:
     reference_com_z_m: float
     reference_trunk_pitch_deg: float
     chain_zmp: dict[str, FloatArray] = field(default_factory=dict)
+    feet: dict[str, dict[str, float]] = field(default_factory=dict)
+    decomposition: dict[str, dict[str, float]] = field(default_factory=dict)
+    standing_com_x_m: dict[str, float] = field(default_factory=dict)
 
     def to_dict(self) -> dict[str, Any]:
         """Headline numbers, JSON-ready.
@@ -623,6 +642,9 @@ class Replay:
             "cop_bias_m": self.cop_bias_m,
             "cop_rmse_without_bias_m": math.sqrt(max(self.cop_rmse_m**2 - self.cop_bias_m**2, 0)),
             "chain_rmse_m": self.chain_rmse_m,
+            "feet": self.feet,
+            "decomposition": self.decomposition,
+            "standing_com_x_m": self.standing_com_x_m,
             "outcome": o.to_dict(),
             "final_com_z_m": o.final_com_z_m,
             "reference_com_z_m": self.reference_com_z_m,
@@ -645,6 +667,7 @@ def replay_recording(
     mass_properties: MassProperties | str | Path | None = None,
     settings: RobotSettings | None = None,
     chain_zmp: dict[str, FloatArray] | None = None,
+    chains: Mapping[str, Chain] | None = None,
 ) -> Replay:
     """Replay the real stand-up and compare the simulated sole COP with the measured ZMP.
 
@@ -659,6 +682,9 @@ def replay_recording(
     chain_zmp : dict of str to ndarray, shape (n,), optional
         3-link chains' ZMP of the recording (e.g. ``{"identified": ..., "table1": ...}`` from
         :class:`rewardlfd.hoap3.Identification`); the Table 1 chain is computed when omitted.
+    chains : mapping of str to Chain, optional
+        3-link chains whose COM is compared too (:attr:`Replay.decomposition`,
+        :attr:`Replay.standing_com_x_m`); Table 1 when omitted.
 
     Returns
     -------
@@ -690,17 +716,35 @@ def replay_recording(
     first_chain = next(iter(chain_zmp.values()))
     run = execute_log(record, props, settings, first_chain, name="levantate_replay")
     lift = liftoff_index(measured)
-    sim_cop = run.simulation.cop_mean
-    n = len(sim_cop)
-    diff = sim_cop[lift:] - measured[lift:n]
+    sim = run.simulation
+    n = len(sim.t)
+    after = slice(lift, n)
+    diff = sim.cop_mean[after] - measured[after]
     ok = np.isfinite(diff)
     rmse = {
-        name: float(np.sqrt(np.mean((z[lift:n][ok] - measured[lift:n][ok]) ** 2)))
+        name: float(np.sqrt(np.mean((z[after][ok] - measured[after][ok]) ** 2)))
         for name, z in chain_zmp.items()
     }
-    com, pitch = kinematic_pose(
-        props, joint_values_from_counts(run.model.joints, record.raw[-1]), run.model.settings
-    )
+    feet_stats = {
+        foot: _difference(sim.cop[after, k] - feet[after, k]) for k, foot in enumerate(_FEET)
+    }
+    # COP = COM projection + the accelerations' share (the ZMP equation): split the difference.
+    com_x = sim.com[:, 0] - sim.ankle_xy[:, :, 0].mean(axis=1)
+    split = {
+        "static": _difference(com_x[after] - measured[after]),
+        "dynamic": _difference(sim.cop_mean[after] - com_x[after]),
+    }
+    if chains is None:
+        from rewardlfd.model import hoap3_table1
+
+        chains = {"table1": hoap3_table1()}
+    last = joint_values_from_counts(run.model.joints, record.raw[-1])
+    com, pitch = kinematic_pose(props, last, run.model.settings)
+    standing = {"fullbody": float(com[0])}
+    for name, chain in chains.items():
+        chain_com = _chain_com_x(chain, record.q)
+        split[f"chain_static:{name}"] = _difference(chain_com[after] - measured[after])
+        standing[name] = float(chain_com[-1])
     return Replay(
         execution=run,
         zmp_measured=measured,
@@ -714,7 +758,31 @@ def replay_recording(
         reference_com_z_m=float(com[2]),
         reference_trunk_pitch_deg=math.degrees(pitch),
         chain_zmp=dict(chain_zmp),
+        feet=feet_stats,
+        decomposition=split,
+        standing_com_x_m=standing,
     )
+
+
+def _difference(diff: FloatArray) -> dict[str, float]:
+    """RMSE, largest magnitude and mean of a difference, over its finite samples (m)."""
+    d = np.asarray(diff, dtype=float)
+    d = d[np.isfinite(d)]
+    if not d.size:
+        nan = float("nan")
+        return {"rmse_m": nan, "max_m": nan, "mean_m": nan}
+    return {
+        "rmse_m": float(np.sqrt(np.mean(d**2))),
+        "max_m": float(np.max(np.abs(d))),
+        "mean_m": float(np.mean(d)),
+    }
+
+
+def _chain_com_x(chain: Chain, q: FloatArray) -> FloatArray:
+    """Horizontal COM of a 3-link chain ahead of the ankle (m), shape (n,)."""
+    x = chain.com_positions(q)[..., 0]
+    masses = np.asarray(chain.masses, dtype=float)
+    return np.asarray(x @ masses / masses.sum(), dtype=float)
 
 
 def _table1_zmp(record: HoapLog) -> FloatArray:

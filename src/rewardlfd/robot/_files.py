@@ -114,13 +114,17 @@ def execution_record(
     execution: Execution
     record: dict[str, Any]
     if left.is_file() and right.is_file():
-        chain_zmp = None
+        chain_zmp = chains = None
         if identify:
             from rewardlfd.hoap3 import identify_hoap3
+            from rewardlfd.model import hoap3_table1
 
             ident = identify_hoap3(path, left, right, mass_properties=mass_properties)
             chain_zmp = {"identified": ident.zmp_identified, "table1": ident.zmp_table1}
-        replay = replay_recording(path, left, right, mass_properties, chain_zmp=chain_zmp)
+            chains = {"identified": ident.chain, "table1": hoap3_table1()}
+        replay = replay_recording(
+            path, left, right, mass_properties, chain_zmp=chain_zmp, chains=chains
+        )
         execution = replay.execution
         record = {
             "outcome": replay.execution.outcome.to_dict(),

@@ -50,6 +50,7 @@ REQUIRED_LENGTHS = (
     "BODY_LINK1",
     "BODY_LINK2",
     "HEAD_LINK1",
+    "HEAD_LINK2",
     "WAIST_LINK1",
     "WAIST_LINK2",
 )

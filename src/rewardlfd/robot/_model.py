@@ -14,9 +14,9 @@ Build: :func:`build_model` writes an MJCF string with :mod:`xml.etree` from a
 :class:`~rewardlfd.robot._mass.MassProperties` and the tree of :mod:`rewardlfd.robot._tree`:
 
 * the trunk is the floating base and carries body, waist and head (the manual's body links 1-2
-  and head links 1-2), lumped at body link 1's centre of mass with its inertia, as the author's
-  model does (their DH frames are not given); the waist and head columns of the log are read
-  and held, not actuated;
+  and head links 1-2), each placed in its own frame and combined into one rigid body
+  (:func:`~rewardlfd.robot._tree.trunk_link_frames`); the waist and head joints are held at
+  zero, not actuated;
 * every leg and arm link has its own mass, COM and inertia in its DH frame;
 * each sole is a box spanning the sagittal stable zone with four force-sensing pads at its
   corners: the only contacts with the floor; the sensors are MuJoCo touch sensors;
@@ -45,6 +45,7 @@ from rewardlfd.robot._tree import (
     coordinate_rotation,
     hoap3_tree,
     trunk_frame,
+    trunk_link_frames,
 )
 
 __all__ = [
@@ -216,14 +217,26 @@ def _upright_base(lengths: dict[str, float]) -> tuple[FloatArray, FloatArray]:
 
 
 def _trunk_inertial(props: MassProperties) -> tuple[float, FloatArray, FloatArray]:
-    # Body link 1 is given in the waist frame with z up the spine; the author's model turns it
-    # into the trunk's DH frame by a −90° turn about x and a BODY_LINK2 shift.
-    body = props.links["body"][0]
-    turn = coordinate_rotation("x", -math.pi / 2)
-    com = turn.T @ body.com - np.array([props.lengths["BODY_LINK2"], 0.0, 0.0])
-    inertia = turn.T @ body.inertia @ turn
-    mass = sum(link.mass for limb in ("body", "head") for link in props.links[limb])
-    return mass, com, inertia
+    """Mass, COM and inertia about the COM of everything the trunk carries (trunk frame).
+
+    Body links 1-2 and head links 1-2, each placed in its own frame
+    (:func:`~rewardlfd.robot._tree.trunk_link_frames`) and combined with the parallel-axis
+    theorem.
+    """
+    frames = trunk_link_frames(props.lengths)
+    parts = [
+        (link, frames[f"{limb}[{i}]"])
+        for limb in ("body", "head")
+        for i, link in enumerate(props.links[limb])
+    ]
+    mass = sum(link.mass for link, _ in parts)
+    com = sum(link.mass * (rot @ link.com + origin) for link, (rot, origin) in parts) / mass
+    inertia = np.zeros((3, 3))
+    for link, (rot, origin) in parts:
+        d = rot @ link.com + origin - com
+        shift = float(d @ d) * np.eye(3) - np.outer(d, d)
+        inertia += rot @ link.inertia @ rot.T + link.mass * shift
+    return float(mass), np.asarray(com, dtype=float), inertia
 
 
 def _fmt(values: Any) -> str:
@@ -454,7 +467,7 @@ def build_model(
         xyaxes=_fmt(np.concatenate([seat_axes[:, 0], seat_axes[:, 1]])),
         size=_fmt([0.04, 0.07, (shoulders[2] - hips[2]) / 2 + 0.02]),
     )
-    head = shoulders + np.array([0.0, 0.0, lengths["HEAD_LINK1"] * 0.6])
+    head = shoulders + np.array([lengths["HEAD_LINK2"], 0.0, lengths["HEAD_LINK1"]])
     ET.SubElement(
         trunk,
         "geom",

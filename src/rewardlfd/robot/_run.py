@@ -3,10 +3,10 @@
 from __future__ import annotations
 
 import time
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Protocol
+from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
 from numpy.typing import NDArray
@@ -23,6 +23,9 @@ from rewardlfd.robot._execute import (
 )
 from rewardlfd.robot._mass import MassProperties
 from rewardlfd.robot._model import RobotSettings
+
+if TYPE_CHECKING:
+    from rewardlfd.model import Chain
 
 __all__ = ["FullBodyResult", "execute_run", "plan_from_motion"]
 
@@ -92,11 +95,33 @@ class FullBodyResult:
         if self.replay is not None:
             r = self.replay
             chains = ", ".join(f"{k} {1000 * v:.1f} mm" for k, v in r.chain_rmse_m.items())
-            notes.append(
+            feet = ", ".join(f"{k} foot {1000 * v['rmse_m']:.1f} mm" for k, v in r.feet.items())
+            text = (
                 f"Replay of the recording: the simulated sole COP differs from the force "
                 f"sensors' ZMP by {1000 * r.cop_rmse_m:.1f} mm RMSE after lift-off (mean "
-                f"{1000 * r.cop_bias_m:+.1f} mm) where the 3-link chain reaches {chains}."
+                f"{1000 * r.cop_bias_m:+.1f} mm; {feet}) where the 3-link chain reaches "
+                f"{chains}."
             )
+            split = r.decomposition
+            if "static" in split and "dynamic" in split:
+                text += (
+                    f" The simulated COM's projection alone differs by "
+                    f"{1000 * split['static']['rmse_m']:.1f} mm RMSE (mass distribution), the "
+                    f"accelerations move the COP from it by {1000 * split['dynamic']['rmse_m']:.1f}"
+                    f" mm RMSE."
+                )
+            standing = r.standing_com_x_m
+            if "fullbody" in standing and len(standing) > 1:
+                others = ", ".join(
+                    f"the {k} chain's {1000 * v:.1f} mm"
+                    for k, v in standing.items()
+                    if k != "fullbody"
+                )
+                text += (
+                    f" Standing in the final posture, the full-body COM lies "
+                    f"{1000 * standing['fullbody']:.1f} mm ahead of the ankles, {others}."
+                )
+            notes.append(text)
         for o in self.outcomes:
             feasible = self.chain_feasible.get(o.name)
             if feasible and not o.stood:
@@ -151,6 +176,7 @@ def execute_run(
     study: Sequence[_Motion] = (),
     *,
     chain_zmp: dict[str, NDArray[np.float64]] | None = None,
+    chains: Mapping[str, Chain] | None = None,
     mass_properties: MassProperties | str | Path | None = None,
     recordings: Path | None = None,
     settings: RobotSettings | None = None,
@@ -166,6 +192,8 @@ def execute_run(
     chain_zmp : dict of str to ndarray, optional
         The 3-link chains' ZMP of the recording for the replay's comparison, e.g.
         ``{"identified": ident.zmp_identified, "table1": ident.zmp_table1}``.
+    chains : mapping of str to Chain, optional
+        The chains themselves, whose COM the replay compares too (Table 1 when omitted).
     mass_properties : MassProperties or str or Path, optional
         Defaults to the recordings' ``mass_properties.json``.
     recordings : Path, optional
@@ -192,6 +220,7 @@ def execute_run(
             props,
             settings,
             chain_zmp,
+            chains,
         )
         template = read_log(recordings / "levantate.csv")
     named: list[tuple[str, _Motion]] = []

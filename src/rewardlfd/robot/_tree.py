@@ -30,6 +30,7 @@ __all__ = [
     "coordinate_rotation",
     "hoap3_tree",
     "trunk_frame",
+    "trunk_link_frames",
 ]
 
 FloatArray = NDArray[np.float64]
@@ -157,6 +158,47 @@ def trunk_frame(lengths: dict[str, float]) -> tuple[FloatArray, FloatArray]:
     return _rot(("z", -math.pi / 2), ("y", -math.pi / 2)), np.array(
         [0.0, -lengths["BODY_LINK2"], 0.0]
     )
+
+
+def trunk_link_frames(lengths: dict[str, float]) -> dict[str, tuple[FloatArray, FloatArray]]:
+    """Frames of the links the trunk carries rigidly, in the trunk (waist joint) frame.
+
+    The trunk frame is the waist joint's: origin on the waist pitch axis, x forward, y up,
+    z to the robot's right; the hips lie ``WAIST_LINK2`` behind and ``WAIST_LINK1`` below it,
+    the shoulders ``BODY_LINK2`` behind and ``BODY_LINK1`` above it (the tree above). The
+    manual gives each of these links' COM and inertia in its own frame:
+
+    * body link 1 (chest) in the chest's axes (x forward, y left, z up) with its origin on the
+      waist joint — the body mesh of the robot's CAD description has its origin there, and
+      the waist frame is the joint's, so no further shift applies;
+    * body link 2 in the waist joint's frame itself;
+    * head link 1 (pan) in the chest's axes at the neck, midway between the shoulders;
+    * head link 2 (tilt) in the waist joint's axes (z along the tilt axis), ``HEAD_LINK1``
+      above and ``HEAD_LINK2`` in front of the neck.
+
+    The waist and head joints are held at zero (the log holds them within 2°).
+
+    Parameters
+    ----------
+    lengths : dict of str to float
+        ``link_lengths_m`` (m).
+
+    Returns
+    -------
+    dict of str to (ndarray, ndarray)
+        ``"body[0]"``, ``"body[1]"``, ``"head[0]"``, ``"head[1]"``: the rotation taking the
+        link's coordinates to the trunk's (shape (3, 3)) and the link frame's origin in the
+        trunk frame (m).
+    """
+    chest_axes = coordinate_rotation("x", -math.pi / 2).T  # chest (z up) → trunk (y up)
+    neck = np.array([-lengths["BODY_LINK2"], lengths["BODY_LINK1"], 0.0])
+    tilt = neck + np.array([lengths["HEAD_LINK2"], lengths["HEAD_LINK1"], 0.0])
+    return {
+        "body[0]": (chest_axes, np.zeros(3)),
+        "body[1]": (np.eye(3), np.zeros(3)),
+        "head[0]": (chest_axes, neck),
+        "head[1]": (np.eye(3), tilt),
+    }
 
 
 def hoap3_tree(lengths: dict[str, float]) -> tuple[JointSpec, ...]:
