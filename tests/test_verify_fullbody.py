@@ -29,3 +29,42 @@ def test_verified_imitation_stands_in_full_body_physics(
         assert outcome.stood
     plain = engine.imitate(template, settings.model_copy(update={"verify": "chain"}))
     assert plain.verification == ""
+
+
+def test_the_run_configurations_hoap3_folder_is_the_one_verified(tmp_path: Path) -> None:
+    """``[robot] hoap3_dir`` is where the check looks: a folder without mass properties fails."""
+    from rewardlfd.config import config_toml, load_config
+    from rewardlfd.errors import InputError
+
+    folder = tmp_path / "hoap3"
+    folder.mkdir()
+    (folder / "levantate.csv").write_text("", encoding="utf-8")  # no mass_properties.json
+    path = tmp_path / "run.toml"
+    path.write_text(
+        f"[robot]\nhoap3_dir = '{folder}'\n[engine]\nverify = 'fullbody'\n"
+        "popsize = 4\nmaxiter = 1\n",
+        encoding="utf-8",
+    )
+    config = load_config(path)
+    assert config.engine.verify_hoap3_dir == str(folder)
+    # The written configuration reads back to the same folder.
+    again = tmp_path / "again.toml"
+    again.write_text(config_toml(config), encoding="utf-8")
+    assert load_config(again).engine.verify_hoap3_dir == str(folder)
+    # The search finds the configured folder, not the recordings elsewhere on the machine.
+    with pytest.raises(InputError, match=rf"{folder}.*engine\.verify.*mass_properties\.json"):
+        engine.imitate(engine.synthetic_template(), config.engine)
+
+
+def test_two_hoap3_folders_are_refused(tmp_path: Path) -> None:
+    from rewardlfd.config import load_config
+    from rewardlfd.errors import InputError
+
+    path = tmp_path / "run.toml"
+    path.write_text(
+        "[robot]\nhoap3_dir = 'a'\n[engine]\nverify_hoap3_dir = 'b'\n", encoding="utf-8"
+    )
+    with pytest.raises(
+        InputError, match=r"run\.toml: engine\.verify_hoap3_dir.*one HOAP-3 folder.*found 'b'"
+    ):
+        load_config(path)

@@ -19,7 +19,7 @@ from typing import Any, Literal
 
 import numpy as np
 import tomli_w
-from pydantic import BaseModel, ConfigDict, Field, ValidationError
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 from rewardlfd.behaviour import RtpmSettings
 from rewardlfd.demos import DemoSettings
@@ -165,6 +165,15 @@ class RunConfig(BaseModel):
     baselines: BaselineSettings = BaselineSettings()
     output: OutputConfig = OutputConfig()
 
+    @model_validator(mode="after")
+    def _one_hoap3_folder(self) -> RunConfig:
+        # The engine's full-body verification reads the robot from the run's HOAP-3 folder
+        # (check_config refuses a different one).
+        if self.robot.hoap3_dir and not self.engine.verify_hoap3_dir:
+            engine = self.engine.model_copy(update={"verify_hoap3_dir": self.robot.hoap3_dir})
+            object.__setattr__(self, "engine", engine)  # still being validated: not yet frozen
+        return self
+
 
 def stage_seeds(seed: int) -> dict[str, int]:
     """Derive independent seeds of the seeded stages from the run's seed.
@@ -258,7 +267,8 @@ def check_config(config: RunConfig, path: str | Path | None = None) -> RunConfig
     ------
     InputError
         The simulation arrays would not fit in memory; a PD gain is not finite and positive or
-        the PD loop is unstable at ``dt_s`` for the HOAP-3 chain of Table 1; a sensitivity
+        the PD loop is unstable at ``dt_s`` for the HOAP-3 chain of Table 1;
+        ``engine.verify_hoap3_dir`` names another folder than ``robot.hoap3_dir``; a sensitivity
         value lies outside the range of the setting it varies; the participants table is not a
         plain file name; a marker label is empty.
     """
@@ -267,6 +277,14 @@ def check_config(config: RunConfig, path: str | Path | None = None) -> RunConfig
     from rewardlfd.model import hoap3_table1
 
     engine = config.engine
+    if engine.verify_hoap3_dir and engine.verify_hoap3_dir != config.robot.hoap3_dir:
+        raise InputError(
+            path,
+            "engine.verify_hoap3_dir",
+            f"empty or robot.hoap3_dir ({config.robot.hoap3_dir!r}): the run has one HOAP-3 "
+            "folder, set there",
+            repr(engine.verify_hoap3_dir),
+        )
     need, have = simulation_memory_bytes(engine), available_memory_bytes()
     if need > have:
         raise InputError(

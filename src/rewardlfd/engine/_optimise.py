@@ -337,7 +337,9 @@ def verified_result(problem: FitnessProblem, found: Search) -> MotionResult:
     Raises
     ------
     InputError
-        When the HOAP-3 mass properties (``mass_properties.json``) are not found.
+        When the HOAP-3 mass properties (``mass_properties.json``) are not found in
+        ``settings.verify_hoap3_dir`` (a run's ``[robot] hoap3_dir``), or by the usual search
+        when it is empty.
     """
     from rewardlfd import robot
     from rewardlfd.engine._simulate import evaluate_reference_batch
@@ -345,10 +347,13 @@ def verified_result(problem: FitnessProblem, found: Search) -> MotionResult:
     from rewardlfd.hoap3 import find_recordings
 
     start = time.perf_counter()
-    folder, rec = find_recordings(None)
+    folder, rec = find_recordings(problem.settings.verify_hoap3_dir or None)
     if rec is None or rec.mass_properties is None:
         raise InputError(
-            folder, "engine.verify", "the HOAP-3 mass_properties.json for the full-body check"
+            folder,
+            "engine.verify",
+            "the HOAP-3 recordings with mass_properties.json for the full-body check "
+            "([robot] hoap3_dir, REWARDLFD_HOAP3_DIR or ../shared/data/hoap3)",
         )
     members = [found.best]
     if found.population is not None and found.population_fitness is not None:

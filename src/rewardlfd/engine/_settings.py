@@ -141,6 +141,11 @@ class EngineSettings(BaseModel):
         that stands is kept). Needs ``mass_properties.json``.
     verify_candidates : int
         With ``verify = "fullbody"``: members of the final population tried, best first.
+    verify_hoap3_dir : str
+        With ``verify = "fullbody"``: the folder of the HOAP-3 recordings whose
+        ``mass_properties.json`` the check builds the robot from; a run configuration sets it
+        to ``[robot] hoap3_dir`` (leave it empty there); empty: ``REWARDLFD_HOAP3_DIR`` or
+        ``../shared/data/hoap3`` beside the repository.
     study_workers : int
         The study's imitations run as ``dask.distributed`` tasks (:func:`rewardlfd.sweep.map_tasks`,
         the machinery of ``rewardlfd sweep``) on a local cluster of this many workers, one
@@ -188,6 +193,7 @@ class EngineSettings(BaseModel):
     study_workers: int = Field(default=0, ge=0, le=1024)
     verify: Literal["chain", "fullbody"] = "chain"
     verify_candidates: int = Field(default=10, ge=1, le=10_000)
+    verify_hoap3_dir: str = ""
     study_scheduler: str = ""
     n_permutations: int = Field(default=1000, ge=1, le=1_000_000)
 
