@@ -271,3 +271,42 @@ def test_bad_files_are_named(tmp_path: Path) -> None:
     good.write_text(row * 3, encoding="utf-8")
     with pytest.raises(InputError, match=r"missing\.json.*file"):
         execute_log(good, tmp_path / "missing.json")
+
+
+def test_plan_logs_in_memory_are_the_written_files(tmp_path: Path, recording) -> None:
+    from rewardlfd.hoap3 import log_from_angles, write_log
+
+    t = np.arange(len(recording.t[::2])) * 0.004
+    q = recording.q[::2]
+    memory = log_from_angles(t, q, recording)
+    disk = read_log(write_log(tmp_path / "plan_hoap3.csv", t, q, recording))
+    assert np.array_equal(memory.raw, disk.raw) and memory.status == disk.status
+    assert np.array_equal(memory.t, disk.t) and np.array_equal(memory.q, disk.q)
+    assert memory.period_s == disk.period_s == 0.004
+
+
+def test_batched_simulations_are_the_ones_stepped_alone(recording, props) -> None:
+    """Runs simulated together on threads give, bit for bit, what each gives alone."""
+    from rewardlfd.robot import build_model, simulate, simulate_batch
+    from rewardlfd.robot._model import joint_values_from_counts
+
+    unstable = RobotSettings(
+        timestep_s=0.02, kp_nm_per_rad=1e5, kv_nms_per_rad=0.0, armature_kgm2=0.0
+    )
+    runs = []
+    for settings, t in ((None, recording.t), (None, recording.t / 5), (unstable, recording.t)):
+        model = build_model(props, recording.raw[0], settings)
+        runs.append((model, t, joint_values_from_counts(model.joints, recording.raw)))
+    alone = [simulate(*run) for run in runs]
+    for threads in (1, 2):
+        together = simulate_batch(runs, threads=threads)
+        for a, b in zip(alone, together, strict=True):
+            for name, value in a.__dict__.items():
+                other = b.__dict__[name]
+                if isinstance(value, np.ndarray):
+                    assert np.array_equal(value, other, equal_nan=True), name
+                else:
+                    assert value == other, name
+    assert alone[2].diverged_at is not None and alone[0].diverged_at is None
+    # The recorded motor torque is the servo's output, saturated at the limit.
+    assert np.nanmax(np.abs(alone[1].torque)) <= runs[1][0].settings.torque_limit_nm + 1e-9

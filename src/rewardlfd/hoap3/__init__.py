@@ -10,7 +10,8 @@ name         meaning (units)
 ``zmp``      mean sagittal ZMP of both feet in the ankle frame, shape (n,), m
 ===========  ======================================================================
 
-Reading and writing the log: :func:`read_log`, :func:`write_log`, :func:`read_zmp`.
+Reading and writing the log: :func:`read_log`, :func:`write_log` (:func:`log_from_angles` in
+memory), :func:`read_zmp`.
 Derivatives: :func:`savgol_derivatives`. Identification (Sec. 5.1.2, Table 1):
 :func:`identify_hoap3` on files, :func:`identify` on arrays. The robot chain of a run
 (identified, or Table 1): :func:`find_recordings`, :func:`robot_chain`.
@@ -49,6 +50,7 @@ from rewardlfd.hoap3._log import (
     HoapLog,
     angles_from_counts,
     counts_from_angles,
+    log_from_angles,
     read_log,
     read_zmp,
     write_log,
@@ -83,6 +85,7 @@ __all__ = [
     "identify",
     "identify_hoap3",
     "liftoff_index",
+    "log_from_angles",
     "lumped_torque_limits",
     "manual_mass_ratios",
     "mass_scale_deviation",

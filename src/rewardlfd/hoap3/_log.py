@@ -45,6 +45,7 @@ __all__ = [
     "HoapLog",
     "angles_from_counts",
     "counts_from_angles",
+    "log_from_angles",
     "read_log",
     "read_zmp",
     "write_log",
@@ -290,6 +291,70 @@ def _period_ms(t: FloatArray) -> int:
     return period_ms
 
 
+def log_from_angles(
+    t: ArrayLike,
+    q: ArrayLike,
+    template: HoapLog | None = None,
+    *,
+    check_ranges: bool = True,
+) -> HoapLog:
+    """Build, in memory, the HOAP-3 joint log :func:`write_log` writes.
+
+    Parameters
+    ----------
+    t, q, template, check_ranges
+        As for :func:`write_log`.
+
+    Returns
+    -------
+    HoapLog
+        Exactly what :func:`read_log` reads back from the written file (``source`` None).
+
+    Raises
+    ------
+    ValueError
+        As :func:`write_log`.
+    """
+    t_arr = np.asarray(t, dtype=float)
+    q_arr = np.asarray(q, dtype=float)
+    if q_arr.ndim != 2 or q_arr.shape[1] != 3 or len(q_arr) != len(t_arr):
+        raise ValueError(f"q must have shape (len(t), 3), got {q_arr.shape} for {t_arr.shape} t")
+    if not np.all(np.isfinite(q_arr)):
+        raise ValueError("q must be finite (rad)")
+    period_ms = _period_ms(t_arr)
+    n = len(q_arr)
+    if template is not None and len(template.raw) == n:
+        raw = template.raw.astype(np.int64, copy=True)
+        status = list(template.status)
+    elif template is not None:
+        raw = np.tile(template.raw[0], (n, 1))
+        status = [template.status[0]] * n
+    else:
+        raw = np.tile(np.array(_DEFAULT_ROW, dtype=np.int64), (n, 1))
+        status = [_DEFAULT_STATUS] * n
+    right = counts_from_angles(q_arr)
+    raw[:, 0] = period_ms
+    raw[:, list(_RIGHT_PITCH)] = right
+    raw[:, list(_LEFT_PITCH)] = -right
+    if check_ranges:
+        for col, (lo, hi) in _RANGE_DEG.items():
+            deg = raw[:, col] / COUNTS_PER_DEGREE
+            bad = np.flatnonzero((deg < lo) | (deg > hi))
+            if bad.size:
+                raise ValueError(
+                    f"{_COLUMN_NAMES[col]} at sample {bad[0]} is {deg[bad[0]]:.2f}°, outside "
+                    f"the HOAP-3 range {lo}..{hi}° (robot signs)"
+                )
+    period_s = period_ms / 1000.0
+    return HoapLog(
+        t=np.arange(n, dtype=float) * period_s,
+        q=angles_from_counts(raw),
+        raw=raw,
+        status=tuple(tuple(letters) for letters in status),
+        period_s=period_s,
+    )
+
+
 def write_log(
     path: str | Path,
     t: ArrayLike,
@@ -331,38 +396,9 @@ def write_log(
         If the shapes disagree, ``t`` is not uniform in whole ms, or an angle is outside the
         robot's joint range.
     """
-    t_arr = np.asarray(t, dtype=float)
-    q_arr = np.asarray(q, dtype=float)
-    if q_arr.ndim != 2 or q_arr.shape[1] != 3 or len(q_arr) != len(t_arr):
-        raise ValueError(f"q must have shape (len(t), 3), got {q_arr.shape} for {t_arr.shape} t")
-    if not np.all(np.isfinite(q_arr)):
-        raise ValueError("q must be finite (rad)")
-    period_ms = _period_ms(t_arr)
-    n = len(q_arr)
-    if template is not None and len(template.raw) == n:
-        raw = template.raw.astype(np.int64, copy=True)
-        status = list(template.status)
-    elif template is not None:
-        raw = np.tile(template.raw[0], (n, 1))
-        status = [template.status[0]] * n
-    else:
-        raw = np.tile(np.array(_DEFAULT_ROW, dtype=np.int64), (n, 1))
-        status = [_DEFAULT_STATUS] * n
-    right = counts_from_angles(q_arr)
-    raw[:, 0] = period_ms
-    raw[:, list(_RIGHT_PITCH)] = right
-    raw[:, list(_LEFT_PITCH)] = -right
-    if check_ranges:
-        for col, (lo, hi) in _RANGE_DEG.items():
-            deg = raw[:, col] / COUNTS_PER_DEGREE
-            bad = np.flatnonzero((deg < lo) | (deg > hi))
-            if bad.size:
-                raise ValueError(
-                    f"{_COLUMN_NAMES[col]} at sample {bad[0]} is {deg[bad[0]]:.2f}°, outside "
-                    f"the HOAP-3 range {lo}..{hi}° (robot signs)"
-                )
+    log = log_from_angles(t, q, template, check_ranges=check_ranges)
     with atomic_open(path, "w", newline="\n") as handle:
-        for values, letters in zip(raw.tolist(), status, strict=True):
+        for values, letters in zip(log.raw.tolist(), log.status, strict=True):
             handle.write(",".join([*map(str, values), *letters]) + "\n")
     return Path(path)
 

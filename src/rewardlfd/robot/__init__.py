@@ -12,7 +12,8 @@ name            meaning (units)
 ==============  =========================================================================
 
 Model: :func:`read_mass_properties`, :func:`build_model` (MJCF from the data at run time).
-Running: :func:`simulate`, :func:`execute_log` (a joint log), :func:`execute_plans` (3-link
+Running: :func:`simulate` (:func:`simulate_batch` for several runs on parallel threads),
+:func:`execute_log` (a joint log; :func:`execute_logs` for several), :func:`execute_plans` (3-link
 plans through the log format), :func:`replay_recording` (the recording against its force
 sensors), :func:`classify` (stood, or how it failed), :func:`first_standing` (verification of
 optimiser candidates), :func:`summary` (the ``summary.json`` block).
@@ -27,6 +28,7 @@ from rewardlfd.robot._execute import (
     check_log,
     classify,
     execute_log,
+    execute_logs,
     execute_plans,
     first_standing,
     replay_recording,
@@ -37,7 +39,7 @@ from rewardlfd.robot._files import execution_record, plan_zmp
 from rewardlfd.robot._mass import LinkInertial, MassProperties, read_mass_properties
 from rewardlfd.robot._model import RobotModel, RobotSettings, build_model, kinematic_pose
 from rewardlfd.robot._run import FullBodyResult, execute_run, plan_from_motion
-from rewardlfd.robot._simulate import Simulation, simulate
+from rewardlfd.robot._simulate import Simulation, simulate, simulate_batch
 from rewardlfd.robot._tree import JointSpec, hoap3_tree
 
 __all__ = [
@@ -57,6 +59,7 @@ __all__ = [
     "check_log",
     "classify",
     "execute_log",
+    "execute_logs",
     "execute_plans",
     "execute_run",
     "execution_record",
@@ -69,5 +72,6 @@ __all__ = [
     "replay_recording",
     "run_plans",
     "simulate",
+    "simulate_batch",
     "summary",
 ]

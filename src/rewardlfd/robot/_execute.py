@@ -21,8 +21,8 @@ outcome             when (thresholds of :class:`OutcomeThresholds`)
 
 from __future__ import annotations
 
+import dataclasses
 import math
-import tempfile
 import time
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
@@ -33,7 +33,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from rewardlfd.errors import InputError
-from rewardlfd.hoap3 import LOG_PERIOD_S, HoapLog, liftoff_index, read_log, write_log
+from rewardlfd.hoap3 import LOG_PERIOD_S, HoapLog, liftoff_index, log_from_angles, read_log
 from rewardlfd.robot._mass import MassProperties, read_mass_properties
 from rewardlfd.robot._model import (
     RobotModel,
@@ -42,7 +42,7 @@ from rewardlfd.robot._model import (
     joint_values_from_counts,
     kinematic_pose,
 )
-from rewardlfd.robot._simulate import Simulation, simulate
+from rewardlfd.robot._simulate import Simulation, simulate_batch
 from rewardlfd.robot._tree import LEG_RANGES_DEG
 
 if TYPE_CHECKING:
@@ -57,6 +57,7 @@ __all__ = [
     "check_log",
     "classify",
     "execute_log",
+    "execute_logs",
     "execute_plans",
     "first_standing",
     "replay_recording",
@@ -137,7 +138,8 @@ class Outcome:
     max_sole_tilt_deg : float
         Largest sole tilt after lift-off (degrees).
     seconds : float
-        Wall-clock time of the simulation (s).
+        Wall-clock time of the execution: building the model, simulating, classifying (s);
+        runs executed together (:func:`execute_logs`) share their time equally.
     """
 
     name: str
@@ -412,34 +414,71 @@ def execute_log(
         Outcome, simulation, model, log.
     """
     record = log if isinstance(log, HoapLog) else read_log(log)
-    check_log(record)
-    props = _props(mass_properties)
-    model = build_model(props, record.raw[0], settings)
-    targets = joint_values_from_counts(model.joints, record.raw)
-    start = time.perf_counter()
-    sim = simulate(model, record.t, targets)
-    seconds = time.perf_counter() - start
     label = name or (Path(record.source).stem if record.source else "log")
-    outcome = classify(
-        sim,
-        model.settings.sole_x_m,
-        zmp,
-        thresholds,
-        name=label,
-        torque_limit_nm=model.settings.torque_limit_nm,
-        joint_names=[j.name for j in model.joints],
-        seconds=seconds,
-    )
-    return Execution(outcome=outcome, simulation=sim, model=model, log=record)
+    (run,) = execute_logs([(record, label, zmp)], mass_properties, settings, thresholds)
+    return run
 
 
-def _plan_log(plan: Plan, folder: Path, template: HoapLog | None) -> tuple[Path, FloatArray | None]:
+def execute_logs(
+    logs: Sequence[tuple[HoapLog, str, FloatArray | None]],
+    mass_properties: MassProperties | str | Path | None = None,
+    settings: RobotSettings | None = None,
+    thresholds: OutcomeThresholds | None = None,
+    threads: int | None = None,
+) -> list[Execution]:
+    """Play several logs (:func:`execute_log`), their physics on parallel threads.
+
+    Each log gets the model built for its first row; the simulations run together
+    (:func:`~rewardlfd.robot._simulate.simulate_batch`), each with the result it has alone.
+
+    Parameters
+    ----------
+    logs : sequence of (HoapLog, str, ndarray or None)
+        Each log, its label and the 3-link ZMP of the motion at its samples (m).
+    mass_properties, settings, thresholds
+        As for :func:`execute_log`.
+    threads : int, optional
+        Threads of the simulation; default: the processor cores available.
+
+    Returns
+    -------
+    list of Execution
+        One per log, in order; ``outcome.seconds`` is the wall-clock time of building,
+        simulating and classifying them all, shared equally.
+    """
+    start = time.perf_counter()
+    props = _props(mass_properties)
+    prepared = []
+    for record, _, _ in logs:
+        check_log(record)
+        model = build_model(props, record.raw[0], settings)
+        prepared.append((model, record.t, joint_values_from_counts(model.joints, record.raw)))
+    sims = simulate_batch(prepared, threads=threads)
+    runs = []
+    for (record, label, zmp), (model, _, _), sim in zip(logs, prepared, sims, strict=True):
+        outcome = classify(
+            sim,
+            model.settings.sole_x_m,
+            zmp,
+            thresholds,
+            name=label,
+            torque_limit_nm=model.settings.torque_limit_nm,
+            joint_names=[j.name for j in model.joints],
+        )
+        runs.append(Execution(outcome=outcome, simulation=sim, model=model, log=record))
+    seconds = (time.perf_counter() - start) / max(1, len(runs))
+    return [
+        dataclasses.replace(r, outcome=dataclasses.replace(r.outcome, seconds=seconds))
+        for r in runs
+    ]
+
+
+def _plan_log(plan: Plan, template: HoapLog | None) -> tuple[HoapLog, FloatArray | None]:
     t = np.asarray(plan.t, dtype=float)
     t_log = np.arange(0.0, t[-1] + 1e-9, LOG_PERIOD_S)
     q = np.column_stack([np.interp(t_log, t, plan.q[:, j]) for j in range(3)])
     zmp = None if plan.zmp is None else np.interp(t_log, t, plan.zmp)
-    path = write_log(folder / f"{plan.name}_hoap3.csv", t_log, q, template)
-    return path, zmp
+    return log_from_angles(t_log, q, template), zmp
 
 
 def execute_plans(
@@ -451,10 +490,11 @@ def execute_plans(
 ) -> list[Outcome]:
     """Execute 3-link plans through the HOAP-3 log format, as the robot would receive them.
 
-    Each plan is written with :func:`rewardlfd.hoap3.write_log` (both legs' hip, knee and ankle
-    pitch from the chain's angles, every other joint held from ``template``'s first row) into a
-    temporary folder and played with :func:`execute_log`. A plan the log format refuses (a joint
-    out of range) is reported as ``outside joint range``, not raised.
+    Each plan becomes the log :func:`rewardlfd.hoap3.write_log` writes (both legs' hip, knee and
+    ankle pitch from the chain's angles, every other joint held from ``template``'s first row;
+    :func:`rewardlfd.hoap3.log_from_angles`, in memory) and is played as by
+    :func:`execute_log`. A plan the log format refuses (a joint out of range) is reported as
+    ``outside joint range``, not raised.
 
     Parameters
     ----------
@@ -487,6 +527,7 @@ def run_plans(
     settings: RobotSettings | None = None,
     thresholds: OutcomeThresholds | None = None,
     template: HoapLog | None = None,
+    threads: int | None = None,
 ) -> list[Execution | Outcome]:
     """Execute plans like :func:`execute_plans`, keeping each run's simulation.
 
@@ -494,6 +535,8 @@ def run_plans(
     ----------
     plans, mass_properties, settings, thresholds, template
         As for :func:`execute_plans`.
+    threads : int, optional
+        Threads of the simulation (:func:`execute_logs`).
 
     Returns
     -------
@@ -502,16 +545,23 @@ def run_plans(
     """
     props = _props(mass_properties)
     limit = (settings or RobotSettings()).torque_limit_nm
-    out: list[Execution | Outcome] = []
-    with tempfile.TemporaryDirectory() as tmp:
-        for plan in plans:
-            try:
-                path, zmp = _plan_log(plan, Path(tmp), template)
-            except ValueError as exc:
-                out.append(_refused(plan.name, str(exc), limit))
-                continue
-            out.append(execute_log(path, props, settings, zmp, thresholds, name=plan.name))
-    return out
+    out: list[Execution | Outcome | None] = []
+    playable: list[tuple[HoapLog, str, FloatArray | None]] = []
+    slots: list[int] = []
+    for plan in plans:
+        try:
+            record, zmp = _plan_log(plan, template)
+        except ValueError as exc:
+            out.append(_refused(plan.name, str(exc), limit))
+            continue
+        slots.append(len(out))
+        out.append(None)
+        playable.append((record, plan.name, zmp))
+    for slot, run in zip(
+        slots, execute_logs(playable, props, settings, thresholds, threads), strict=True
+    ):
+        out[slot] = run
+    return [r for r in out if r is not None]
 
 
 def _refused(name: str, reason: str, limit: float) -> Outcome:

@@ -612,6 +612,8 @@ def build_model(
             kv=f"{settings.kv_nms_per_rad:.9g}",
             forcerange=_fmt([-limit, limit]),
         )
+    for j in joints:
+        ET.SubElement(sensors, "actuatorfrc", name=f"{j.name}_torque", actuator=j.name)
     ET.SubElement(sensors, "touch", name="seat", site="seat_sensor")
     ET.SubElement(sensors, "subtreecom", name="com", body="trunk")
     ET.SubElement(sensors, "framequat", name="trunk_quat", objtype="xbody", objname="trunk")

@@ -8,6 +8,8 @@ weighted by the pads' fixed sagittal positions in the ankle frame,
 
 from __future__ import annotations
 
+import os
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -16,7 +18,7 @@ from numpy.typing import NDArray
 
 from rewardlfd.robot._model import PAD_NAMES, RobotModel
 
-__all__ = ["Simulation", "simulate"]
+__all__ = ["Simulation", "simulate", "simulate_batch"]
 
 FloatArray = NDArray[np.float64]
 
@@ -114,34 +116,155 @@ def simulate(
         Rows up to the last sample, or up to divergence (a physically unstable run is stopped
         and reported, not raised).
     """
+    (sim,) = simulate_batch([(model, t, targets)], None if mj_model is None else [mj_model])
+    return sim
+
+
+def simulate_batch(
+    runs: Sequence[tuple[RobotModel, FloatArray, FloatArray]],
+    mj_models: Sequence[Any] | None = None,
+    threads: int | None = None,
+) -> list[Simulation]:
+    """Simulate several runs (:func:`simulate`) at once, on parallel threads.
+
+    The physics steps of each run go to MuJoCo's ``rollout`` in one call per group of runs of
+    equal length, on ``threads`` threads; the result of every run is bit for bit the one of
+    stepping it alone. A run during which MuJoCo warned (an unstable simulation, among others)
+    is stepped again alone, so that it stops where it became unstable and keeps the warnings.
+
+    Parameters
+    ----------
+    runs : sequence of (RobotModel, ndarray, ndarray)
+        Model, target times (s) and joint targets (rad) of each run, as for :func:`simulate`.
+    mj_models : sequence of mujoco.MjModel, optional
+        Their compiled models, to reuse compilations.
+    threads : int, optional
+        Threads of the rollout; default: the processor cores available, at most one per run.
+
+    Returns
+    -------
+    list of Simulation
+        One per run, in order.
+    """
     from rewardlfd.robot._gl import import_mujoco
 
     mujoco = import_mujoco()
+    if mj_models is not None:
+        compiled = list(mj_models)
+    else:
+        # Runs seated alike share one compilation.
+        by_xml: dict[str, Any] = {}
+        compiled = []
+        for model, _, _ in runs:
+            if model.xml not in by_xml:
+                by_xml[model.xml] = model.compile()
+            compiled.append(by_xml[model.xml])
+    starts = [_start(mujoco, m, *run) for m, run in zip(compiled, runs, strict=True)]
+    out: list[Simulation | None] = [None] * len(runs)
+    groups: dict[tuple[int, int], list[int]] = {}
+    for i, (start, (_, t, _)) in enumerate(zip(starts, runs, strict=True)):
+        groups.setdefault((len(t), start.substeps), []).append(i)
+    messages: list[str] = []
+    previous = mujoco.get_mju_user_warning()
+    # MuJoCo's own handler appends warnings to MUJOCO_LOG.TXT in the working directory.
+    mujoco.set_mju_user_warning(messages.append)
+    try:
+        for members in groups.values():
+            rolled = _roll_out(
+                mujoco, [compiled[i] for i in members], [starts[i] for i in members], threads
+            )
+            for i, (sensors, qpos) in zip(members, rolled, strict=True):
+                if sensors is not None and qpos is not None:
+                    out[i] = _simulation(compiled[i], runs[i], starts[i], sensors, qpos, None, ())
+    finally:
+        mujoco.set_mju_user_warning(previous)
+    for i, sim in enumerate(out):
+        if sim is None:
+            out[i] = _step_alone(mujoco, compiled[i], runs[i], starts[i])
+    return [sim for sim in out if sim is not None]
 
-    m = mj_model if mj_model is not None else model.compile()
+
+@dataclass(frozen=True)
+class _Start:
+    """A run's initial state and the controls of every physics step."""
+
+    state: FloatArray
+    sensors: FloatArray
+    qpos: FloatArray
+    ctrl: FloatArray  # (n - 1, substeps, nu)
+    substeps: int
+
+
+def _start(mujoco: Any, m: Any, model: RobotModel, t: FloatArray, targets: FloatArray) -> _Start:
     d = mujoco.MjData(m)
     d.qpos[:] = model.initial_qpos
     d.ctrl[:] = targets[0]
     mujoco.mj_forward(m, d)
-    n = len(t)
+    state = np.empty(mujoco.mj_stateSize(m, mujoco.mjtState.mjSTATE_FULLPHYSICS))
+    mujoco.mj_getState(m, d, state, mujoco.mjtState.mjSTATE_FULLPHYSICS)
     substeps = max(1, round(float(t[1] - t[0]) / m.opt.timestep))
     # Controls of every physics step: linear between samples, the sample's own on its step.
     w = np.arange(1, substeps + 1) / substeps
     ctrl = targets[:-1, None, :] * (1 - w)[None, :, None] + targets[1:, None, :] * w[None, :, None]
+    return _Start(state, d.sensordata.copy(), d.qpos.copy(), ctrl, substeps)
+
+
+def _roll_out(
+    mujoco: Any, models: list[Any], starts: list[_Start], threads: int | None
+) -> list[tuple[FloatArray | None, FloatArray | None]]:
+    """Step runs of equal length with ``mujoco.rollout``; (None, None) for a run that warned."""
+    from mujoco import rollout
+
+    nu = models[0].nu
+    nstep = starts[0].ctrl.shape[0] * starts[0].substeps
+    if nstep == 0:
+        return [(np.empty((0, m.nsensordata)), np.empty((0, m.nq))) for m in models]
+    available = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else None
+    n_threads = max(1, min(threads or available or os.cpu_count() or 1, len(models)))
+    control = np.stack([s.ctrl.reshape(nstep, nu) for s in starts])
+    initial = np.stack([s.state for s in starts])
+    with rollout.Rollout(nthread=n_threads if n_threads > 1 else 0) as pool:
+        state, sensordata = pool.rollout(
+            models, [mujoco.MjData(models[0]) for _ in range(n_threads)], initial, control
+        )
+    sub = starts[0].substeps
+    dt = models[0].opt.timestep
+    out: list[tuple[FloatArray | None, FloatArray | None]] = []
+    for r, m in enumerate(models):
+        time = state[r, :, 0]
+        # A warning stops a rollout (its time stands still; a reset restarts it): such a run
+        # is stepped again alone.
+        clean = bool(np.all(np.diff(time) > 0.5 * dt)) and time[0] > starts[r].state[0]
+        clean = clean and bool(np.all(np.isfinite(state[r])))
+        if not clean:
+            out.append((None, None))
+            continue
+        last = slice(sub - 1, None, sub)  # the last physics step of every sample
+        out.append((sensordata[r, last], state[r, last, 1 : 1 + m.nq]))
+    return out
+
+
+def _step_alone(
+    mujoco: Any, m: Any, run: tuple[RobotModel, FloatArray, FloatArray], start: _Start
+) -> Simulation:
+    """Step one run sample by sample, stopping where the physics became unstable."""
+    _, t, targets = run
+    d = mujoco.MjData(m)
+    mujoco.mj_setState(m, d, start.state, mujoco.mjtState.mjSTATE_FULLPHYSICS)
+    d.ctrl[:] = targets[0]
+    mujoco.mj_forward(m, d)
+    n = len(t)
     sensors = np.full((n, m.nsensordata), np.nan)
     qpos = np.full((n, m.nq), np.nan)
-    torque = np.full((n, len(model.joints)), np.nan)
     bad_qacc = d.warning[mujoco.mjtWarning.mjWARN_BADQACC]
     diverged: int | None = None
     messages: list[str] = []
-    # MuJoCo's own handler appends warnings to MUJOCO_LOG.TXT in the working directory; they
-    # are collected here instead and returned with the run.
     previous = mujoco.get_mju_user_warning()
     mujoco.set_mju_user_warning(messages.append)
     try:
         for k in range(n):
             if k > 0:
-                for step in ctrl[k - 1]:
+                for step in start.ctrl[k - 1]:
                     d.ctrl[:] = step
                     mujoco.mj_step(m, d)
                 if bad_qacc.number > 0:
@@ -149,14 +272,30 @@ def simulate(
                     break
             sensors[k] = d.sensordata
             qpos[k] = d.qpos
-            torque[k] = d.actuator_force
     finally:
         mujoco.set_mju_user_warning(previous)
     finite = np.all(np.isfinite(qpos), axis=1) | np.isnan(qpos[:, 0])
     if not finite.all():
         diverged = int(np.argmin(finite)) if diverged is None else diverged
     stop = n if diverged is None else diverged
-    sensors, qpos, torque = sensors[:stop], qpos[:stop], torque[:stop]
+    return _simulation(m, run, start, sensors[1:stop], qpos[1:stop], diverged, tuple(messages))
+
+
+def _simulation(
+    m: Any,
+    run: tuple[RobotModel, FloatArray, FloatArray],
+    start: _Start,
+    sensors_after: FloatArray,
+    qpos_after: FloatArray,
+    diverged: int | None,
+    warnings: tuple[str, ...],
+) -> Simulation:
+    """Assemble a :class:`Simulation` from the sensors and positions of samples 1, 2, …."""
+    model, t, targets = run
+    sensors = np.vstack([start.sensors[None], sensors_after])
+    qpos = np.vstack([start.qpos[None], qpos_after])
+    stop = len(sensors) if diverged is None else diverged
+    sensors, qpos = sensors[:stop], qpos[:stop]
 
     def read(name: str) -> FloatArray:
         adr, dim = m.sensor(name).adr[0], m.sensor(name).dim[0]
@@ -178,6 +317,7 @@ def simulate(
         normal = rot[0].T @ np.array([0.0, 0.0, 1.0])
         tilt.append(np.arccos(np.clip((rot @ normal)[:, 2], -1.0, 1.0)))
     qadr = np.array([m.joint(j.name).qposadr[0] for j in model.joints])
+    torque = np.column_stack([read(f"{j.name}_torque")[:, 0] for j in model.joints])
     return Simulation(
         t=np.asarray(t[:stop], dtype=float),
         pad_forces=pads,
@@ -192,7 +332,7 @@ def simulate(
         qpos=qpos,
         weight=weight,
         diverged_at=diverged,
-        warnings=tuple(messages),
+        warnings=warnings,
     )
 
 
