@@ -357,7 +357,9 @@ def fullbody_report_parts(
     )
     if block["seconds_per_execution"] is not None:
         paragraphs.append(
-            f"One execution takes {block['seconds_per_execution']:.2f} s of computer time."
+            f"One execution takes {block['seconds_per_execution']:.3f} s of wall-clock time "
+            "(model built, simulated, classified; the plans are simulated together on the "
+            "machine's cores)."
         )
     rows = []
     for row in result.table():
