@@ -191,9 +191,12 @@ def test_replay_of_the_recording(hoap3_data: Path, props) -> None:
         replay.cop_bias_m, abs=1e-9
     )
     assert split["dynamic"]["rmse_m"] < split["static"]["rmse_m"]  # a slow motion: mostly static
-    assert set(replay.standing_com_x_m) == {"fullbody", "table1"}
+    assert set(replay.standing_com_x_m) == set(replay.seated_com_x_m) == {"fullbody", "table1"}
     lo, hi = replay.execution.model.settings.sole_x_m
     assert lo < replay.standing_com_x_m["fullbody"] < hi
+    # Seated the COM is further back than standing, in both models.
+    for name, standing in replay.standing_com_x_m.items():
+        assert replay.seated_com_x_m[name] < standing - 0.01, name
 
 
 def test_execute_command(tmp_path: Path, hoap3_data: Path, capsys) -> None:

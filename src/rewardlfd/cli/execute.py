@@ -107,8 +107,10 @@ def _text(results: list[dict[str, Any]]) -> str:
                     f"mean {_mm(d['mean_m'])}"
                     for k, d in rp["decomposition"].items()
                 ),
-                "  COM ahead of the ankles in the final standing posture (= ZMP when static): "
-                + ", ".join(f"{k} {_mm(v)}" for k, v in rp["standing_com_x_m"].items()),
+                "  COM ahead of the ankles (= ZMP when static), final standing posture: "
+                + ", ".join(f"{k} {_mm(v)}" for k, v in rp["standing_com_x_m"].items())
+                + "; seated first row: "
+                + ", ".join(f"{k} {_mm(v)}" for k, v in rp["seated_com_x_m"].items()),
                 f"  final COM height {_mm(rp['final_com_z_m'])} (recorded kinematics "
                 f"{_mm(rp['reference_com_z_m'])}), trunk lean "
                 f"{rp['final_trunk_pitch_deg']:.1f}° (recorded "

@@ -656,6 +656,9 @@ class Replay:
     standing_com_x_m : dict of str to float
         COM ahead of the ankles in the last row's posture, feet flat, from kinematics alone:
         ``fullbody`` and each chain given (m); in static standing each is that model's ZMP.
+    seated_com_x_m : dict of str to float
+        The same in the first row's (seated) posture: behind the heel edge, the chair must carry
+        weight.
     """
 
     execution: Execution
@@ -673,6 +676,7 @@ class Replay:
     feet: dict[str, dict[str, float]] = field(default_factory=dict)
     decomposition: dict[str, dict[str, float]] = field(default_factory=dict)
     standing_com_x_m: dict[str, float] = field(default_factory=dict)
+    seated_com_x_m: dict[str, float] = field(default_factory=dict)
 
     def to_dict(self) -> dict[str, Any]:
         """Headline numbers, JSON-ready.
@@ -695,6 +699,7 @@ class Replay:
             "feet": self.feet,
             "decomposition": self.decomposition,
             "standing_com_x_m": self.standing_com_x_m,
+            "seated_com_x_m": self.seated_com_x_m,
             "outcome": o.to_dict(),
             "final_com_z_m": o.final_com_z_m,
             "reference_com_z_m": self.reference_com_z_m,
@@ -788,13 +793,15 @@ def replay_recording(
         from rewardlfd.model import hoap3_table1
 
         chains = {"table1": hoap3_table1()}
-    last = joint_values_from_counts(run.model.joints, record.raw[-1])
+    first, last = joint_values_from_counts(run.model.joints, record.raw[[0, -1]])
     com, pitch = kinematic_pose(props, last, run.model.settings)
     standing = {"fullbody": float(com[0])}
+    seated = {"fullbody": float(kinematic_pose(props, first, run.model.settings)[0][0])}
     for name, chain in chains.items():
         chain_com = _chain_com_x(chain, record.q)
         split[f"chain_static:{name}"] = _difference(chain_com[after] - measured[after])
         standing[name] = float(chain_com[-1])
+        seated[name] = float(chain_com[0])
     return Replay(
         execution=run,
         zmp_measured=measured,
@@ -811,6 +818,7 @@ def replay_recording(
         feet=feet_stats,
         decomposition=split,
         standing_com_x_m=standing,
+        seated_com_x_m=seated,
     )
 
 

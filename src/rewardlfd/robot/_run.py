@@ -110,16 +110,28 @@ class FullBodyResult:
                     f"accelerations move the COP from it by {1000 * split['dynamic']['rmse_m']:.1f}"
                     f" mm RMSE."
                 )
-            standing = r.standing_com_x_m
-            if "fullbody" in standing and len(standing) > 1:
-                others = ", ".join(
-                    f"the {k} chain's {1000 * v:.1f} mm"
-                    for k, v in standing.items()
-                    if k != "fullbody"
-                )
+            for posture, coms in (("In the final (standing)", r.standing_com_x_m),
+                                  ("In the first (seated)", r.seated_com_x_m)):  # fmt: skip
+                if "fullbody" in coms and len(coms) > 1:
+                    others = ", ".join(
+                        f"the {k} chain's {1000 * v:+.1f} mm"
+                        for k, v in coms.items()
+                        if k != "fullbody"
+                    )
+                    text += (
+                        f" {posture} posture, the full-body COM lies "
+                        f"{1000 * coms['fullbody']:+.1f} mm from the ankles, {others}."
+                    )
+            lo = r.execution.model.settings.sole_x_m[0]
+            seated = r.seated_com_x_m.get("fullbody")
+            lift = r.execution.outcome.liftoff_s
+            if seated is not None and seated > lo and lift is not None and r.liftoff_index > 0:
                 text += (
-                    f" Standing in the final posture, the full-body COM lies "
-                    f"{1000 * standing['fullbody']:.1f} mm ahead of the ankles, {others}."
+                    f" Seated, the full-body COM is over the soles (heel edge {1000 * lo:+.1f} mm)"
+                    f" and the simulated robot leaves the chair at {lift:.2f} s; the force "
+                    f"sensors' ZMP stays behind the heels (down to "
+                    f"{1000 * float(np.min(r.zmp_measured[: r.liftoff_index])):+.1f} mm) until "
+                    f"{r.execution.simulation.t[r.liftoff_index]:.2f} s."
                 )
             notes.append(text)
         for o in self.outcomes:
