@@ -313,3 +313,24 @@ def test_batched_simulations_are_the_ones_stepped_alone(recording, props) -> Non
     assert alone[2].diverged_at is not None and alone[0].diverged_at is None
     # The recorded motor torque is the servo's output, saturated at the limit.
     assert np.nanmax(np.abs(alone[1].torque)) <= runs[1][0].settings.torque_limit_nm + 1e-9
+
+
+def test_a_plan_written_by_the_tool_brings_its_3_link_zmp(tmp_path: Path, recording) -> None:
+    """``NAME_hoap3.csv`` with the engine's ``NAME.csv`` beside it: the chain's ZMP is compared."""
+    from rewardlfd.engine import CSV_COLUMNS
+    from rewardlfd.hoap3 import write_log
+    from rewardlfd.robot import execution_record
+
+    write_log(tmp_path / "plan_hoap3.csv", recording.t, recording.q, recording)
+    table = np.zeros((len(recording.t), len(CSV_COLUMNS)))
+    table[:, 0] = recording.t
+    table[:, CSV_COLUMNS.index("zmp_m")] = 0.03
+    header = ",".join(CSV_COLUMNS)
+    np.savetxt(tmp_path / "plan.csv", table, delimiter=",", header=header, comments="")
+    record, _ = execution_record(tmp_path / "plan_hoap3.csv")
+    assert record["note"] == "3-link ZMP from plan.csv"
+    assert record["outcome"]["zmp_cop_rmse_m"] is not None
+    # A CSV of other columns is refused, naming the file and the missing column.
+    (tmp_path / "plan.csv").write_text("t,zmp\n0,0\n", encoding="utf-8")
+    with pytest.raises(InputError, match=r"plan\.csv: column 't_s'.*trajectory CSV"):
+        execution_record(tmp_path / "plan_hoap3.csv")

@@ -23,8 +23,9 @@ _SUFFIX = "_hoap3"
 def plan_zmp(log_path: str | Path, n: int) -> tuple[FloatArray | None, str]:
     """Read the 3-link ZMP of a plan written by the tool, at its log's samples.
 
-    ``NAME_hoap3.csv`` comes with ``NAME.csv`` (columns ``t, …, zmp, …`` at the simulation
-    step); its ZMP is interpolated to the log's 2 ms samples.
+    ``NAME_hoap3.csv`` comes with ``NAME.csv`` (:data:`rewardlfd.engine.CSV_COLUMNS`:
+    ``t_s, …, zmp_m, …`` at the simulation step); its ZMP is interpolated to the log's 2 ms
+    samples.
 
     Parameters
     ----------
@@ -43,8 +44,11 @@ def plan_zmp(log_path: str | Path, n: int) -> tuple[FloatArray | None, str]:
     Raises
     ------
     InputError
-        If the companion CSV exists but has no ``t`` or ``zmp`` column or non-numeric values.
+        If the companion CSV exists but has no ``t_s`` or ``zmp_m`` column or non-numeric
+        values.
     """
+    from rewardlfd.engine import CSV_COLUMNS
+
     path = Path(log_path)
     if not path.stem.endswith(_SUFFIX):
         return None, ""
@@ -52,15 +56,21 @@ def plan_zmp(log_path: str | Path, n: int) -> tuple[FloatArray | None, str]:
     if not csv.is_file():
         return None, ""
     header = csv.read_text(encoding="utf-8").splitlines()[0].split(",")
-    for column in ("t", "zmp"):
+    time_column, zmp_column = CSV_COLUMNS[0], "zmp_m"
+    for column in (time_column, zmp_column):
         if column not in header:
-            raise InputError(csv, f"column {column!r}", "the trajectory CSV's columns", str(header))
+            raise InputError(
+                csv,
+                f"column {column!r}",
+                f"a trajectory CSV of the tool (columns {', '.join(CSV_COLUMNS)})",
+                ", ".join(header),
+            )
     try:
         table = np.loadtxt(csv, delimiter=",", skiprows=1, ndmin=2)
     except ValueError as exc:
         raise InputError(csv, "rows", "numbers in every column", str(exc)) from None
-    t = table[:, header.index("t")]
-    zmp = table[:, header.index("zmp")]
+    t = table[:, header.index(time_column)]
+    zmp = table[:, header.index(zmp_column)]
     return np.interp(np.arange(n) * LOG_PERIOD_S, t, zmp), f"3-link ZMP from {csv.name}"
 
 
