@@ -129,8 +129,9 @@ def simulate_batch(
 
     The physics steps of each run go to MuJoCo's ``rollout`` in one call per group of runs of
     equal length, on ``threads`` threads; the result of every run is bit for bit the one of
-    stepping it alone. A run during which MuJoCo warned (an unstable simulation, among others)
-    is stepped again alone, so that it stops where it became unstable and keeps the warnings.
+    stepping it alone. When MuJoCo warned during a group (an unstable simulation, among others),
+    its runs are stepped again alone, so that each stops where it became unstable and keeps its
+    warnings.
 
     Parameters
     ----------
@@ -170,9 +171,14 @@ def simulate_batch(
     mujoco.set_mju_user_warning(messages.append)
     try:
         for members in groups.values():
+            messages.clear()
             rolled = _roll_out(
                 mujoco, [compiled[i] for i in members], [starts[i] for i in members], threads
             )
+            if messages:
+                # Which run warned is not known (a warning in a run's last step leaves no trace
+                # in its states): the whole group is stepped again alone.
+                continue
             for i, (sensors, qpos) in zip(members, rolled, strict=True):
                 if sensors is not None and qpos is not None:
                     out[i] = _simulation(compiled[i], runs[i], starts[i], sensors, qpos, None, ())
