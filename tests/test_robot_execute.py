@@ -174,10 +174,29 @@ def test_replay_of_the_recording(hoap3_data: Path, props) -> None:
         - replay.zmp_measured[replay.liftoff_index :]
     )
     assert replay.cop_rmse_m == pytest.approx(float(np.sqrt(np.mean(direct**2))))
-    # Regression bound: the manual's mass properties give 24 mm; a broken sensor model or
-    # tree (sign, axis or frame error) gives errors of the ZMP's own size, > 40 mm.
-    assert replay.cop_rmse_m < 0.03
+    # Regression bounds: the manual's mass properties give 11 mm RMSE with a mean within a few
+    # mm; the chest's COM taken 35 mm further back (BODY_LINK2) gave 24 mm with a −21 mm mean,
+    # and a sign, axis or frame error gives errors of the ZMP's own size, > 40 mm.
+    assert replay.cop_rmse_m < 0.013
+    assert abs(replay.cop_bias_m) < 0.005
     assert replay.chain_rmse_m["table1"] == pytest.approx(0.0103, abs=0.0005)  # Table 1: 10.3 mm
+    # Each foot against its own sensors, on the samples where it carries load.
+    after = slice(replay.liftoff_index, n)
+    for k, foot in enumerate(("right", "left")):
+        d = replay.execution.simulation.cop[after, k] - replay.zmp_measured_feet[after, k]
+        assert replay.feet[foot]["rmse_m"] == pytest.approx(float(np.sqrt(np.nanmean(d**2))))
+    # The split adds up: (COM − measured) + (COP − COM) = COP − measured, sample by sample.
+    split = replay.decomposition
+    assert split["static"]["mean_m"] + split["dynamic"]["mean_m"] == pytest.approx(
+        replay.cop_bias_m, abs=1e-9
+    )
+    assert split["dynamic"]["rmse_m"] < split["static"]["rmse_m"]  # a slow motion: mostly static
+    assert set(replay.standing_com_x_m) == set(replay.seated_com_x_m) == {"fullbody", "table1"}
+    lo, hi = replay.execution.model.settings.sole_x_m
+    assert lo < replay.standing_com_x_m["fullbody"] < hi
+    # Seated the COM is further back than standing, in both models.
+    for name, standing in replay.standing_com_x_m.items():
+        assert replay.seated_com_x_m[name] < standing - 0.01, name
 
 
 def test_execute_command(tmp_path: Path, hoap3_data: Path, capsys) -> None:
@@ -255,3 +274,63 @@ def test_bad_files_are_named(tmp_path: Path) -> None:
     good.write_text(row * 3, encoding="utf-8")
     with pytest.raises(InputError, match=r"missing\.json.*file"):
         execute_log(good, tmp_path / "missing.json")
+
+
+def test_plan_logs_in_memory_are_the_written_files(tmp_path: Path, recording) -> None:
+    from rewardlfd.hoap3 import log_from_angles, write_log
+
+    t = np.arange(len(recording.t[::2])) * 0.004
+    q = recording.q[::2]
+    memory = log_from_angles(t, q, recording)
+    disk = read_log(write_log(tmp_path / "plan_hoap3.csv", t, q, recording))
+    assert np.array_equal(memory.raw, disk.raw) and memory.status == disk.status
+    assert np.array_equal(memory.t, disk.t) and np.array_equal(memory.q, disk.q)
+    assert memory.period_s == disk.period_s == 0.004
+
+
+def test_batched_simulations_are_the_ones_stepped_alone(recording, props) -> None:
+    """Runs simulated together on threads give, bit for bit, what each gives alone."""
+    from rewardlfd.robot import build_model, simulate, simulate_batch
+    from rewardlfd.robot._model import joint_values_from_counts
+
+    unstable = RobotSettings(
+        timestep_s=0.02, kp_nm_per_rad=1e5, kv_nms_per_rad=0.0, armature_kgm2=0.0
+    )
+    runs = []
+    for settings, t in ((None, recording.t), (None, recording.t / 5), (unstable, recording.t)):
+        model = build_model(props, recording.raw[0], settings)
+        runs.append((model, t, joint_values_from_counts(model.joints, recording.raw)))
+    alone = [simulate(*run) for run in runs]
+    for threads in (1, 2):
+        together = simulate_batch(runs, threads=threads)
+        for a, b in zip(alone, together, strict=True):
+            for name, value in a.__dict__.items():
+                other = b.__dict__[name]
+                if isinstance(value, np.ndarray):
+                    assert np.array_equal(value, other, equal_nan=True), name
+                else:
+                    assert value == other, name
+    assert alone[2].diverged_at is not None and alone[0].diverged_at is None
+    # The recorded motor torque is the servo's output, saturated at the limit.
+    assert np.nanmax(np.abs(alone[1].torque)) <= runs[1][0].settings.torque_limit_nm + 1e-9
+
+
+def test_a_plan_written_by_the_tool_brings_its_3_link_zmp(tmp_path: Path, recording) -> None:
+    """``NAME_hoap3.csv`` with the engine's ``NAME.csv`` beside it: the chain's ZMP is compared."""
+    from rewardlfd.engine import CSV_COLUMNS
+    from rewardlfd.hoap3 import write_log
+    from rewardlfd.robot import execution_record
+
+    write_log(tmp_path / "plan_hoap3.csv", recording.t, recording.q, recording)
+    table = np.zeros((len(recording.t), len(CSV_COLUMNS)))
+    table[:, 0] = recording.t
+    table[:, CSV_COLUMNS.index("zmp_m")] = 0.03
+    header = ",".join(CSV_COLUMNS)
+    np.savetxt(tmp_path / "plan.csv", table, delimiter=",", header=header, comments="")
+    record, _ = execution_record(tmp_path / "plan_hoap3.csv")
+    assert record["note"] == "3-link ZMP from plan.csv"
+    assert record["outcome"]["zmp_cop_rmse_m"] is not None
+    # A CSV of other columns is refused, naming the file and the missing column.
+    (tmp_path / "plan.csv").write_text("t,zmp\n0,0\n", encoding="utf-8")
+    with pytest.raises(InputError, match=r"plan\.csv: column 't_s'.*trajectory CSV"):
+        execution_record(tmp_path / "plan_hoap3.csv")

@@ -137,6 +137,9 @@ def _render(execution: Execution, samples: NDArray[np.int64], size: tuple[int, i
             d.qpos[:] = execution.simulation.qpos[k]
             mujoco.mj_forward(m, d)
             renderer.update_scene(d, camera=cam)
+            # Without shadows and floor reflections a software renderer draws a frame ~9× faster.
+            renderer.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = False
+            renderer.scene.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = False
             frames.append(renderer.render().copy())
     return np.concatenate(frames, axis=1)
 
@@ -331,8 +334,13 @@ def fullbody_report_parts(
             f"{r['reference_trunk_pitch_deg']:.1f}°, slip {1000 * r['outcome']['max_slip_m']:.1f}"
             f" mm, sole tilt at most {r['outcome']['max_sole_tilt_deg']:.1f}°. Its sole COP "
             f"against the force sensors after lift-off: RMSE {1000 * r['cop_rmse_m']:.1f} mm, "
-            f"max {1000 * r['cop_max_m']:.1f} mm, mean {1000 * r['cop_bias_m']:+.1f} mm; the "
-            f"3-link chain on the same samples: {chains}."
+            f"max {1000 * r['cop_max_m']:.1f} mm, mean {1000 * r['cop_bias_m']:+.1f} mm "
+            f"(mean of both feet, as the recordings' ZMP; each foot against its own sensors: "
+            + ", ".join(
+                f"{foot} {1000 * d['rmse_m']:.1f} mm RMSE, mean {1000 * d['mean_m']:+.1f} mm"
+                for foot, d in r["feet"].items()
+            )
+            + f"); the 3-link chain on the same samples: {chains}."
         )
     study = block.get("study")
     if study is not None:
@@ -349,7 +357,9 @@ def fullbody_report_parts(
     )
     if block["seconds_per_execution"] is not None:
         paragraphs.append(
-            f"One execution takes {block['seconds_per_execution']:.2f} s of computer time."
+            f"One execution takes {block['seconds_per_execution']:.3f} s of wall-clock time "
+            "(model built, simulated, classified; the plans are simulated together on the "
+            "machine's cores)."
         )
     rows = []
     for row in result.table():

@@ -21,19 +21,19 @@ outcome             when (thresholds of :class:`OutcomeThresholds`)
 
 from __future__ import annotations
 
+import dataclasses
 import math
-import tempfile
 import time
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from rewardlfd.errors import InputError
-from rewardlfd.hoap3 import LOG_PERIOD_S, HoapLog, liftoff_index, read_log, write_log
+from rewardlfd.hoap3 import LOG_PERIOD_S, HoapLog, liftoff_index, log_from_angles, read_log
 from rewardlfd.robot._mass import MassProperties, read_mass_properties
 from rewardlfd.robot._model import (
     RobotModel,
@@ -42,8 +42,11 @@ from rewardlfd.robot._model import (
     joint_values_from_counts,
     kinematic_pose,
 )
-from rewardlfd.robot._simulate import Simulation, simulate
+from rewardlfd.robot._simulate import Simulation, simulate_batch
 from rewardlfd.robot._tree import LEG_RANGES_DEG
+
+if TYPE_CHECKING:
+    from rewardlfd.model import Chain
 
 __all__ = [
     "Execution",
@@ -54,6 +57,7 @@ __all__ = [
     "check_log",
     "classify",
     "execute_log",
+    "execute_logs",
     "execute_plans",
     "first_standing",
     "replay_recording",
@@ -64,6 +68,7 @@ __all__ = [
 FloatArray = NDArray[np.float64]
 
 _LEG_COLUMNS = {"right": 2, "left": 12}
+_FEET = ("right", "left")
 _LEG_NAMES = ("hip yaw", "hip roll", "hip pitch", "knee pitch", "ankle pitch", "ankle roll")
 
 
@@ -133,7 +138,8 @@ class Outcome:
     max_sole_tilt_deg : float
         Largest sole tilt after lift-off (degrees).
     seconds : float
-        Wall-clock time of the simulation (s).
+        Wall-clock time of the execution: building the model, simulating, classifying (s);
+        runs executed together (:func:`execute_logs`) share their time equally.
     """
 
     name: str
@@ -408,34 +414,71 @@ def execute_log(
         Outcome, simulation, model, log.
     """
     record = log if isinstance(log, HoapLog) else read_log(log)
-    check_log(record)
-    props = _props(mass_properties)
-    model = build_model(props, record.raw[0], settings)
-    targets = joint_values_from_counts(model.joints, record.raw)
-    start = time.perf_counter()
-    sim = simulate(model, record.t, targets)
-    seconds = time.perf_counter() - start
     label = name or (Path(record.source).stem if record.source else "log")
-    outcome = classify(
-        sim,
-        model.settings.sole_x_m,
-        zmp,
-        thresholds,
-        name=label,
-        torque_limit_nm=model.settings.torque_limit_nm,
-        joint_names=[j.name for j in model.joints],
-        seconds=seconds,
-    )
-    return Execution(outcome=outcome, simulation=sim, model=model, log=record)
+    (run,) = execute_logs([(record, label, zmp)], mass_properties, settings, thresholds)
+    return run
 
 
-def _plan_log(plan: Plan, folder: Path, template: HoapLog | None) -> tuple[Path, FloatArray | None]:
+def execute_logs(
+    logs: Sequence[tuple[HoapLog, str, FloatArray | None]],
+    mass_properties: MassProperties | str | Path | None = None,
+    settings: RobotSettings | None = None,
+    thresholds: OutcomeThresholds | None = None,
+    threads: int | None = None,
+) -> list[Execution]:
+    """Play several logs (:func:`execute_log`), their physics on parallel threads.
+
+    Each log gets the model built for its first row; the simulations run together
+    (:func:`~rewardlfd.robot._simulate.simulate_batch`), each with the result it has alone.
+
+    Parameters
+    ----------
+    logs : sequence of (HoapLog, str, ndarray or None)
+        Each log, its label and the 3-link ZMP of the motion at its samples (m).
+    mass_properties, settings, thresholds
+        As for :func:`execute_log`.
+    threads : int, optional
+        Threads of the simulation; default: the processor cores available.
+
+    Returns
+    -------
+    list of Execution
+        One per log, in order; ``outcome.seconds`` is the wall-clock time of building,
+        simulating and classifying them all, shared equally.
+    """
+    start = time.perf_counter()
+    props = _props(mass_properties)
+    prepared = []
+    for record, _, _ in logs:
+        check_log(record)
+        model = build_model(props, record.raw[0], settings)
+        prepared.append((model, record.t, joint_values_from_counts(model.joints, record.raw)))
+    sims = simulate_batch(prepared, threads=threads)
+    runs = []
+    for (record, label, zmp), (model, _, _), sim in zip(logs, prepared, sims, strict=True):
+        outcome = classify(
+            sim,
+            model.settings.sole_x_m,
+            zmp,
+            thresholds,
+            name=label,
+            torque_limit_nm=model.settings.torque_limit_nm,
+            joint_names=[j.name for j in model.joints],
+        )
+        runs.append(Execution(outcome=outcome, simulation=sim, model=model, log=record))
+    seconds = (time.perf_counter() - start) / max(1, len(runs))
+    return [
+        dataclasses.replace(r, outcome=dataclasses.replace(r.outcome, seconds=seconds))
+        for r in runs
+    ]
+
+
+def _plan_log(plan: Plan, template: HoapLog | None) -> tuple[HoapLog, FloatArray | None]:
     t = np.asarray(plan.t, dtype=float)
     t_log = np.arange(0.0, t[-1] + 1e-9, LOG_PERIOD_S)
     q = np.column_stack([np.interp(t_log, t, plan.q[:, j]) for j in range(3)])
     zmp = None if plan.zmp is None else np.interp(t_log, t, plan.zmp)
-    path = write_log(folder / f"{plan.name}_hoap3.csv", t_log, q, template)
-    return path, zmp
+    return log_from_angles(t_log, q, template), zmp
 
 
 def execute_plans(
@@ -447,10 +490,11 @@ def execute_plans(
 ) -> list[Outcome]:
     """Execute 3-link plans through the HOAP-3 log format, as the robot would receive them.
 
-    Each plan is written with :func:`rewardlfd.hoap3.write_log` (both legs' hip, knee and ankle
-    pitch from the chain's angles, every other joint held from ``template``'s first row) into a
-    temporary folder and played with :func:`execute_log`. A plan the log format refuses (a joint
-    out of range) is reported as ``outside joint range``, not raised.
+    Each plan becomes the log :func:`rewardlfd.hoap3.write_log` writes (both legs' hip, knee and
+    ankle pitch from the chain's angles, every other joint held from ``template``'s first row;
+    :func:`rewardlfd.hoap3.log_from_angles`, in memory) and is played as by
+    :func:`execute_log`. A plan the log format refuses (a joint out of range) is reported as
+    ``outside joint range``, not raised.
 
     Parameters
     ----------
@@ -483,6 +527,7 @@ def run_plans(
     settings: RobotSettings | None = None,
     thresholds: OutcomeThresholds | None = None,
     template: HoapLog | None = None,
+    threads: int | None = None,
 ) -> list[Execution | Outcome]:
     """Execute plans like :func:`execute_plans`, keeping each run's simulation.
 
@@ -490,6 +535,8 @@ def run_plans(
     ----------
     plans, mass_properties, settings, thresholds, template
         As for :func:`execute_plans`.
+    threads : int, optional
+        Threads of the simulation (:func:`execute_logs`).
 
     Returns
     -------
@@ -498,16 +545,23 @@ def run_plans(
     """
     props = _props(mass_properties)
     limit = (settings or RobotSettings()).torque_limit_nm
-    out: list[Execution | Outcome] = []
-    with tempfile.TemporaryDirectory() as tmp:
-        for plan in plans:
-            try:
-                path, zmp = _plan_log(plan, Path(tmp), template)
-            except ValueError as exc:
-                out.append(_refused(plan.name, str(exc), limit))
-                continue
-            out.append(execute_log(path, props, settings, zmp, thresholds, name=plan.name))
-    return out
+    out: list[Execution | Outcome | None] = []
+    playable: list[tuple[HoapLog, str, FloatArray | None]] = []
+    slots: list[int] = []
+    for plan in plans:
+        try:
+            record, zmp = _plan_log(plan, template)
+        except ValueError as exc:
+            out.append(_refused(plan.name, str(exc), limit))
+            continue
+        slots.append(len(out))
+        out.append(None)
+        playable.append((record, plan.name, zmp))
+    for slot, run in zip(
+        slots, execute_logs(playable, props, settings, thresholds, threads), strict=True
+    ):
+        out[slot] = run
+    return [r for r in out if r is not None]
 
 
 def _refused(name: str, reason: str, limit: float) -> Outcome:
@@ -590,6 +644,21 @@ class Replay:
         The last row's posture from kinematics alone, feet flat (m, degrees).
     chain_zmp : dict of str to ndarray
         The chains' ZMP of every sample (m).
+    feet : dict of str to dict of str to float
+        ``right``, ``left``: each foot's simulated COP minus that foot's measured ZMP after
+        lift-off, ``rmse_m``, ``max_m``, ``mean_m`` (samples where the foot carries load).
+    decomposition : dict of str to dict of str to float
+        The difference split where it arises (after lift-off, ``rmse_m``/``max_m``/``mean_m``
+        each): ``static`` = the simulated COM's ground projection (relative to the mean ankle)
+        minus the measured ZMP, i.e. the mass distribution; ``dynamic`` = the simulated COP
+        minus that projection, i.e. the accelerations; ``chain_static:<name>`` = a chain's COM
+        minus the measured ZMP, for the chains given.
+    standing_com_x_m : dict of str to float
+        COM ahead of the ankles in the last row's posture, feet flat, from kinematics alone:
+        ``fullbody`` and each chain given (m); in static standing each is that model's ZMP.
+    seated_com_x_m : dict of str to float
+        The same in the first row's (seated) posture: behind the heel edge, the chair must carry
+        weight.
     """
 
     execution: Execution
@@ -604,6 +673,10 @@ class Replay:
     reference_com_z_m: float
     reference_trunk_pitch_deg: float
     chain_zmp: dict[str, FloatArray] = field(default_factory=dict)
+    feet: dict[str, dict[str, float]] = field(default_factory=dict)
+    decomposition: dict[str, dict[str, float]] = field(default_factory=dict)
+    standing_com_x_m: dict[str, float] = field(default_factory=dict)
+    seated_com_x_m: dict[str, float] = field(default_factory=dict)
 
     def to_dict(self) -> dict[str, Any]:
         """Headline numbers, JSON-ready.
@@ -623,6 +696,10 @@ class Replay:
             "cop_bias_m": self.cop_bias_m,
             "cop_rmse_without_bias_m": math.sqrt(max(self.cop_rmse_m**2 - self.cop_bias_m**2, 0)),
             "chain_rmse_m": self.chain_rmse_m,
+            "feet": self.feet,
+            "decomposition": self.decomposition,
+            "standing_com_x_m": self.standing_com_x_m,
+            "seated_com_x_m": self.seated_com_x_m,
             "outcome": o.to_dict(),
             "final_com_z_m": o.final_com_z_m,
             "reference_com_z_m": self.reference_com_z_m,
@@ -645,6 +722,7 @@ def replay_recording(
     mass_properties: MassProperties | str | Path | None = None,
     settings: RobotSettings | None = None,
     chain_zmp: dict[str, FloatArray] | None = None,
+    chains: Mapping[str, Chain] | None = None,
 ) -> Replay:
     """Replay the real stand-up and compare the simulated sole COP with the measured ZMP.
 
@@ -659,6 +737,9 @@ def replay_recording(
     chain_zmp : dict of str to ndarray, shape (n,), optional
         3-link chains' ZMP of the recording (e.g. ``{"identified": ..., "table1": ...}`` from
         :class:`rewardlfd.hoap3.Identification`); the Table 1 chain is computed when omitted.
+    chains : mapping of str to Chain, optional
+        3-link chains whose COM is compared too (:attr:`Replay.decomposition`,
+        :attr:`Replay.standing_com_x_m`); Table 1 when omitted.
 
     Returns
     -------
@@ -690,17 +771,37 @@ def replay_recording(
     first_chain = next(iter(chain_zmp.values()))
     run = execute_log(record, props, settings, first_chain, name="levantate_replay")
     lift = liftoff_index(measured)
-    sim_cop = run.simulation.cop_mean
-    n = len(sim_cop)
-    diff = sim_cop[lift:] - measured[lift:n]
+    sim = run.simulation
+    n = len(sim.t)
+    after = slice(lift, n)
+    diff = sim.cop_mean[after] - measured[after]
     ok = np.isfinite(diff)
     rmse = {
-        name: float(np.sqrt(np.mean((z[lift:n][ok] - measured[lift:n][ok]) ** 2)))
+        name: float(np.sqrt(np.mean((z[after][ok] - measured[after][ok]) ** 2)))
         for name, z in chain_zmp.items()
     }
-    com, pitch = kinematic_pose(
-        props, joint_values_from_counts(run.model.joints, record.raw[-1]), run.model.settings
-    )
+    feet_stats = {
+        foot: _difference(sim.cop[after, k] - feet[after, k]) for k, foot in enumerate(_FEET)
+    }
+    # COP = COM projection + the accelerations' share (the ZMP equation): split the difference.
+    com_x = sim.com[:, 0] - sim.ankle_xy[:, :, 0].mean(axis=1)
+    split = {
+        "static": _difference(com_x[after] - measured[after]),
+        "dynamic": _difference(sim.cop_mean[after] - com_x[after]),
+    }
+    if chains is None:
+        from rewardlfd.model import hoap3_table1
+
+        chains = {"table1": hoap3_table1()}
+    first, last = joint_values_from_counts(run.model.joints, record.raw[[0, -1]])
+    com, pitch = kinematic_pose(props, last, run.model.settings)
+    standing = {"fullbody": float(com[0])}
+    seated = {"fullbody": float(kinematic_pose(props, first, run.model.settings)[0][0])}
+    for name, chain in chains.items():
+        chain_com = _chain_com_x(chain, record.q)
+        split[f"chain_static:{name}"] = _difference(chain_com[after] - measured[after])
+        standing[name] = float(chain_com[-1])
+        seated[name] = float(chain_com[0])
     return Replay(
         execution=run,
         zmp_measured=measured,
@@ -714,7 +815,32 @@ def replay_recording(
         reference_com_z_m=float(com[2]),
         reference_trunk_pitch_deg=math.degrees(pitch),
         chain_zmp=dict(chain_zmp),
+        feet=feet_stats,
+        decomposition=split,
+        standing_com_x_m=standing,
+        seated_com_x_m=seated,
     )
+
+
+def _difference(diff: FloatArray) -> dict[str, float]:
+    """RMSE, largest magnitude and mean of a difference, over its finite samples (m)."""
+    d = np.asarray(diff, dtype=float)
+    d = d[np.isfinite(d)]
+    if not d.size:
+        nan = float("nan")
+        return {"rmse_m": nan, "max_m": nan, "mean_m": nan}
+    return {
+        "rmse_m": float(np.sqrt(np.mean(d**2))),
+        "max_m": float(np.max(np.abs(d))),
+        "mean_m": float(np.mean(d)),
+    }
+
+
+def _chain_com_x(chain: Chain, q: FloatArray) -> FloatArray:
+    """Horizontal COM of a 3-link chain ahead of the ankle (m), shape (n,)."""
+    x = chain.com_positions(q)[..., 0]
+    masses = np.asarray(chain.masses, dtype=float)
+    return np.asarray(x @ masses / masses.sum(), dtype=float)
 
 
 def _table1_zmp(record: HoapLog) -> FloatArray:
