@@ -13,7 +13,9 @@ postures and accepted when
   initial one by at least twice the lift-off rise (so that lift-off is defined).
 
 Each pair is imitated (Alg. 2) and the imitations are checked together by the reference path
-(:func:`rewardlfd.engine._simulate.evaluate_reference_batch`); the resampled reward profiles of
+(:func:`rewardlfd.engine._simulate.evaluate_reference_batch`) — or, with ``[engine] verify =
+"fullbody"``, each kept as the best member of its final population that also stands in full-body
+physics (:func:`rewardlfd.engine.verified_result`); the resampled reward profiles of
 the feasible imitations are counted into the robot RTPM with the human RTPM's bins, and the two
 are compared by (35), (36) and a permutation test over trials
 (:func:`rewardlfd.markov.permutation_test_result`).
@@ -31,7 +33,14 @@ from numpy.typing import NDArray
 
 from rewardlfd.constants import PAPER_HUMAN_ROBOT_E, PAPER_HUMAN_ROBOT_PE_PERCENT
 from rewardlfd.engine._fitness import FitnessProblem, HumanTemplate, make_problem
-from rewardlfd.engine._optimise import MotionResult, Search, checked_result, defaults, search
+from rewardlfd.engine._optimise import (
+    MotionResult,
+    Search,
+    checked_result,
+    defaults,
+    search,
+    verified_result,
+)
 from rewardlfd.engine._settings import EngineSettings
 from rewardlfd.engine._simulate import evaluate_reference_batch
 
@@ -277,14 +286,20 @@ def posture_study(
         if failed:
             raise failed[0]
         found = list(done)
-    # the independent check of every imitation, all simulated together
-    check_start = time.perf_counter()
-    checks = evaluate_reference_batch(problems, np.stack([f.best for f in found]))
-    check_seconds = time.perf_counter() - check_start
-    results = tuple(
-        checked_result(problem, f, ev, check_seconds / len(found))
-        for problem, f, ev in zip(problems, found, checks, strict=True)
-    )
+    if s.verify == "fullbody":
+        # each imitation: the best member of its final population that stands in physics
+        check_start = time.perf_counter()
+        results = tuple(verified_result(p, f) for p, f in zip(problems, found, strict=True))
+        check_seconds = time.perf_counter() - check_start
+    else:
+        # the independent check of every imitation, all simulated together
+        check_start = time.perf_counter()
+        checks = evaluate_reference_batch(problems, np.stack([f.best for f in found]))
+        check_seconds = time.perf_counter() - check_start
+        results = tuple(
+            checked_result(problem, f, ev, check_seconds / len(found))
+            for problem, f, ev in zip(problems, found, checks, strict=True)
+        )
     feasible = np.array([r.feasible for r in results], dtype=bool)
     if not feasible.any():
         raise ValueError("no feasible imitation among the posture pairs; no robot RTPM")
