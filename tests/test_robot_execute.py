@@ -258,6 +258,12 @@ def test_execute_run_reports_both_verdicts(hoap3_data: Path, recording, props) -
     assert heading == "Executed in full-body physics" and columns == TABLE_COLUMNS
     assert [r[0] for r in rows] == names and rows[1][2] == result.outcomes[1].outcome
     assert f"RMSE {1000 * result.replay.cop_rmse_m:.1f} mm" in text
+    # The sensor calibration, apart and beside the raw number of the same held-out samples.
+    held = result.replay.calibration["both"]["held_out"]
+    assert "As a diagnostic of the force sensors, not of the model" in text
+    assert f"{1000 * held['calibrated']['rmse_m']:.1f} mm RMSE" in text
+    assert f"against the raw {1000 * result.replay.cop_rmse_m:.1f} mm" in text
+    assert "the physical model's number is the raw one" in text
     assert "innovation: within every limit of the 3-link model" in text
 
 

@@ -71,6 +71,41 @@ def _mm(value: float | None) -> str:
     return "n/a" if value is None else f"{round(1000 * value, 1) + 0.0:.1f} mm"
 
 
+_CALIBRATED = {"both": "both feet (mean)", "right": "right foot", "left": "left foot"}
+
+
+def _calibration(cal: dict[str, dict[str, Any]]) -> list[str]:
+    """Write the sensor-calibration diagnostic: a line per fold, a pooled line per comparison."""
+    lines = [
+        "  sensor-calibration diagnostic (the sensors' scale and offset, not the model's number, "
+        "which is the raw one above): measured ≈ a + b · simulated COP fitted by least squares "
+        "on one half after lift-off, evaluated on the other half, both ways:"
+    ]
+    for key, c in cal.items():
+        label = _CALIBRATED.get(key, key)
+        if "skipped" in c:
+            lines.append(f"    {label}: skipped, {c['skipped']}")
+            continue
+        for k, f in enumerate(c["folds"]):
+            chains = "".join(f"; 3-link {n} {_mm(v)}" for n, v in f["chain_rmse_m"].items())
+            lines.append(
+                f"    {label}, fold {k + 1}: fit on samples {f['fit_samples'][0]}–"
+                f"{f['fit_samples'][1] - 1} a {_mm(f['a_m'])}, b {f['b']:.3f} (in-sample RMSE "
+                f"{_mm(f['fit_rmse_m'])}); held out {f['test_samples'][0]}–"
+                f"{f['test_samples'][1] - 1}: calibrated RMSE {_mm(f['calibrated']['rmse_m'])}, "
+                f"max {_mm(f['calibrated']['max_m'])}; raw RMSE {_mm(f['raw']['rmse_m'])}, max "
+                f"{_mm(f['raw']['max_m'])}{chains}"
+            )
+        h = c["held_out"]
+        chains = "".join(f"; 3-link {n} {_mm(v)}" for n, v in h["chain_rmse_m"].items())
+        lines.append(
+            f"    {label}, every sample held out ({c['samples']}): calibrated RMSE "
+            f"{_mm(h['calibrated']['rmse_m'])}, max {_mm(h['calibrated']['max_m'])}; raw RMSE "
+            f"{_mm(h['raw']['rmse_m'])}, max {_mm(h['raw']['max_m'])}{chains}"
+        )
+    return lines
+
+
 def _row(o: dict[str, Any]) -> str:
     return (
         f"  {o['name']:<22s} {o['outcome']:<16s} lift-off "
@@ -118,6 +153,8 @@ def _text(results: list[dict[str, Any]]) -> str:
                 f"{_mm(rp['outcome']['max_slip_m'])}, largest sole tilt "
                 f"{rp['outcome']['max_sole_tilt_deg']:.1f}°",
             ]
+            if rp.get("sensor_calibration"):
+                lines += _calibration(rp["sensor_calibration"])
         if r.get("note"):
             lines.append(f"  ({r['note']})")
         lines.append(_row(r["outcome"]))

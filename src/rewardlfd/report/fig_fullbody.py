@@ -302,6 +302,31 @@ def _mm(value: float | None) -> str:
     return f"{round(1000 * value, 1) + 0.0:.1f}"
 
 
+def _calibration_sentence(cal: dict[str, Any] | None) -> str:
+    """One sentence on the sensor-calibration diagnostic of both feet (empty without it)."""
+    if cal is None:
+        return ""
+    what = (
+        "As a diagnostic of the force sensors, not of the model, an affine calibration "
+        "measured ≈ a + b · simulated COP (mean of the feet) was fitted by least squares on one "
+        "half of the samples after lift-off and evaluated on the other half, both ways"
+    )
+    if "skipped" in cal:
+        return f"{what}: skipped, {cal['skipped']}; the physical model's number is the raw one."
+    folds = cal["folds"]
+    h = cal["held_out"]
+    chains = "".join(f", 3-link {name} {1000 * v:.1f} mm" for name, v in h["chain_rmse_m"].items())
+    a = " / ".join(f"{1000 * f['a_m']:+.1f}" for f in folds)
+    b = " / ".join(f"{f['b']:.2f}" for f in folds)
+    return (
+        f"{what} (a {a} mm, b {b} for the two folds): held out, the calibrated COP differs "
+        f"from the sensors by {1000 * h['calibrated']['rmse_m']:.1f} mm RMSE (max "
+        f"{1000 * h['calibrated']['max_m']:.1f} mm) against the raw "
+        f"{1000 * h['raw']['rmse_m']:.1f} mm (max {1000 * h['raw']['max_m']:.1f} mm) on the "
+        f"same samples{chains}; the physical model's number is the raw one."
+    )
+
+
 def fullbody_report_parts(
     result: FullBodyResult,
 ) -> tuple[tuple[str, str], tuple[str, tuple[str, ...], list[list[str]]]]:
@@ -342,6 +367,9 @@ def fullbody_report_parts(
             )
             + f"); the 3-link chain on the same samples: {chains}."
         )
+        calibration = _calibration_sentence(r.get("sensor_calibration", {}).get("both"))
+        if calibration:
+            paragraphs.append(calibration)
     study = block.get("study")
     if study is not None:
         paragraphs.append(

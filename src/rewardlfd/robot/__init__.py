@@ -15,10 +15,12 @@ Model: :func:`read_mass_properties`, :func:`build_model` (MJCF from the data at 
 Running: :func:`simulate` (:func:`simulate_batch` for several runs on parallel threads),
 :func:`execute_log` (a joint log; :func:`execute_logs` for several), :func:`execute_plans` (3-link
 plans through the log format), :func:`replay_recording` (the recording against its force
-sensors), :func:`classify` (stood, or how it failed), :func:`first_standing` (verification of
+sensors; :func:`sensor_calibration` the sensors' affine calibration, a diagnostic beside it),
+:func:`classify` (stood, or how it failed), :func:`first_standing` (verification of
 optimiser candidates), :func:`summary` (the ``summary.json`` block).
 """
 
+from rewardlfd.robot._calibration import sensor_calibration
 from rewardlfd.robot._execute import (
     Execution,
     Outcome,
@@ -71,6 +73,7 @@ __all__ = [
     "read_mass_properties",
     "replay_recording",
     "run_plans",
+    "sensor_calibration",
     "simulate",
     "simulate_batch",
     "summary",

@@ -34,6 +34,7 @@ from numpy.typing import NDArray
 
 from rewardlfd.errors import InputError
 from rewardlfd.hoap3 import LOG_PERIOD_S, HoapLog, liftoff_index, log_from_angles, read_log
+from rewardlfd.robot._calibration import sensor_calibration
 from rewardlfd.robot._mass import MassProperties, read_mass_properties
 from rewardlfd.robot._model import (
     RobotModel,
@@ -659,6 +660,12 @@ class Replay:
     seated_com_x_m : dict of str to float
         The same in the first row's (seated) posture: behind the heel edge, the chair must carry
         weight.
+    calibration : dict of str to dict
+        A diagnostic of the sensors, not of the model: ``both`` (mean of the feet against the
+        mean ZMP, with the chains on the same samples), ``right``, ``left``, each from
+        :func:`rewardlfd.robot.sensor_calibration` (``measured ≈ a + b · simulated`` fitted on
+        one half after lift-off, evaluated on the other, both ways). The model's number is the
+        raw one (``cop_rmse_m``, ``feet``).
     """
 
     execution: Execution
@@ -677,6 +684,7 @@ class Replay:
     decomposition: dict[str, dict[str, float]] = field(default_factory=dict)
     standing_com_x_m: dict[str, float] = field(default_factory=dict)
     seated_com_x_m: dict[str, float] = field(default_factory=dict)
+    calibration: dict[str, dict[str, Any]] = field(default_factory=dict)
 
     def to_dict(self) -> dict[str, Any]:
         """Headline numbers, JSON-ready.
@@ -684,7 +692,8 @@ class Replay:
         Returns
         -------
         dict
-            RMSE, max, bias, chain RMSEs, outcome and final posture vs the recording.
+            RMSE, max, bias, chain RMSEs, outcome and final posture vs the recording, and
+            apart, ``sensor_calibration`` (:attr:`calibration`).
         """
         o = self.execution.outcome
         return {
@@ -705,6 +714,7 @@ class Replay:
             "reference_com_z_m": self.reference_com_z_m,
             "final_trunk_pitch_deg": o.final_trunk_pitch_deg,
             "reference_trunk_pitch_deg": self.reference_trunk_pitch_deg,
+            "sensor_calibration": self.calibration,
         }
 
 
@@ -783,6 +793,17 @@ def replay_recording(
     feet_stats = {
         foot: _difference(sim.cop[after, k] - feet[after, k]) for k, foot in enumerate(_FEET)
     }
+    # The sensors' scale and offset, a diagnostic beside the raw numbers above.
+    calibration = {
+        "both": sensor_calibration(
+            sim.cop_mean[after],
+            measured[after],
+            {name: np.asarray(z, dtype=float)[:n][after] for name, z in chain_zmp.items()},
+            first_sample=lift,
+        )
+    }
+    for k, foot in enumerate(_FEET):
+        calibration[foot] = sensor_calibration(sim.cop[after, k], feet[after, k], first_sample=lift)
     # COP = COM projection + the accelerations' share (the ZMP equation): split the difference.
     com_x = sim.com[:, 0] - sim.ankle_xy[:, :, 0].mean(axis=1)
     split = {
@@ -819,6 +840,7 @@ def replay_recording(
         decomposition=split,
         standing_com_x_m=standing,
         seated_com_x_m=seated,
+        calibration=calibration,
     )
 
 
