@@ -68,3 +68,22 @@ def test_two_hoap3_folders_are_refused(tmp_path: Path) -> None:
         InputError, match=r"run\.toml: engine\.verify_hoap3_dir.*one HOAP-3 folder.*found 'b'"
     ):
         load_config(path)
+
+
+def test_the_posture_study_verifies_each_imitation(
+    hoap3_data: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """With verify = "fullbody" every study imitation says how it fared in physics."""
+    pytest.importorskip("mujoco")
+    monkeypatch.setenv("REWARDLFD_HOAP3_DIR", str(hoap3_data))
+    settings = engine.EngineSettings(
+        popsize=4, study_maxiter=2, study_pairs=2, n_permutations=10, verify="fullbody",
+        verify_candidates=3,
+    )  # fmt: skip
+    study = engine.posture_study(engine.synthetic_template(), settings)
+    assert len(study.results) == 2
+    assert all(r.verification.startswith("full-body: ") for r in study.results)
+    plain = engine.posture_study(
+        engine.synthetic_template(), settings.model_copy(update={"verify": "chain"})
+    )
+    assert all(r.verification == "" for r in plain.results)
