@@ -139,7 +139,7 @@ class FullBodyResult:
             if feasible and not o.stood:
                 notes.append(
                     f"{o.name}: within every limit of the 3-link model, but in full-body physics "
-                    f"it {o.outcome}."
+                    f"it did not stand ({o.outcome})."
                 )
             elif feasible is False and o.stood:
                 notes.append(f"{o.name}: outside a 3-link limit, yet it stood in physics.")
