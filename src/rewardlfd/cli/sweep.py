@@ -50,11 +50,13 @@ def _sweep(args: argparse.Namespace) -> int:
         if args.json:
             print(json.dumps(rows, indent=2))
         else:
-            print("tasks  workers  seconds  per task (s)  speed-up vs 1 worker")
+            print("tasks  workers  seconds  per task (s)  overhead per task (ms)  speed-up vs 1")
             for row in rows:
+                overhead = row.get("overhead_per_task_s")
+                cell = "—" if overhead is None else f"{1000 * overhead:.0f}"
                 print(
                     f"{row['tasks']:5d}  {row['workers']:7d}  {row['seconds']:7.2f}  "
-                    f"{row['seconds_per_task']:12.3f}  {row['speedup']:.2f}x"
+                    f"{row['seconds_per_task']:12.3f}  {cell:>22}  {row['speedup']:.2f}x"
                 )
         return 0
     if args.config is None:
