@@ -58,3 +58,31 @@ def test_animation_has_every_frame_at_a_readable_size(tmp_path: Path) -> None:
         assert gif.size[0] >= 300 * len(motions)
     with pytest.raises(ValueError, match="at least one motion"):
         write_animation(tmp_path / "none.gif", [])
+
+
+def test_animation_palette_keeps_frequent_colours_exactly(
+    tmp_path: Path, rng: np.random.Generator
+) -> None:
+    from rewardlfd.report.animation import _write_gif
+
+    # a background of a few colours that every frame shares, and a moving block of 300 more
+    frames = []
+    base = rng.integers(0, 4, (40, 50))[..., None] * np.array([60, 50, 40], dtype=np.uint8)
+    rare = rng.integers(0, 256, (300, 3), dtype=np.uint8)
+    for k in range(5):
+        frame = base.astype(np.uint8).copy()
+        frame[k : k + 15, 10:30] = rare[:300].reshape(15, 20, 3)
+        frames.append(frame)
+    _write_gif(tmp_path / "p.gif", frames, fps=10)
+    with Image.open(tmp_path / "p.gif") as gif:
+        assert gif.n_frames == len(frames)
+        decoded = []
+        for k in range(gif.n_frames):
+            gif.seek(k)
+            decoded.append(np.asarray(gif.convert("RGB")).astype(int))
+    for frame, got in zip(frames, decoded, strict=True):
+        outside = np.ones(frame.shape[:2], dtype=bool)
+        outside[:20, 10:30] = False
+        assert np.array_equal(got[outside], frame[outside])  # the shared scene exactly
+        # every other colour is drawn as a palette colour close to it
+        assert np.abs(got - frame).max() < 128

@@ -21,7 +21,6 @@ from rewardlfd.io import atomic_replace
 from rewardlfd.model import Chain
 
 if TYPE_CHECKING:
-    from matplotlib.artist import Artist
     from matplotlib.axes import Axes
 
 __all__ = ["Motion", "scale_bar_length", "write_animation"]
@@ -126,7 +125,7 @@ def write_animation(
     Path
         The written file.
     """
-    from matplotlib.animation import FuncAnimation, PillowWriter
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
     if not motions:
@@ -135,6 +134,7 @@ def write_animation(
     reach = max(float(sum(m.chain.lengths)) for m in motions)
     bar_m = scale_bar_length(1.5 * reach)
     fig = Figure(figsize=(3.6 * len(motions), 3.5), dpi=90, layout="constrained")
+    canvas = FigureCanvasAgg(fig)
     axes = fig.subplots(1, len(motions), squeeze=False, sharex=True, sharey=True)[0]
     lines = []
     clocks = []
@@ -150,26 +150,66 @@ def write_animation(
         ax.set_xticks([])
         ax.set_yticks([])
         _draw_scene(ax, motion, pos[0], bar_m)
-        (line,) = ax.plot([], [], "-o", color="tab:blue", lw=3, ms=5, zorder=4)
+        (line,) = ax.plot([], [], "-o", color="tab:blue", lw=3, ms=5, zorder=4, animated=True)
         lines.append(line)
         clocks.append(ax.text(0.97, 0.96, "", transform=ax.transAxes, ha="right", va="top",
-                              fontsize=10))  # fmt: skip
+                              fontsize=10, animated=True))  # fmt: skip
     fig.suptitle("one scale for every panel (true relative size)", fontsize=10)
-
-    def draw(k: int) -> list[Artist]:
+    # The scene is drawn (and laid out) once; every frame redraws only the figures and clocks
+    # over it, which is what a full redraw would give, at a fraction of the cost.
+    canvas.draw()
+    background = canvas.copy_from_bbox(fig.bbox)
+    rgb = []
+    for k in range(n_frames):
+        canvas.restore_region(background)
         for line, clock, (pos, t) in zip(lines, clocks, frames, strict=True):
             line.set_data(pos[k, :, 0], pos[k, :, 1])
             clock.set_text(f"t = {t[k]:.2f} s")
-        return [*lines, *clocks]
-
-    anim = FuncAnimation(fig, draw, frames=n_frames, blit=False)
+            fig.draw_artist(line)
+            fig.draw_artist(clock)
+        rgb.append(np.asarray(canvas.buffer_rgba())[..., :3].copy())
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".gif", dir=path.parent)
     os.close(fd)
     try:
-        anim.save(tmp, writer=PillowWriter(fps=fps))
+        _write_gif(tmp, rgb, fps)
         atomic_replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
     return path
+
+
+def _write_gif(path: str | Path, frames: Sequence[NDArray[np.uint8]], fps: int) -> None:
+    """Write RGB frames as a looping GIF in one palette: the 256 most frequent colours.
+
+    The frames share the scene and the figures' few colours: the most frequent 256 of them hold
+    nearly every pixel exactly, and each remaining colour is drawn as its nearest palette entry.
+    One palette and a table lookup per frame cost a fraction of quantising every frame anew.
+    """
+    from PIL import Image
+
+    packed = [
+        (f[..., 0].astype(np.uint32) << 16) | (f[..., 1].astype(np.uint32) << 8) | f[..., 2]
+        for f in frames
+    ]
+    colours = Image.fromarray(np.concatenate(frames, axis=0)).getcolors(1 << 24)
+    if colours is None:  # pragma: no cover - getcolors returns None only above maxcolors
+        raise RuntimeError("more colours than an RGB image can hold")
+    colours.sort(key=lambda item: -item[0])
+    present = np.array([c for _, c in colours], dtype=np.int64)  # most frequent first
+    palette = present[:256]
+    nearest = np.argmin(((present[:, None, :] - palette[None, :, :]) ** 2).sum(axis=2), axis=1)
+    lookup = np.zeros(1 << 24, dtype=np.uint8)
+    lookup[(present[:, 0] << 16) | (present[:, 1] << 8) | present[:, 2]] = nearest
+    flat = np.zeros((256, 3), dtype=np.uint8)
+    flat[: len(palette)] = palette
+    images = []
+    for key in packed:
+        image = Image.frombytes("P", (key.shape[1], key.shape[0]), lookup[key].tobytes())
+        image.putpalette(flat.ravel().tolist())
+        images.append(image)
+    images[0].save(
+        path, format="GIF", save_all=True, append_images=images[1:],
+        duration=int(1000 / fps), loop=0,
+    )  # fmt: skip
