@@ -37,6 +37,8 @@ study_pairs = 3
 study_maxiter = 3
 n_permutations = 60
 """
+# SVG is off by default; the run under test writes it too, so both formats are checked
+WITH_SVG = "[output]\nsvg = true\n"
 
 OUTPUTS = (
     "summary.json",
@@ -70,7 +72,7 @@ def workspace(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
     root = tmp_path_factory.mktemp("pipeline")
     data = generate_dataset(root / "demos", seed=0, n_trials=3)
     config_path = root / "reduced.toml"
-    config_path.write_text(REDUCED, encoding="utf-8")
+    config_path.write_text(REDUCED + WITH_SVG, encoding="utf-8")
     out = root / "out"
     status = main(
         ["run", "--config", str(config_path), "--data", str(data), "--out", str(out), "--quiet"]
@@ -235,7 +237,7 @@ def _copy_out(workspace: dict[str, Path], name: str) -> Path:
 
 def _config_without_figures(workspace: dict[str, Path]) -> Path:
     path = workspace["root"] / "no-figures.toml"
-    path.write_text(workspace["config"].read_text() + QUIET_OUTPUTS, encoding="utf-8")
+    path.write_text(REDUCED + QUIET_OUTPUTS, encoding="utf-8")
     return path
 
 

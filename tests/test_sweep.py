@@ -171,3 +171,42 @@ def test_sweep_on_a_separately_started_scheduler_and_worker(
             if proc is not None:
                 proc.terminate()
                 proc.wait(timeout=30)
+
+
+def test_study_tasks_opened_early_run_on_the_cluster_and_close_in_the_background() -> None:
+    import operator
+
+    from rewardlfd.engine import EngineSettings
+    from rewardlfd.sweep import StudyTasks
+
+    with StudyTasks(EngineSettings(study_workers=1)) as tasks:
+        assert tasks.start() is tasks  # opens in the background; the caller goes on
+        done: list[tuple[int, int]] = []
+        got = tasks(operator.mul, [1, 2, 3], 10, progress=lambda k, n: done.append((k, n)))
+        tasks.release()
+    assert got == [10, 20, 30]
+    assert done[-1] == (3, 3)
+
+
+def test_study_tasks_run_here_with_a_warning_when_no_cluster_starts(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    import operator
+    from collections.abc import Iterator
+    from contextlib import contextmanager
+
+    import rewardlfd.sweep as sweep_module
+    from rewardlfd.engine import EngineSettings
+
+    @contextmanager
+    def no_processes(*args: object) -> Iterator[None]:
+        raise OSError("cannot create processes")
+        yield
+
+    monkeypatch.setattr(sweep_module, "open_client", no_processes)
+    run = sweep_module.study_tasks(EngineSettings())
+    with pytest.warns(RuntimeWarning, match=r"did not start \(cannot create processes"):
+        assert run(operator.add, [1, 2], 5) == [6, 7]
+    remote = sweep_module.study_tasks(EngineSettings(study_scheduler="tcp://127.0.0.1:1"))
+    with pytest.raises(InputError, match=r"engine\.study_scheduler"):
+        remote(operator.add, [1], 5)

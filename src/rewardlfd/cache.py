@@ -27,7 +27,16 @@ from pydantic import BaseModel, ValidationError
 
 from rewardlfd.io import atomic_open
 
-__all__ = ["CacheError", "allowed_classes", "cache_key", "cached", "dump", "load"]
+__all__ = [
+    "CacheError",
+    "allowed_classes",
+    "cache_key",
+    "cached",
+    "dump",
+    "load",
+    "lookup",
+    "store",
+]
 
 T = TypeVar("T")
 _FORMAT = 1
@@ -254,6 +263,64 @@ def _discard(path: Path) -> None:
         path.unlink(missing_ok=True)
 
 
+def lookup(
+    folder: Path | None,
+    stage: str,
+    key: str,
+    expected: type | None = None,
+    *,
+    refresh: bool = False,
+    note: Callable[[str], None] | None = None,
+) -> tuple[bool, Any]:
+    """Return ``(True, result)`` for a usable cache entry of a stage, else ``(False, None)``.
+
+    An entry that cannot be read or holds another type is reported through ``note``; the next
+    :func:`store` of that stage and key replaces it. Parameters as for :func:`cached`.
+    """
+    if folder is None or refresh:
+        return False, None
+    path = folder / f"{stage}-{key}.npz"
+    if not path.is_file():
+        return False, None
+    try:
+        result = load(path)
+        if expected is not None and not isinstance(result, expected):
+            raise CacheError(
+                f"{path}: holds a {type(result).__name__}, the {stage} stage produces a "
+                f"{expected.__name__}"
+            )
+        return True, result
+    except CacheError as exc:
+        if note is not None:
+            note(f"discarded the cached {stage} result and recomputed it: {exc}")
+    return False, None
+
+
+def store(
+    folder: Path | None,
+    stage: str,
+    key: str,
+    result: Any,
+    *,
+    note: Callable[[str], None] | None = None,
+) -> None:
+    """Write a stage's result as its cache entry for ``key``, replacing whatever was there.
+
+    A result of a type :func:`dump` cannot write is left uncached with a note (the run goes on).
+    Parameters as for :func:`cached`.
+    """
+    if folder is None:
+        return
+    path = folder / f"{stage}-{key}.npz"
+    if path.exists() or path.is_symlink():
+        _discard(path)
+    try:
+        dump(result, path)
+    except TypeError as exc:  # a type the allow-list lacks: the run goes on without the entry
+        if note is not None:
+            note(f"the {stage} result was not cached: {exc}")
+
+
 def cached(
     folder: Path | None,
     stage: str,
@@ -292,25 +359,9 @@ def cached(
     """
     if folder is None:
         return compute(), False
-    path = folder / f"{stage}-{key}.npz"
-    if not refresh and path.is_file():
-        try:
-            result = load(path)
-            if expected is not None and not isinstance(result, expected):
-                raise CacheError(
-                    f"{path}: holds a {type(result).__name__}, the {stage} stage produces a "
-                    f"{expected.__name__}"
-                )
-            return result, True
-        except CacheError as exc:
-            if note is not None:
-                note(f"discarded the cached {stage} result and recomputed it: {exc}")
-    if path.exists() or path.is_symlink():
-        _discard(path)
+    hit, result = lookup(folder, stage, key, expected, refresh=refresh, note=note)
+    if hit:
+        return result, True
     result = compute()
-    try:
-        dump(result, path)
-    except TypeError as exc:  # a type the allow-list lacks: the run goes on without the entry
-        if note is not None:
-            note(f"the {stage} result was not cached: {exc}")
+    store(folder, stage, key, result, note=note)
     return result, False

@@ -101,9 +101,11 @@ class OutputConfig(BaseModel):
     figures : bool
         Write the figures (PNG) into ``figures/``.
     svg : bool
-        Also write every figure as SVG (vector graphics for papers; takes longer than the PNG).
+        Also write every figure as SVG (vector graphics for papers; off by default: it costs
+        more than the PNG, which the report embeds).
     animation : bool
-        Write ``animation.gif`` (a human demonstration and the robot standing up).
+        Write ``animation.gif`` (a human demonstration and the robot standing up; the report
+        embeds it).
     report : bool
         Write ``report.html`` (needs ``figures``).
     """
@@ -111,7 +113,7 @@ class OutputConfig(BaseModel):
     model_config = ConfigDict(frozen=True, extra="forbid")
 
     figures: bool = True
-    svg: bool = True
+    svg: bool = False
     animation: bool = True
     report: bool = True
 

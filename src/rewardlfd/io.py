@@ -7,6 +7,7 @@ import os
 import tempfile
 from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
+from contextvars import ContextVar
 from pathlib import Path
 from typing import IO, TYPE_CHECKING, Any
 
@@ -23,6 +24,7 @@ __all__ = [
     "atomic_write_bytes",
     "atomic_write_json",
     "atomic_write_text",
+    "figure_formats",
     "json_ready",
     "save_figure",
     "write_table",
@@ -185,8 +187,27 @@ def write_table(
     return [target, meta]
 
 
+_FORMATS: ContextVar[tuple[str, ...]] = ContextVar("figure_formats", default=("png", "svg"))
+
+
+@contextmanager
+def figure_formats(formats: Sequence[str]) -> Iterator[None]:
+    """Within the block, :func:`save_figure` called without ``formats`` writes these formats.
+
+    Parameters
+    ----------
+    formats : sequence of {"png", "svg"}
+        E.g. ``("png",)`` for a run whose configuration leaves SVG out (``[output] svg``).
+    """
+    token = _FORMATS.set(tuple(formats))
+    try:
+        yield
+    finally:
+        _FORMATS.reset(token)
+
+
 def save_figure(
-    fig: Figure, out_dir: str | Path, name: str, formats: Sequence[str] = ("png", "svg")
+    fig: Figure, out_dir: str | Path, name: str, formats: Sequence[str] | None = None
 ) -> list[Path]:
     """Save a matplotlib figure as ``name.png`` (and ``name.svg``) atomically and close it.
 
@@ -199,7 +220,8 @@ def save_figure(
     name : str
         The file stem, e.g. ``"fig05_zmp"``.
     formats : sequence of {"png", "svg"}, optional
-        The files to write, in this order (PNG at 130 dpi).
+        The files to write, in this order (PNG at 130 dpi); default those of the enclosing
+        :func:`figure_formats` block, else both.
 
     Returns
     -------
@@ -208,6 +230,8 @@ def save_figure(
     """
     import matplotlib.pyplot as plt
 
+    if formats is None:
+        formats = _FORMATS.get()
     unknown = set(formats) - {"png", "svg"}
     if unknown:
         raise ValueError(f"save_figure: formats must be 'png' or 'svg', not {sorted(unknown)}")

@@ -23,6 +23,14 @@ their inputs, so a re-run reuses them when nothing they depend on has changed):
    simulations for the report's frames);
 9. ``outputs`` — trajectories, figures, animation, ``summary.json``, ``report.html``.
 
+Work that does not wait for the stage before it runs beside it, on the machine's other cores:
+the identification starts with the run (it needs only the HOAP-3 recordings), the study's dask
+cluster opens and warms up while the first stages run, the full-body execution runs beside the
+objective stage, and each figure is drawn as soon as the results it shows exist, all in processes
+forked at the start of the run (:class:`_Jobs`). The results are the same as one after the other;
+a stage's time is the time the run spent in it, so for the identification and the full-body
+stage it is the wait for their result.
+
 A cache entry that cannot be read, names a type that is not a result, or holds another
 stage's result is discarded with a note and recomputed (:func:`rewardlfd.cache.cached`). The
 result files are written into a staging folder and published as one unit
@@ -35,28 +43,31 @@ two runs with the same seed and configuration give identical files apart from th
 from __future__ import annotations
 
 import hashlib
+import os
 import platform
 import shutil
 import time
 from collections.abc import Callable, Iterator
-from contextlib import contextmanager
+from contextlib import ExitStack, contextmanager
 from dataclasses import dataclass, field
 from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, TypeVar
 
-from rewardlfd import __version__
-from rewardlfd.cache import cache_key, cached
+from rewardlfd import __version__, cache
+from rewardlfd.cache import cache_key
 from rewardlfd.config import RunConfig, check_config, config_toml
 from rewardlfd.errors import InputError
 
 if TYPE_CHECKING:
+    from rewardlfd.config import OutputConfig
     from rewardlfd.demos import DemoSet
     from rewardlfd.engine import HumanTemplate, MotionResult, StudyResult
     from rewardlfd.engine._baselines import MethodComparison
     from rewardlfd.hoap3 import Identification, Recordings
     from rewardlfd.model import Chain, RobotLimits
     from rewardlfd.objective import ObjectiveValidation
+    from rewardlfd.report.outputs import Figures, Pending
     from rewardlfd.robot import FullBodyResult
 
 __all__ = ["STAGES", "RunResult", "run"]
@@ -157,6 +168,88 @@ def _fingerprint(folder: Path, files: list[Path]) -> list[tuple[str, str]]:
     return rows
 
 
+class _Later:
+    """A job run in this process when its result is asked for (no worker processes)."""
+
+    def __init__(self, fn: Callable[..., Any], args: tuple[Any, ...]) -> None:
+        self.fn, self.args = fn, args
+
+    def result(self) -> Any:
+        return self.fn(*self.args)
+
+
+class _Failed:
+    """An :class:`InputError` of a job, in a form that crosses the process boundary."""
+
+    def __init__(self, exc: InputError) -> None:
+        self.fields = (exc.file, exc.field, exc.expected, exc.found)
+
+
+def _call(fn: Callable[..., Any], *args: Any) -> Any:
+    try:
+        return fn(*args)
+    except InputError as exc:  # its constructor's arguments are not its pickled state
+        return _Failed(exc)
+
+
+class _Returned:
+    """A job's result, with the :class:`InputError` it raised re-raised here."""
+
+    def __init__(self, future: Any) -> None:
+        self.future = future
+
+    def result(self) -> Any:
+        value = self.future.result()
+        if isinstance(value, _Failed):
+            raise InputError(*value.fields)
+        return value
+
+
+class _Jobs:
+    """Independent jobs of a run in worker processes forked when the run starts.
+
+    The workers are forked before any other thread of the run exists (the study's cluster, the
+    compiled engine's threads), one per core up to four; a job's arguments and result are
+    pickled. Where ``fork`` is not available or there is one core, :meth:`submit` returns a job
+    that runs in this process when its result is asked for.
+    """
+
+    def __init__(self) -> None:
+        import multiprocessing as mp
+
+        cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else 1
+        self.workers = min(cores, 4) if "fork" in mp.get_all_start_methods() else 1
+        self._pool: Any = None
+        if self.workers >= 2:
+            from concurrent.futures import ProcessPoolExecutor
+
+            self._pool = ProcessPoolExecutor(self.workers, mp_context=mp.get_context("fork"))
+            self._pool.submit(int)  # forks every worker now (a fork pool starts them all at once)
+
+    def submit(self, fn: Callable[..., Any], *args: Any) -> Pending:
+        """Start ``fn(*args)``; the returned job's ``result()`` waits for it."""
+        if self._pool is None:
+            return _Later(fn, args)
+        return _Returned(self._pool.submit(_call, fn, *args))
+
+    def close(self) -> None:
+        """Wait for the jobs that are running; drop those that have not started."""
+        if self._pool is not None:
+            self._pool.shutdown(wait=True, cancel_futures=True)
+            self._pool = None
+
+
+@dataclass
+class _Started:
+    """A stage whose result is being computed elsewhere (or was found in the cache)."""
+
+    name: str
+    key: str | None
+    job: Pending | None
+    result: Any = None
+    hit: bool = False
+
+
 @dataclass
 class _Stages:
     """The stages of one run: each timed, its result cached under ``cache_dir`` by its key."""
@@ -164,6 +257,9 @@ class _Stages:
     log: _Log
     cache_dir: Path
     refresh: bool
+
+    def _note(self, text: str) -> None:
+        self.log.info(f"  note: {text}")
 
     def run(
         self,
@@ -178,17 +274,51 @@ class _Stages:
         ``compute`` receives a function that updates the stage's live status.
         """
         with self.log.stage(name, what) as update:
-            result, hit = cached(
+            result, hit = cache.cached(
                 None if key is None else self.cache_dir,
                 name,
                 key or "",
                 lambda: compute(update),
                 expected,
                 refresh=self.refresh,
-                note=lambda text: self.log.info(f"  note: {text}"),
+                note=self._note,
             )
             self.log.cache_hits[name] = hit
         return result
+
+    def start(
+        self,
+        name: str,
+        key: str | None,
+        expected: type,
+        jobs: _Jobs,
+        fn: Callable[..., Any],
+        *args: Any,
+    ) -> _Started:
+        """Start stage ``name`` as a job unless its result is cached; :meth:`finish` it later."""
+        folder = None if key is None else self.cache_dir
+        hit, result = cache.lookup(folder, name, key or "", expected, refresh=self.refresh,
+                                   note=self._note)  # fmt: skip
+        if hit:
+            return _Started(name, None, None, result, hit=True)
+        return _Started(name, key, jobs.submit(fn, *args))
+
+    def finish(self, started: _Started, what: str) -> Any:
+        """Time stage ``started.name`` as the wait for its job; cache what the job returned."""
+        with self.log.stage(started.name, what):
+            if started.job is None:
+                result = started.result
+            else:
+                result = started.job.result()
+                if started.key is not None:
+                    cache.store(self.cache_dir, started.name, started.key, result,
+                                note=self._note)  # fmt: skip
+            self.log.cache_hits[started.name] = started.hit
+        return result
+
+    def may_hit(self, name: str) -> bool:
+        """Whether the cache holds any entry of stage ``name`` that this run may use."""
+        return not self.refresh and any(self.cache_dir.glob(f"{name}-*.npz"))
 
 
 def run(
@@ -263,10 +393,48 @@ def _run_stages(
     config: RunConfig, data_dir: str | Path | None, staged: Path, stages: _Stages
 ) -> dict[str, Any]:
     """Every stage of :func:`run`, writing the result files into ``staged``."""
+    with ExitStack() as stack:
+        jobs = _Jobs()  # forked first, before the study's cluster starts its threads
+        stack.callback(jobs.close)
+        return _stages_with(config, data_dir, staged, stages, jobs, stack)
+
+
+def _stages_with(
+    config: RunConfig,
+    data_dir: str | Path | None,
+    staged: Path,
+    stages: _Stages,
+    jobs: _Jobs,
+    stack: ExitStack,
+) -> dict[str, Any]:
     from rewardlfd import behaviour, demos, engine, hoap3, sweep
+    from rewardlfd.report import outputs
 
     log = stages.log
     notes: list[str] = []
+    figures = outputs.Figures(staged, config.output, jobs.submit)
+
+    # 4. robot identification, started now: it needs only the HOAP-3 recordings ------------------
+    hoap3_folder, rec = hoap3.find_recordings(config.robot.hoap3_dir)
+    if rec is None:
+        identify = _Started("identify", None, None)
+    else:
+        identify = stages.start(
+            "identify",
+            cache_key(
+                "identify",
+                _fingerprint(rec.folder, rec.files()),
+                config.identify.model_dump(mode="json"),
+            ),
+            hoap3.Identification,
+            jobs,
+            rec.identify,
+            config.identify,
+        )
+    # the study's cluster opens and warms up while the stages before the study run
+    study_tasks = stack.enter_context(sweep.StudyTasks(config.engine))
+    if not stages.may_hit("study"):
+        study_tasks.start()
 
     # 1. demonstrations ---------------------------------------------------------------------
     with log.stage("demonstrations", "demonstrations"):
@@ -313,25 +481,14 @@ def _run_stages(
         lambda _: behaviour.human_behaviour(demo_set, config.rtpm, config.human),
         behaviour.BehaviourResult,
     )
+    figures.human(human)
     if human.groups is not None:
         g = human.groups
         log.info(f"  group split: e = {g.e:.4f}, Pe = {100 * g.pe:.4f} %, p = {g.p_value:.3f}")
 
-    # 4. robot identification ---------------------------------------------------------------------
-    hoap3_folder, rec = hoap3.find_recordings(config.robot.hoap3_dir)
-    identification = stages.run(
-        "identify",
-        "robot identification",
-        None
-        if rec is None
-        else cache_key(
-            "identify",
-            _fingerprint(rec.folder, rec.files()),
-            config.identify.model_dump(mode="json"),
-        ),
-        lambda _: None if rec is None else rec.identify(config.identify),
-        hoap3.Identification,
-    )
+    # 4. robot identification (its result) ----------------------------------------------------
+    identification = stages.finish(identify, "robot identification")
+    figures.identification(identification)
     robot = hoap3.robot_chain(config.robot.chain, config.identify, identification, hoap3_folder)
     if robot.note is not None:
         notes.append(robot.note)
@@ -363,6 +520,7 @@ def _run_stages(
         lambda _: engine.innovate(imitation, template, config.engine),
         engine.MotionResult,
     )
+    figures.animation(demo_set.trials[0], demo_set.generated, imitation, innovation)
     for res in (imitation, innovation):
         state = "feasible" if res.feasible else "INFEASIBLE"
         log.info(f"  {res.kind}: mean reward {res.mean_reward:.4f}, {state}")
@@ -378,14 +536,23 @@ def _run_stages(
             chain,
             limits,
             progress=lambda done, total: update(f"imitation {done} of {total}"),
-            map_tasks=sweep.study_tasks(config.engine),
+            map_tasks=study_tasks,
         ),
         engine.StudyResult,
     )
+    study_tasks.release()  # the cluster closes in the background
     log.info(
         f"  robot vs human RTPM: e = {study.e:.4f}, Pe = {100 * study.pe:.4f} %"
         + (f", p = {study.p_value:.3f}" if study.p_value is not None else "")
     )
+    figures.robot(imitation, innovation, study, human.generated)
+
+    # 8. full-body physics, started now: it runs beside the objective stage --------------------
+    fullbody_job = None
+    if rec is not None and rec.mass_properties is not None:
+        fullbody_job = jobs.submit(
+            _fullbody, rec, identification, imitation, innovation, study, staged, config.output
+        )
 
     # 7. the objective, baselines and the front (not cached: they keep whole simulations) ------
     with log.stage("objective", "objective validation, baselines and the front"):
@@ -393,14 +560,12 @@ def _run_stages(
             config, demo_set, template, chain, limits, imitation, innovation, notes, log
         )
 
-    # 8. full-body physics ------------------------------------------------------------------------
+    # 8. full-body physics (its result) -----------------------------------------------------------
     with log.stage("fullbody", "plans executed on a full-body HOAP-3 (MuJoCo)"):
-        fullbody = _fullbody_stage(rec, identification, imitation, innovation, study, notes, log)
+        fullbody = _fullbody_stage(fullbody_job, figures, len(study.results), notes, log)
 
     # 9. outputs --------------------------------------------------------------------------------
     with log.stage("outputs", "figures, trajectories, animation, report"):
-        from rewardlfd.report import outputs
-
         summary = {
             "rewardlfd": __version__,
             "seed": config.seed,
@@ -443,6 +608,7 @@ def _run_stages(
             timings=log.timings,
             cache_hits=log.cache_hits,
             versions=_versions(),
+            figures=figures,
         )
     # the outputs stage's own time is known only now; rewrite summary.json with it
     return outputs.finish_summary(staged, log.timings, log.cache_hits)
@@ -492,24 +658,18 @@ def _objective_stage(
     return validation, comparison
 
 
-def _fullbody_stage(
-    rec: Recordings | None,
+def _fullbody(
+    rec: Recordings,
     identification: Identification | None,
     imitation: MotionResult,
     innovation: MotionResult,
     study: StudyResult,
-    notes: list[str],
-    log: _Log,
-) -> FullBodyResult | None:
-    """Replay the recording and execute every plan in MuJoCo (needs the mass properties)."""
-    if rec is None or rec.mass_properties is None:
-        notes.append(
-            "full-body execution skipped: the HOAP-3 mass properties (mass_properties.json) "
-            "were not found"
-        )
-        log.info(f"  note: {notes[-1]}")
-        return None
+    out: Path,
+    output: OutputConfig,
+) -> tuple[FullBodyResult, list[Path]]:
+    """Replay the recording, execute every plan in MuJoCo and draw the stage's figures (a job)."""
     from rewardlfd import robot
+    from rewardlfd.report.outputs import fullbody_figures
 
     chain_zmp = None
     if identification is not None:
@@ -525,10 +685,26 @@ def _fullbody_stage(
         mass_properties=rec.mass_properties,
         recordings=rec.folder,
     )
+    return result, fullbody_figures(result, out, output)
+
+
+def _fullbody_stage(
+    job: Pending | None, figures: Figures, n_postures: int, notes: list[str], log: _Log
+) -> FullBodyResult | None:
+    """Wait for the full-body job; without the mass properties note that it was skipped."""
+    if job is None:
+        notes.append(
+            "full-body execution skipped: the HOAP-3 mass properties (mass_properties.json) "
+            "were not found"
+        )
+        log.info(f"  note: {notes[-1]}")
+        return None
+    result, paths = job.result()
+    figures.include(paths)
     outcomes = {o.name: o for o in result.outcomes}
     for name in ("imitation", "innovation"):
         if name in outcomes:
             log.info(f"  full-body physics: {name} {outcomes[name].outcome}")
     stood = sum(o.stood for name, o in outcomes.items() if name.startswith("posture_"))
-    log.info(f"  full-body physics: {stood} of {len(study.results)} study postures stood")
+    log.info(f"  full-body physics: {stood} of {n_postures} study postures stood")
     return result

@@ -54,6 +54,7 @@ if TYPE_CHECKING:
 __all__ = [
     "METHODS",
     "Cell",
+    "StudyTasks",
     "SweepConfig",
     "SweepResult",
     "load_sweep_config",
@@ -847,15 +848,137 @@ def scaling(
     return rows
 
 
-def study_tasks(settings: Any) -> Callable[..., list[Any]]:
-    """Return how the posture study maps its searches: ``dask.distributed`` tasks, as a sweep.
+class StudyTasks:
+    """The posture study's tasks on ``dask.distributed``, on a cluster that can open early.
 
     The tasks run on the scheduler at ``settings.study_scheduler`` or on a new local cluster of
     ``settings.study_workers`` workers (0: one per core), each worker warmed up first
-    (:func:`warm_engine`). When a local cluster cannot start its worker processes (a script
-    that calls the run without an ``if __name__ == "__main__":`` guard, a sandbox without
-    process creation), the searches run in this process instead, with a warning; a scheduler
-    that cannot be reached is an error.
+    (:func:`warm_engine`). :meth:`start` opens the cluster in a background thread, so that its
+    start and the workers' warm-up overlap the work before the study (a run starts it first);
+    calling the object opens it if that has not happened. :meth:`release` lets it close in the
+    background once the study is done; :meth:`close` (or leaving the ``with`` block) waits for
+    that. When a local cluster cannot start its worker processes (a script that calls the run
+    without an ``if __name__ == "__main__":`` guard, a sandbox without process creation), the
+    searches run in this process instead, with a warning; a scheduler that cannot be reached is
+    an error.
+
+    Parameters
+    ----------
+    settings : rewardlfd.engine.EngineSettings
+        ``study_workers`` and ``study_scheduler``.
+    """
+
+    def __init__(self, settings: Any) -> None:
+        import threading
+
+        self.scheduler: str | None = settings.study_scheduler or None
+        self.workers: int | None = settings.study_workers or None
+        self._thread: threading.Thread | None = None
+        self._ready = threading.Event()
+        self._done = threading.Event()
+        self._client: Any = None
+        self._error: BaseException | None = None
+
+    def start(self) -> StudyTasks:
+        """Open the cluster (or connect to the scheduler) in a background thread; return self."""
+        import threading
+
+        if self._thread is None:
+            self._thread = threading.Thread(target=self._serve, name="study-cluster", daemon=True)
+            self._thread.start()
+        return self
+
+    def _serve(self) -> None:
+        try:
+            # the client is opened and closed in this thread (dask ties it to the thread's context)
+            with open_client(self.scheduler, self.workers) as client:
+                client.run(warm_engine)
+                self._client = client
+                self._ready.set()
+                self._done.wait()
+                self._client = None
+        except BaseException as exc:  # handed to the caller of the tasks
+            self._error = exc
+        finally:
+            self._ready.set()
+
+    def __call__(
+        self,
+        fn: Callable[..., Any],
+        items: Sequence[Any],
+        *args: Any,
+        progress: Callable[[int, int], None] | None = None,
+    ) -> list[Any]:
+        """Return ``fn(item, *args)`` for every item (an exception where one failed).
+
+        Parameters
+        ----------
+        fn : callable
+            The task (importable, so that workers can run it).
+        items : sequence
+            One task per item.
+        *args
+            Shared arguments.
+        progress : callable, optional
+            ``progress(done, total)`` after every finished task.
+
+        Returns
+        -------
+        list
+            The results in the order of ``items``.
+        """
+        import warnings
+
+        self.start()
+        self._ready.wait()
+        client = self._client
+        if client is not None:
+            try:
+                return map_tasks(fn, items, *args, client=client, progress=progress)
+            except (OSError, RuntimeError, TimeoutError) as exc:
+                self._error = exc
+        error = self._error
+        if not isinstance(error, OSError | RuntimeError | TimeoutError):
+            raise error if error is not None else RuntimeError("the study's dask client is closed")
+        if self.scheduler:
+            raise InputError(
+                None, "engine.study_scheduler", "a reachable dask scheduler", self.scheduler
+            ) from error
+        warnings.warn(
+            f"the posture study's local dask cluster did not start ({error}); its searches "
+            "run one after the other in this process",
+            RuntimeWarning,
+            stacklevel=2,
+        )
+        out = []
+        for item in items:
+            out.append(fn(item, *args))
+            if progress is not None:
+                progress(len(out), len(items))
+        return out
+
+    def release(self) -> None:
+        """Let the cluster close in the background (the tasks are done)."""
+        self._done.set()
+
+    def close(self) -> None:
+        """Close the cluster and wait until it is closed."""
+        self._done.set()
+        if self._thread is not None:
+            self._thread.join()
+            self._thread = None
+
+    def __enter__(self) -> StudyTasks:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
+def study_tasks(settings: Any) -> Callable[..., list[Any]]:
+    """Return how the posture study maps its searches: ``dask.distributed`` tasks, as a sweep.
+
+    Each call opens a :class:`StudyTasks` cluster, runs the tasks on it and closes it.
 
     Parameters
     ----------
@@ -867,8 +990,6 @@ def study_tasks(settings: Any) -> Callable[..., list[Any]]:
     callable
         ``map_tasks(fn, items, *shared, progress=None) -> list``.
     """
-    scheduler = settings.study_scheduler or None
-    workers = settings.study_workers or None
 
     def run(
         fn: Callable[..., Any],
@@ -876,34 +997,7 @@ def study_tasks(settings: Any) -> Callable[..., list[Any]]:
         *args: Any,
         progress: Callable[[int, int], None] | None = None,
     ) -> list[Any]:
-        import warnings
-
-        try:
-            return map_tasks(
-                fn,
-                items,
-                *args,
-                scheduler=scheduler,
-                workers=workers,
-                progress=progress,
-                setup=warm_engine,
-            )
-        except (OSError, RuntimeError, TimeoutError) as exc:
-            if scheduler:
-                raise InputError(
-                    None, "engine.study_scheduler", "a reachable dask scheduler", scheduler
-                ) from exc
-            warnings.warn(
-                f"the posture study's local dask cluster did not start ({exc}); its searches "
-                "run one after the other in this process",
-                RuntimeWarning,
-                stacklevel=2,
-            )
-        out = []
-        for item in items:
-            out.append(fn(item, *args))
-            if progress is not None:
-                progress(len(out), len(items))
-        return out
+        with StudyTasks(settings) as tasks:
+            return tasks(fn, items, *args, progress=progress)
 
     return run

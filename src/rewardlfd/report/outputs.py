@@ -17,17 +17,16 @@ from __future__ import annotations
 
 import hashlib
 import json
-import os
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Mapping
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, Protocol
 
-from rewardlfd.io import atomic_write_json, atomic_write_text, json_ready
+from rewardlfd.io import atomic_write_json, atomic_write_text, figure_formats, json_ready
 
 if TYPE_CHECKING:
     from rewardlfd.behaviour import BehaviourResult
-    from rewardlfd.config import RunConfig
-    from rewardlfd.demos import DemoSet
+    from rewardlfd.config import OutputConfig, RunConfig
+    from rewardlfd.demos import DemoSet, Trial
     from rewardlfd.engine import MotionResult, StudyResult
     from rewardlfd.engine._baselines import MethodComparison
     from rewardlfd.hoap3 import Identification
@@ -35,7 +34,7 @@ if TYPE_CHECKING:
     from rewardlfd.report.html import Headline
     from rewardlfd.robot import FullBodyResult
 
-__all__ = ["finish_summary", "render_jobs", "write_all"]
+__all__ = ["Figures", "finish_summary", "fullbody_figures", "write_all"]
 
 _TIMING_KEYS = ("seconds", "elapsed_s", "seconds_per_execution")
 
@@ -210,6 +209,7 @@ def write_all(
     timings: Mapping[str, float],
     cache_hits: Mapping[str, bool],
     versions: Mapping[str, str],
+    figures: Figures | None = None,
 ) -> list[Path]:
     """Write every output of a run (see the module docstring).
 
@@ -245,6 +245,9 @@ def write_all(
         Per-stage wall time (s) and whether it came from the cache.
     versions : mapping
         Package versions.
+    figures : Figures, optional
+        The figures and the animation, already started stage by stage (the run's); default
+        all of them drawn here, one after the other.
 
     Returns
     -------
@@ -252,6 +255,15 @@ def write_all(
         Files written.
     """
     from rewardlfd import engine
+
+    if figures is None:
+        figures = Figures(out, config.output)
+        figures.human(human)
+        figures.identification(identification)
+        figures.animation(demo_set.trials[0], demo_set.generated, imitation, innovation)
+        figures.robot(imitation, innovation, study, human.generated)
+        if fullbody is not None:
+            figures.include(fullbody_figures(fullbody, out, config.output))
 
     written: list[Path] = [atomic_write_text(out / "config.toml", config_text)]
     summary = _complete_summary(
@@ -280,20 +292,23 @@ def write_all(
     written += engine.write_motion(imitation, traj, "imitation", provenance)
     written += engine.write_motion(innovation, traj, "innovation", provenance)
 
-    rendered = render_jobs(_jobs(out, config, demo_set, human, identification, imitation,
-                                 innovation, study, fullbody))  # fmt: skip
-    paths = sorted({p for group in rendered for p in group})
-    written += paths
-    figures = [(p, _caption(p.stem)) for p in paths if p.suffix == ".png"]
+    captioned: list[tuple[Path, str]] = []
     if config.output.figures:
-        objective_figures = fig_objective.save_objective_figures(
-            out / "figures", validations, comparison.front, imitation, innovation,
-            comparison.rows, imitation.limits,
-        )  # fmt: skip
-        figures += objective_figures
-        written += [p for p, _ in objective_figures]
+        # drawn here while the figures started earlier are finished elsewhere
+        with figure_formats(figures.formats):
+            objective_figures = fig_objective.save_objective_figures(
+                out / "figures", validations, comparison.front, imitation, innovation,
+                comparison.rows, imitation.limits,
+            )  # fmt: skip
+    else:
+        objective_figures = []
+    paths = figures.paths()
+    written += paths
+    captioned = [(p, _caption(p.stem)) for p in paths if p.suffix == ".png"]
+    captioned += objective_figures
+    written += [p for p, _ in objective_figures]
     if config.output.animation:
-        figures.append(
+        captioned.append(
             (
                 out / "animation.gif",
                 "Animation: a human demonstration"
@@ -310,7 +325,7 @@ def write_all(
             fig_objective.objective_sections(*objective_args, horizon),
             fig_objective.objective_tables(*objective_args),
         )
-        written.append(_report(out, summary, demo_set, figures, config_text, fullbody, extra))
+        written.append(_report(out, summary, demo_set, captioned, config_text, fullbody, extra))
     return written
 
 
@@ -387,83 +402,164 @@ def _complete_summary(
     return ready
 
 
-Job = tuple[Callable[..., list[Path]], tuple[Any, ...]]
+class Pending(Protocol):
+    """A job started elsewhere (e.g. a :class:`concurrent.futures.Future`)."""
+
+    def result(self) -> Any:
+        """Wait for the job and return what it returned (or raise what it raised)."""
 
 
-def render_jobs(jobs: Sequence[Job], workers: int | None = None) -> list[list[Path]]:
-    """Run independent rendering jobs (figures, animation), in parallel processes if possible.
+class _Later:
+    """A job drawn in this process when its result is asked for."""
 
-    Matplotlib renders in one thread per process, so the figures and the animation are drawn by
-    up to ``workers`` forked processes (measured faster than one process on a 2-core machine,
-    side by side in one run). Where ``fork`` is not available, or there is one core, they run
-    one after the other.
+    def __init__(self, fn: Callable[..., list[Path]], args: tuple[Any, ...]) -> None:
+        self.fn, self.args = fn, args
+
+    def result(self) -> list[Path]:
+        return self.fn(*self.args)
+
+
+def render(formats: tuple[str, ...], fn: Callable[..., list[Path]], *args: Any) -> list[Path]:
+    """Run a figure function with ``formats`` for the figures it saves (a job of :class:`Figures`).
 
     Parameters
     ----------
-    jobs : sequence of (callable, tuple)
-        Functions returning the paths they wrote, and their arguments; the longest first.
-    workers : int, optional
-        Processes; default the cores this process may use (at most one per job).
+    formats : tuple of str
+        ``("png",)`` or ``("png", "svg")`` (:func:`rewardlfd.io.figure_formats`).
+    fn : callable
+        Returns the paths it wrote.
+    *args
+        Its arguments.
 
     Returns
     -------
-    list of list of Path
-        The paths of each job, in the order of ``jobs``.
+    list of Path
+        What ``fn`` wrote.
     """
-    import multiprocessing as mp
-    from concurrent.futures import ProcessPoolExecutor
-
-    if workers is None:
-        workers = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else 1
-    workers = min(workers, len(jobs))
-    if workers < 2 or "fork" not in mp.get_all_start_methods():
-        return [fn(*args) for fn, args in jobs]
-    with ProcessPoolExecutor(workers, mp_context=mp.get_context("fork")) as pool:
-        futures = [pool.submit(fn, *args) for fn, args in jobs]
-        return [f.result() for f in futures]
+    with figure_formats(formats):
+        return fn(*args)
 
 
-def _jobs(
-    out: Path,
-    config: RunConfig,
-    demo_set: DemoSet,
-    human: BehaviourResult,
-    identification: Identification | None,
-    imitation: MotionResult,
-    innovation: MotionResult,
-    study: StudyResult,
-    fullbody: FullBodyResult | None = None,
-) -> list[Job]:
-    """List the rendering jobs the configuration asks for, the longest (measured) first."""
-    from rewardlfd.report.fig_human import save_human_figures
-    from rewardlfd.report.fig_identify import save_identification_figure
-    from rewardlfd.report.fig_robot import save_robot_figures
+class Figures:
+    """The figures and the animation of a run, each started as soon as what it shows exists.
 
-    jobs: list[Job] = []
-    if config.output.animation:
-        jobs.append((_animation, (out / "animation.gif", demo_set, imitation, innovation)))
-    if config.output.figures:
-        folder = out / "figures"
-        formats = ("png", "svg") if config.output.svg else ("png",)
-        jobs.append((save_human_figures, (human, folder, None, formats)))
-        robot = (imitation, innovation, study, human.generated, folder, formats)
-        jobs.append((save_robot_figures, robot))
-        if identification is not None:
-            jobs.append((save_identification_figure, (identification, folder, formats)))
-        if fullbody is not None:
-            from rewardlfd.report.fig_fullbody import save_fullbody_figures
+    Every figure is an independent job: given ``submit`` (e.g. a process pool's), each job is
+    handed to it when its method is called, so the figures are drawn beside the stages that
+    follow; without it they are drawn one after the other by :meth:`paths`. What is drawn
+    follows the ``[output]`` settings: PNG always, SVG with ``svg``, the GIF with ``animation``,
+    nothing without ``figures`` (the animation still follows ``animation``).
 
-            jobs.append((save_fullbody_figures, (fullbody, folder)))
-    return jobs
+    Parameters
+    ----------
+    out : Path
+        The run's output folder (figures go into ``figures/``).
+    output : rewardlfd.config.OutputConfig
+        What to draw.
+    submit : callable, optional
+        ``submit(fn, *args)`` returns a :class:`Pending` whose result is ``fn(*args)``.
+    """
+
+    def __init__(
+        self,
+        out: Path,
+        output: OutputConfig,
+        submit: Callable[..., Pending] | None = None,
+    ) -> None:
+        self.folder = out / "figures"
+        self.gif = out / "animation.gif"
+        self.output = output
+        self.formats: tuple[str, ...] = ("png", "svg") if output.svg else ("png",)
+        self._submit = submit
+        self._pending: list[Pending] = []
+        self._done: list[Path] = []
+
+    def _add(self, fn: Callable[..., list[Path]], *args: Any) -> None:
+        job = (self.formats, fn, *args)
+        self._pending.append(
+            _Later(render, job) if self._submit is None else self._submit(render, *job)
+        )
+
+    def human(self, human: BehaviourResult) -> None:
+        """Figs. 5-8, 11 and 17 (:func:`rewardlfd.report.fig_human.save_human_figures`)."""
+        if self.output.figures:
+            from rewardlfd.report.fig_human import save_human_figures
+
+            self._add(save_human_figures, human, self.folder, None, self.formats)
+
+    def identification(self, identification: Identification | None) -> None:
+        """Fig. 4, when the robot was identified."""
+        if self.output.figures and identification is not None:
+            from rewardlfd.report.fig_identify import save_identification_figure
+
+            self._add(save_identification_figure, identification, self.folder, self.formats)
+
+    def robot(
+        self, imitation: MotionResult, innovation: MotionResult, study: StudyResult, generated: bool
+    ) -> None:
+        """Figs. 12-16 (:func:`rewardlfd.report.fig_robot.save_robot_figures`)."""
+        if self.output.figures:
+            from rewardlfd.report.fig_robot import save_robot_figures
+
+            self._add(save_robot_figures, imitation, innovation, study, generated, self.folder,
+                      self.formats)  # fmt: skip
+
+    def animation(
+        self, trial: Trial, generated: bool, imitation: MotionResult, innovation: MotionResult
+    ) -> None:
+        """``animation.gif``: the human ``trial``, the imitation and the innovation."""
+        if self.output.animation:
+            self._add(_animation, self.gif, trial, generated, imitation, innovation)
+
+    def include(self, paths: list[Path]) -> None:
+        """Count figures another job wrote (e.g. :func:`fullbody_figures`)."""
+        self._done += paths
+
+    def paths(self) -> list[Path]:
+        """Wait for every job; return every file written, sorted.
+
+        Returns
+        -------
+        list of Path
+            The figures and the animation.
+        """
+        written = list(self._done)
+        for job in self._pending:
+            written += job.result()
+        self._pending, self._done = [], written
+        return sorted(set(written))
+
+
+def fullbody_figures(fullbody: FullBodyResult, out: Path, output: OutputConfig) -> list[Path]:
+    """Draw the figures of the full-body stage as ``output`` asks (none without ``figures``).
+
+    Parameters
+    ----------
+    fullbody : rewardlfd.robot.FullBodyResult
+        The stage's result.
+    out : Path
+        The run's output folder.
+    output : rewardlfd.config.OutputConfig
+        What to draw.
+
+    Returns
+    -------
+    list of Path
+        The files written.
+    """
+    if not output.figures:
+        return []
+    from rewardlfd.report.fig_fullbody import save_fullbody_figures
+
+    return render(("png", "svg") if output.svg else ("png",), save_fullbody_figures, fullbody,
+                  out / "figures")  # fmt: skip
 
 
 def _animation(
-    path: Path, demo_set: DemoSet, imitation: MotionResult, innovation: MotionResult
+    path: Path, trial: Trial, generated: bool, imitation: MotionResult, innovation: MotionResult
 ) -> list[Path]:
     from rewardlfd.report.animation import Motion, write_animation
 
-    trial = demo_set.trials[0]
-    label = "generated human" if demo_set.generated else "human"
+    label = "generated human" if generated else "human"
     motions = [
         Motion(
             f"{label}: participant {trial.participant}",
