@@ -25,11 +25,11 @@ their inputs, so a re-run reuses them when nothing they depend on has changed):
 
 Work that does not wait for the stage before it runs beside it, on the machine's other cores:
 the identification starts with the run (it needs only the HOAP-3 recordings), the study's dask
-cluster opens and warms up while the first stages run, the full-body execution runs beside the
-objective stage, and each figure is drawn as soon as the results it shows exist, all in processes
-forked at the start of the run (:class:`_Jobs`). The results are the same as one after the other;
-a stage's time is the time the run spent in it, so for the identification and the full-body
-stage it is the wait for their result.
+cluster opens and warms up beside the stages from the human RTPM to the study, the full-body
+execution runs beside the objective stage, and each figure is drawn as soon as the results it
+shows exist, in processes forked at the start of the run (:class:`_Jobs`). The results are the
+same as one after the other; a stage's time is the time the run spent in it, so for the
+identification and the full-body stage it is the wait for their result.
 
 A cache entry that cannot be read, names a type that is not a result, or holds another
 stage's result is discarded with a note and recomputed (:func:`rewardlfd.cache.cached`). The
@@ -431,10 +431,7 @@ def _stages_with(
             rec.identify,
             config.identify,
         )
-    # the study's cluster opens and warms up while the stages before the study run
     study_tasks = stack.enter_context(sweep.StudyTasks(config.engine))
-    if not stages.may_hit("study"):
-        study_tasks.start()
 
     # 1. demonstrations ---------------------------------------------------------------------
     with log.stage("demonstrations", "demonstrations"):
@@ -482,6 +479,10 @@ def _stages_with(
         behaviour.BehaviourResult,
     )
     figures.human(human)
+    if not stages.may_hit("study"):
+        # the study's cluster opens and warms up beside the stages up to the study (from the
+        # start of the run it would compete with the ingest and the identification)
+        study_tasks.start()
     if human.groups is not None:
         g = human.groups
         log.info(f"  group split: e = {g.e:.4f}, Pe = {100 * g.pe:.4f} %, p = {g.p_value:.3f}")
@@ -545,7 +546,6 @@ def _stages_with(
         f"  robot vs human RTPM: e = {study.e:.4f}, Pe = {100 * study.pe:.4f} %"
         + (f", p = {study.p_value:.3f}" if study.p_value is not None else "")
     )
-    figures.robot(imitation, innovation, study, human.generated)
 
     # 8. full-body physics, started now: it runs beside the objective stage --------------------
     fullbody_job = None
@@ -553,6 +553,7 @@ def _stages_with(
         fullbody_job = jobs.submit(
             _fullbody, rec, identification, imitation, innovation, study, staged, config.output
         )
+    figures.robot(imitation, innovation, study, human.generated)
 
     # 7. the objective, baselines and the front (not cached: they keep whole simulations) ------
     with log.stage("objective", "objective validation, baselines and the front"):
