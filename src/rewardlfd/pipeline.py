@@ -673,17 +673,23 @@ def _fullbody(
     from rewardlfd import robot
     from rewardlfd.report.outputs import fullbody_figures
 
+    from rewardlfd.model import hoap3_table1
+
     chain_zmp = None
+    chains = None
     if identification is not None:
         chain_zmp = {
             "identified": identification.zmp_identified,
             "table1": identification.zmp_table1,
         }
+        # the replay compares the full-body COM with both chains' (standing and seated)
+        chains = {"identified": identification.chain, "table1": hoap3_table1()}
     result = robot.execute_run(
         imitation,
         innovation,
         study.results,
         chain_zmp=chain_zmp,
+        chains=chains,
         mass_properties=rec.mass_properties,
         recordings=rec.folder,
     )
