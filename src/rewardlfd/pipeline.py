@@ -671,9 +671,8 @@ def _fullbody(
 ) -> tuple[FullBodyResult, list[Path]]:
     """Replay the recording, execute every plan in MuJoCo and draw the stage's figures (a job)."""
     from rewardlfd import robot
-    from rewardlfd.report.outputs import fullbody_figures
-
     from rewardlfd.model import hoap3_table1
+    from rewardlfd.report.outputs import fullbody_figures
 
     chain_zmp = None
     chains = None
