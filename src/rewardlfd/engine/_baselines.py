@@ -456,7 +456,7 @@ def _row(
     standing_tol: float,
     typicality: tuple[Array, float] | None = None,
 ) -> BaselineRow:
-    from rewardlfd.engine._front import typicality_of
+    from rewardlfd.engine._fitness import typicality_of
 
     e, e_common = _rtpm_errors(resampled, template)
     fit = float(np.sum((predicted - resampled[1:]) ** 2))
@@ -507,11 +507,9 @@ def row_from_evaluation(
     """
     sim = ev.simulation
     lift = float(sim.t[ev.liftoff_index]) if ev.liftoff_index >= 0 else float("nan")
-    inputs = problem.inputs
-    typical = (inputs.excess, inputs.typicality_weight) if inputs.typicality_weight > 0 else None
     return _row(
         method, problem.template, sim.t, sim.q, problem.q_end, ev.resampled, ev.predicted,
-        ev.margins, lift, standing_tol, typical,
+        ev.margins, lift, standing_tol, problem.typicality,
     )  # fmt: skip
 
 
@@ -614,9 +612,9 @@ def baseline_rows(
         ("imitation", imitation),
         ("innovation", innovation),
     ):
-        inputs = problem.inputs
-        typical = (inputs.excess, inputs.typicality_weight) if inputs.typicality_weight else None
-        rows.append(row_from_motion(name, result, template, bs.standing_tol_rad, typical))
+        rows.append(
+            row_from_motion(name, result, template, bs.standing_tol_rad, problem.typicality)
+        )
     return tuple(rows)
 
 

@@ -58,6 +58,7 @@ __all__ = [
     "objective_bound",
     "penalised_fitness",
     "resampling_weights",
+    "typicality_of",
     "typicality_term",
 ]
 
@@ -412,6 +413,12 @@ class FitnessProblem:
         """Penalised fitness of each candidate, shape (P,) (what DE minimises)."""
         return self.evaluate(params)[:, 0]
 
+    @property
+    def typicality(self) -> tuple[Array, float] | None:
+        """Surprise excess table and weight of the typicality term, None when it has none."""
+        weight = self.inputs.typicality_weight
+        return (self.inputs.excess, weight) if weight > 0.0 else None
+
 
 def default_via_bounds(
     settings: EngineSettings, limits: RobotLimits, q0: Array, q_end: Array
@@ -513,6 +520,37 @@ def typicality_term(template: HumanTemplate, settings: EngineSettings) -> tuple[
     horizon = None if settings.horizon == "open_loop" else int(settings.horizon)
     scale = markov.typicality_scale(template.profiles, template.T, template.edges, horizon, excess)
     return excess, float(settings.typicality_weight * scale)
+
+
+def typicality_of(
+    resampled: ArrayLike, typicality: tuple[Array, float] | None, edges: Array
+) -> float:
+    """Return the typicality term of a reward profile, ``λ s (Σ D)² / (N - 1)`` (or 0).
+
+    Parameters
+    ----------
+    resampled : array-like, shape (N,)
+        Reward profile at the RTPM's step.
+    typicality : (ndarray, float) or None
+        Surprise excess table and weight (:func:`rewardlfd.engine.typicality_term`); None when
+        the imitation fitness has no typicality term.
+    edges : ndarray, shape (S + 1,)
+        RTPM bin edges.
+
+    Returns
+    -------
+    float
+        The term (0 for None).
+    """
+    from rewardlfd.markov import typicality as typicality_values
+
+    if typicality is None:
+        return 0.0
+    excess, weight = typicality
+    r = np.asarray(resampled, dtype=float)
+    if not np.all(np.isfinite(r)):
+        return float("nan")
+    return float(weight * typicality_values(r, excess, edges)[0])
 
 
 def make_problem(

@@ -26,6 +26,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from pydantic import BaseModel, ConfigDict, Field, field_validator
 
+from rewardlfd.engine._fitness import typicality_of
+
 if TYPE_CHECKING:
     from rewardlfd.engine._fitness import HumanTemplate
     from rewardlfd.engine._optimise import MotionResult
@@ -116,37 +118,6 @@ def imitation_error(result: MotionResult) -> float:
         The error (dimensionless, reward²).
     """
     return float(np.sum((result.predicted - result.resampled[1:]) ** 2))
-
-
-def typicality_of(
-    resampled: ArrayLike, typicality: tuple[Array, float] | None, edges: Array
-) -> float:
-    """Return the typicality term of a reward profile, ``λ s (Σ D)² / (N - 1)`` (or 0).
-
-    Parameters
-    ----------
-    resampled : array-like, shape (N,)
-        Reward profile at the RTPM's step.
-    typicality : (ndarray, float) or None
-        Surprise excess table and weight (:func:`rewardlfd.engine.typicality_term`); None when
-        the imitation fitness has no typicality term.
-    edges : ndarray, shape (S + 1,)
-        RTPM bin edges.
-
-    Returns
-    -------
-    float
-        The term (0 for None).
-    """
-    from rewardlfd.markov import typicality as typicality_values
-
-    if typicality is None:
-        return 0.0
-    excess, weight = typicality
-    r = np.asarray(resampled, dtype=float)
-    if not np.all(np.isfinite(r)):
-        return float("nan")
-    return float(weight * typicality_values(r, excess, edges)[0])
 
 
 @dataclass(frozen=True)

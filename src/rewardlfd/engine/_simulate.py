@@ -38,7 +38,7 @@ from rewardlfd.constants import (
     PENALTY_OFFSET,
     SMALL_ANGLE_RAD,
 )
-from rewardlfd.engine._fitness import FitnessProblem, penalised_fitness
+from rewardlfd.engine._fitness import FitnessProblem, penalised_fitness, typicality_of
 from rewardlfd.engine._spline import spline_reference
 
 if TYPE_CHECKING:
@@ -493,9 +493,8 @@ def score_simulation(problem: FitnessProblem, sim: Simulation) -> Evaluation:
     horizon = None if settings.horizon == "open_loop" else int(settings.horizon)
     predicted = markov.horizon_prediction(rs, template.T, template.edges, horizon)
     imitation = float(np.sum((predicted - rs[1:]) ** 2))
-    weight = problem.inputs.typicality_weight
-    if weight > 0.0:  # "paper+typicality": in (10) and in the imitation part of (14)
-        imitation += weight * float(markov.typicality(rs, problem.inputs.excess, template.edges)[0])
+    # "paper+typicality": the term is in (10) and in the imitation part of (14)
+    imitation += typicality_of(rs, problem.typicality, template.edges)
     if problem.mode == "imitation":
         objective = imitation
         if settings.imitation_fitness == "paper+time":
