@@ -7,12 +7,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from rewardlfd.paths import hoap3_dir
+from rewardlfd.util.paths import hoap3_dir
 
 
 def pytest_configure(config: pytest.Config) -> None:
     """Choose MuJoCo's offscreen OpenGL backend before any test module imports it."""
-    from rewardlfd.robot._gl import choose_gl_backend
+    from rewardlfd.fullbody._gl import choose_gl_backend
 
     choose_gl_backend()
 

@@ -8,17 +8,8 @@ import json
 import numpy as np
 import pytest
 
-from rewardlfd import objective as ob
-from rewardlfd.engine import (
-    EngineSettings,
-    default_postures,
-    evaluate_reference,
-    imitate,
-    innovate,
-    make_problem,
-    synthetic_template,
-)
-from rewardlfd.engine._baselines import (
+from rewardlfd import evaluation as ob
+from rewardlfd.evaluation._baselines import (
     BASELINE_METHODS,
     compare_methods,
     dmp_trajectory,
@@ -27,14 +18,23 @@ from rewardlfd.engine._baselines import (
     retarget,
     time_to_standing,
 )
-from rewardlfd.engine._front import (
+from rewardlfd.evaluation._front import (
     FrontSettings,
     imitation_error,
     imitation_innovation_front,
     settings_at_rho,
 )
-from rewardlfd.engine._spline import spline_reference
 from rewardlfd.model import hoap3_limits, hoap3_table1
+from rewardlfd.optimise import (
+    EngineSettings,
+    default_postures,
+    evaluate_reference,
+    imitate,
+    innovate,
+    make_problem,
+    synthetic_template,
+)
+from rewardlfd.optimise._spline import spline_reference
 
 SMALL = EngineSettings(popsize=6, maxiter=12, seed=3)
 HUMAN_Q0 = np.array([0.3, -1.8, 1.6])
@@ -236,7 +236,7 @@ def test_report_block(tmp_path, template, paper, front, baselines) -> None:
 
 def test_paper_plus_time_fitness_kernel_matches_reference(template, rng) -> None:
     """The selectable imitation fitness (10) + Σ (r - r̄)²: compiled kernel = reference path."""
-    from rewardlfd.engine._fast import OUT_COLUMNS
+    from rewardlfd.optimise._fast import OUT_COLUMNS
 
     q0, q_end = default_postures()
     timed = SMALL.model_copy(update={"imitation_fitness": "paper+time"})

@@ -10,11 +10,10 @@ from typing import Any
 import numpy as np
 import pytest
 
-from rewardlfd import behaviour
-from rewardlfd.behaviour import RtpmSettings
+from rewardlfd import human as behaviour
 from rewardlfd.constants import PAPER_GROUP_E
-from rewardlfd.demos import DemoSet, Participant, Trial
-from rewardlfd.human import HumanSettings, segment_zmp
+from rewardlfd.human import HumanSettings, RtpmSettings, segment_zmp
+from rewardlfd.mocap import DemoSet, Participant, Trial
 from rewardlfd.model import human_chain
 from rewardlfd.reward import RewardSpec
 
@@ -195,7 +194,7 @@ def test_stage_end_to_end() -> None:
     # Same seed, same result.
     again = behaviour.human_behaviour(_demo_set(), FAST)
     assert again.groups is not None and again.groups.p_value == g.p_value
-    data = behaviour.summary(result)
+    data = behaviour.behaviour_summary(result)
     text = json.dumps(data, allow_nan=False)
     assert data["data"]["demonstrations"] == "generated"
     assert data["groups"]["paper_reports"]["e"] == PAPER_GROUP_E
@@ -392,7 +391,7 @@ def test_same_setting_gives_the_same_p_value(rng: np.random.Generator) -> None:
 
 def test_cop_table_has_a_known_answer_when_the_cop_is_a_models_zmp() -> None:
     """A trial whose 'measured' COP is exactly the chain's ZMP: the chain's error is zero."""
-    from rewardlfd.demos import GroundReaction
+    from rewardlfd.mocap import GroundReaction
 
     demos = _demo_set(n_trials=2)
     tr = demos.trials[0]
@@ -420,7 +419,7 @@ def test_cop_table_has_a_known_answer_when_the_cop_is_a_models_zmp() -> None:
     segments = segment_zmp(tr.markers, tr.t, BODIES[tr.participant][1])
     expected = np.sqrt(np.mean((segments - chain_zmp)[tr.seat_off :] ** 2))
     assert rows["segments"].rmse_m == pytest.approx(expected, rel=1e-12)
-    pooled = behaviour.summary(result)["cop_comparison"]["pooled"]
+    pooled = behaviour.behaviour_summary(result)["cop_comparison"]["pooled"]
     assert pooled["chain"]["rmse_m"] == 0.0 and pooled["segments"]["n_trials"] == 1
     # The measured COP travels into the time-normalised signals for Fig. 5.
     assert result.signals.cop_x is not None

@@ -8,7 +8,7 @@ import json
 import numpy as np
 import pytest
 
-from rewardlfd.engine import EngineSettings, _bench
+from rewardlfd.optimise import EngineSettings, _bench
 
 
 def test_rounds_alternate_the_kernels_and_the_thread_counts(monkeypatch) -> None:

@@ -8,8 +8,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from rewardlfd.cache import CacheError, cache_key, cached, dump, load
 from rewardlfd.model import Chain, hoap3_limits
+from rewardlfd.util.cache import CacheError, cache_key, cached, dump, load
 
 
 def test_round_trip_of_a_result_tree(tmp_path: Path) -> None:
@@ -39,9 +39,9 @@ def _crafted(path: Path, tree: object) -> Path:
     [
         "os:system",
         # defect 1 of issue 13: any attribute of a rewardlfd module used to be followed
-        "rewardlfd.paths:os.system",
-        "rewardlfd.cache:dump",
-        "rewardlfd.demos:generate_dataset",
+        "rewardlfd.util.paths:os.system",
+        "rewardlfd.util.cache:dump",
+        "rewardlfd.mocap:generate_dataset",
     ],
 )
 def test_a_cache_file_naming_anything_but_a_result_type_runs_nothing(
@@ -60,7 +60,7 @@ def test_a_cache_file_naming_anything_but_a_result_type_runs_nothing(
 
 
 def test_a_settings_model_cannot_be_rebuilt_as_a_dataclass_node(tmp_path: Path) -> None:
-    from rewardlfd.engine import EngineSettings
+    from rewardlfd.optimise import EngineSettings
 
     ref = f"{EngineSettings.__module__}:{EngineSettings.__qualname__}"
     with pytest.raises(CacheError, match="wrong kind"):
@@ -101,7 +101,7 @@ def _other_stage(path: Path) -> None:
 
 
 def _foreign(path: Path) -> None:
-    _crafted(path, {"__dc__": "rewardlfd.paths:os.system", "fields": {"command": "true"}})
+    _crafted(path, {"__dc__": "rewardlfd.util.paths:os.system", "fields": {"command": "true"}})
 
 
 @pytest.mark.parametrize(
@@ -166,7 +166,7 @@ def test_write_table_is_read_by_pandas_as_it_is(tmp_path) -> None:
     import numpy as np
     import pytest
 
-    from rewardlfd.io import write_table
+    from rewardlfd.util.io import write_table
 
     pd = pytest.importorskip("pandas")
     data = np.arange(6.0).reshape(3, 2) / 7.0

@@ -6,8 +6,14 @@ from pathlib import Path
 
 import pytest
 
+from rewardlfd.app.config import (
+    RunConfig,
+    config_toml,
+    default_config_toml,
+    load_config,
+    stage_seeds,
+)
 from rewardlfd.cli import main
-from rewardlfd.config import RunConfig, config_toml, default_config_toml, load_config, stage_seeds
 from rewardlfd.errors import InputError
 
 
@@ -125,8 +131,8 @@ def test_settings_that_would_crash_the_run_fail_the_check(
 
 
 def test_the_memory_estimate_scales_with_the_samples() -> None:
-    from rewardlfd.config import simulation_memory_bytes
-    from rewardlfd.engine import EngineSettings
+    from rewardlfd.app.config import simulation_memory_bytes
+    from rewardlfd.optimise import EngineSettings
 
     base = EngineSettings()
     finer = EngineSettings(dt_s=base.dt_s / 10)

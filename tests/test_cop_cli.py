@@ -23,7 +23,7 @@ def test_missing_recording_is_named(tmp_path: Path, capsys: pytest.CaptureFixtur
 def test_recording_without_forces_is_an_error_and_says_generated(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    from rewardlfd.demos import generate_dataset
+    from rewardlfd.mocap import generate_dataset
 
     folder = generate_dataset(tmp_path / "gen", participants=[2], n_trials=1)
     (recording,) = sorted(folder.glob("*.c3d"))

@@ -7,8 +7,8 @@ from pathlib import Path
 
 import pytest
 
-from rewardlfd.demos import DemoSettings
 from rewardlfd.human import HumanSettings, cop_summary, recording_cop
+from rewardlfd.mocap import DemoSettings
 
 # ../shared/data/opencap beside the repository (read-only; never committed).
 OPENCAP = Path(__file__).resolve().parents[2] / "shared" / "data" / "opencap"
@@ -88,8 +88,8 @@ def test_segment_com_obeys_newton_against_the_vertical_force(
     """
     import numpy as np
 
-    from rewardlfd.demos import Participant, load_demonstrations, write_participants
     from rewardlfd.human import com_kinematics
+    from rewardlfd.mocap import Participant, load_demonstrations, write_participants
     from rewardlfd.model import GRAVITY
 
     trc, mot = subject4

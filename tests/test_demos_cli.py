@@ -9,7 +9,7 @@ import pandas as pd
 import pytest
 
 from rewardlfd.cli import main
-from rewardlfd.demos import read_c3d, recording_angles
+from rewardlfd.mocap import read_c3d, recording_angles
 
 
 def test_generate_check_angles(tmp_path, capsys):
@@ -91,7 +91,7 @@ def test_angles_of_a_missing_file(tmp_path, capsys):
 
 
 def test_commands_reading_demonstrations_take_config_and_data(tmp_path, monkeypatch, capsys):
-    import rewardlfd.engine as engine
+    import rewardlfd.optimise as engine
     from rewardlfd.cli import build_parser
 
     parser = build_parser()

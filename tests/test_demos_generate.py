@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from rewardlfd.cli import main
-from rewardlfd.demos import (
+from rewardlfd.mocap import (
     GENERATED_MARKER_FILE,
     GENERATOR_VERSION,
     MARKER_ROLES,
@@ -26,13 +26,13 @@ from rewardlfd.demos import (
     sagittal_kinematics,
     write_c3d,
 )
-from rewardlfd.demos._generate import (
+from rewardlfd.mocap._generate import (
     MIN_FOOT_LOAD,
     RATE_HZ,
     _com_height_acceleration,
     generated_trials,
 )
-from rewardlfd.demos._rise import rise_statistics
+from rewardlfd.mocap._rise import rise_statistics
 from rewardlfd.model import GRAVITY
 
 OPENCAP = Path(__file__).resolve().parents[2] / "shared" / "data" / "opencap"

@@ -8,7 +8,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from rewardlfd.demos import (
+from rewardlfd.errors import InputError
+from rewardlfd.mocap import (
     MARKER_ROLES,
     TABLE2_PARTICIPANTS,
     DemoSettings,
@@ -25,7 +26,6 @@ from rewardlfd.demos import (
     time_normalise,
     write_c3d,
 )
-from rewardlfd.errors import InputError
 
 RATE = 240.0
 

@@ -14,9 +14,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from rewardlfd.behaviour import RtpmSettings, human_behaviour
 from rewardlfd.cli import main
-from rewardlfd.demos import (
+from rewardlfd.human import RtpmSettings, human_behaviour
+from rewardlfd.mocap import (
     DemoSettings,
     ground_reaction,
     input_files,

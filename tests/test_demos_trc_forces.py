@@ -15,7 +15,8 @@ import numpy as np
 import pytest
 
 from rewardlfd.cli import main
-from rewardlfd.demos import (
+from rewardlfd.errors import InputError
+from rewardlfd.mocap import (
     REQUIRED_ROLES,
     DemoSettings,
     input_files,
@@ -25,7 +26,6 @@ from rewardlfd.demos import (
     scan_demonstrations,
     write_c3d,
 )
-from rewardlfd.errors import InputError
 
 RATE = 100.0
 LENGTHS = (0.45, 0.45, 0.50)  # shank, thigh, hip-shoulder (m)

@@ -34,8 +34,8 @@ def test_docstring_examples_run(name: str) -> None:
     [
         "rewardlfd.model.Chain.zmp",
         "rewardlfd.markov.transition_matrix",
-        "rewardlfd.engine.imitate",
-        "rewardlfd.config.load_config",
+        "rewardlfd.optimise.imitate",
+        "rewardlfd.app.config.load_config",
     ],
 )
 def test_main_entry_points_have_examples(name: str) -> None:

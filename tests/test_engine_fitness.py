@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from rewardlfd.constants import DIVERGED_VIOLATION
-from rewardlfd.engine import (
+from rewardlfd.model import hoap3_limits, hoap3_table1
+from rewardlfd.optimise import (
     EngineSettings,
     default_postures,
     evaluate_reference,
@@ -14,8 +15,7 @@ from rewardlfd.engine import (
     simulate_reference,
     synthetic_template,
 )
-from rewardlfd.engine._fast import OUT_COLUMNS
-from rewardlfd.model import hoap3_limits, hoap3_table1
+from rewardlfd.optimise._fast import OUT_COLUMNS
 
 # A via point found by imitation on the default data (feasible with a few mm of ZMP margin) and
 # one that bends the knee far beyond the seated posture (the knee cannot be held: torque limit).
@@ -129,8 +129,8 @@ def test_steps_must_match_the_human_rtpm(template, setup) -> None:
 def test_kernel_inputs_are_the_kernels_parameters(template, setup) -> None:
     import inspect
 
-    from rewardlfd.engine._fast import evaluate_population
-    from rewardlfd.engine._fitness import KernelInputs
+    from rewardlfd.optimise._fast import evaluate_population
+    from rewardlfd.optimise._fitness import KernelInputs
 
     params = list(inspect.signature(evaluate_population.py_func).parameters)
     assert params[:2] == ["x", "n_threads"] and params[-1] == "out"
@@ -142,7 +142,7 @@ def test_kernel_inputs_are_the_kernels_parameters(template, setup) -> None:
 
 def test_penalty_puts_infeasible_above_the_bound() -> None:
     from rewardlfd.constants import PENALTY_OFFSET
-    from rewardlfd.engine._fitness import penalised_fitness
+    from rewardlfd.optimise._fitness import penalised_fitness
 
     assert penalised_fitness(0.25, 0.0, 10.0) == 0.25
     assert penalised_fitness(np.nan, 2.0, 10.0) == 10.0 + PENALTY_OFFSET + 2.0
@@ -195,7 +195,7 @@ def test_kernel_equals_the_previous_kernel_bit_for_bit(template, setup, rng) -> 
     # serially here (bit-identity needs neither the cache nor the parallel build).
     from numba import njit
 
-    from rewardlfd.engine import _fast, _fast_previous
+    from rewardlfd.optimise import _fast, _fast_previous
 
     new = njit(fastmath=False)(_fast.evaluate_population.py_func)
     old = njit(fastmath=False)(_fast_previous.evaluate_population.py_func)
@@ -219,7 +219,7 @@ def test_kernel_equals_the_previous_kernel_bit_for_bit(template, setup, rng) -> 
 
 def test_batched_reference_equals_one_by_one(template, setup) -> None:
     # the same numpy operations on a stack: every trajectory and number is bit-identical
-    from rewardlfd.engine import evaluate_reference_batch
+    from rewardlfd.optimise import evaluate_reference_batch
 
     problem = _problem("imitation", template, setup)
     chain, limits, q0, q1 = setup
@@ -247,7 +247,7 @@ def test_a_diverging_candidate_stops_alone(setup) -> None:
     # does not, and each is what it is when simulated alone
     import dataclasses
 
-    from rewardlfd.engine import spline_reference, track_reference, track_reference_batch
+    from rewardlfd.optimise import spline_reference, track_reference, track_reference_batch
 
     chain, limits, q0, q1 = setup
     free = dataclasses.replace(limits, torque_nm=(1e4, 1e4, 1e4))
@@ -268,7 +268,7 @@ def test_a_diverging_candidate_stops_alone(setup) -> None:
 
 
 def test_batched_reference_refuses_mixed_problems(template, setup) -> None:
-    from rewardlfd.engine import evaluate_reference_batch
+    from rewardlfd.optimise import evaluate_reference_batch
 
     problem = _problem("imitation", template, setup)
     slower = _problem("imitation", template, setup, EngineSettings(kp=(200.0, 200.0, 200.0)))
@@ -279,7 +279,7 @@ def test_batched_reference_refuses_mixed_problems(template, setup) -> None:
 
 
 def test_horizon_in_the_config_file(tmp_path) -> None:
-    from rewardlfd.config import load_config
+    from rewardlfd.app.config import load_config
     from rewardlfd.errors import InputError
 
     good = tmp_path / "good.toml"
@@ -295,7 +295,7 @@ def test_horizon_in_the_config_file(tmp_path) -> None:
     ("n_cand", "n_threads"), [(45, 2), (64, 2), (64, 1), (3, 2), (1, 2), (200, 3)]
 )
 def test_blocks_are_a_multiple_of_the_threads_and_equally_full(n_cand, n_threads) -> None:
-    from rewardlfd.engine._fast import LANES, _block_count
+    from rewardlfd.optimise._fast import LANES, _block_count
 
     n_blocks = _block_count.py_func(n_cand, n_threads)
     sizes = np.diff([(b * n_cand) // n_blocks for b in range(n_blocks + 1)])
@@ -307,8 +307,8 @@ def test_blocks_are_a_multiple_of_the_threads_and_equally_full(n_cand, n_threads
 
 
 def test_chain_constants_are_the_chains_own(setup) -> None:
-    from rewardlfd.engine import chain_constants
     from rewardlfd.model import Chain
+    from rewardlfd.optimise import chain_constants
 
     chain = Chain((1.0, 2.0, 3.0), (0.3, 0.4, 0.5), com_fractions=(0.5, 0.6, 1.0))
     cc = chain_constants(chain)
@@ -323,7 +323,7 @@ def test_chain_constants_are_the_chains_own(setup) -> None:
 
 def test_batched_reference_scores_each_with_its_own_settings(template, setup) -> None:
     """Problems that differ only in how they score (ρ of (14)) are simulated together."""
-    from rewardlfd.engine import evaluate_reference_batch
+    from rewardlfd.optimise import evaluate_reference_batch
 
     low = _problem("combined", template, setup, EngineSettings(rho=0.1))
     high = _problem("combined", template, setup, EngineSettings(rho=0.9))

@@ -8,7 +8,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from rewardlfd.engine import (
+from rewardlfd.optimise import (
     CSV_COLUMNS,
     EngineSettings,
     HumanSource,
@@ -157,7 +157,7 @@ def test_bad_settings_are_refused() -> None:
 
 
 def test_bench_checks_compares_one_by_one_and_batched() -> None:
-    from rewardlfd.engine import bench_checks
+    from rewardlfd.optimise import bench_checks
 
     result = bench_checks(pairs=2)
     d = result.as_dict()

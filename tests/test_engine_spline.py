@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from rewardlfd.engine import spline_coefficients, spline_evaluate, spline_reference
+from rewardlfd.optimise import spline_coefficients, spline_evaluate, spline_reference
 
 
 @pytest.mark.parametrize("t_via", [0.4, 1.486, 2.5])

@@ -5,14 +5,14 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from rewardlfd.engine import (
+from rewardlfd.model import hoap3_limits, hoap3_table1
+from rewardlfd.optimise import (
     EngineSettings,
     _fast,
     default_postures,
     make_problem,
     synthetic_template,
 )
-from rewardlfd.model import hoap3_limits, hoap3_table1
 
 
 def _block_sizes(n_cand: int, n_blocks: int) -> np.ndarray:
@@ -74,7 +74,7 @@ def test_segment_switch_sample_is_the_time_loops_comparison(dt) -> None:
 
 def test_via_time_on_a_sample_and_between_samples_agree_with_the_reference() -> None:
     # the segment switch at, just before and just after a sample reproduces the reference spline
-    from rewardlfd.engine import evaluate_reference
+    from rewardlfd.optimise import evaluate_reference
 
     q0, q1 = default_postures()
     chain, limits = hoap3_table1(), hoap3_limits()
@@ -122,7 +122,7 @@ _SHOW_POLICY = """
 import os
 import numba
 import numpy as np
-import rewardlfd.engine._fast
+import rewardlfd.optimise._fast
 
 @numba.njit(parallel=True)
 def touch(a):
@@ -162,7 +162,7 @@ def test_other_rewards_and_the_timed_imitation_agree_with_the_reference(
 ) -> None:
     import dataclasses
 
-    from rewardlfd.engine import _fast_previous, evaluate_reference
+    from rewardlfd.optimise import _fast_previous, evaluate_reference
 
     template = dataclasses.replace(synthetic_template(), kind=kind, weights=weights)
     q0, q1 = default_postures()

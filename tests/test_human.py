@@ -186,7 +186,7 @@ def test_settings_validate() -> None:
 
 
 def test_human_section_of_the_configuration(tmp_path) -> None:
-    from rewardlfd.config import default_config_toml, load_config
+    from rewardlfd.app.config import default_config_toml, load_config
     from rewardlfd.errors import InputError
 
     assert load_config().human == HumanSettings()

@@ -9,18 +9,18 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from rewardlfd import behaviour
+from rewardlfd import human as behaviour
+from rewardlfd.app.config import load_config
 from rewardlfd.cli import main
-from rewardlfd.config import load_config
-from rewardlfd.demos import (
+from rewardlfd.errors import InputError
+from rewardlfd.mocap import (
     MARKER_ROLES,
     generate_dataset,
     load_demonstrations,
     read_c3d,
     write_c3d,
 )
-from rewardlfd.engine import HumanTemplate, human_template, imitate
-from rewardlfd.errors import InputError
+from rewardlfd.optimise import HumanTemplate, human_template, imitate
 
 # Settings that the old copy of the recipe ignored: peak torques from seat-off on, and a lab
 # whose marker names are not the default ones.

@@ -261,9 +261,9 @@ def test_cli_identify_json_and_missing_data(
 
 
 def test_missing_recordings_give_a_clear_error(monkeypatch: pytest.MonkeyPatch) -> None:
-    import rewardlfd.paths
+    import rewardlfd.util.paths
 
-    monkeypatch.setattr(rewardlfd.paths, "hoap3_file", lambda name: None)
+    monkeypatch.setattr(rewardlfd.util.paths, "hoap3_file", lambda name: None)
     with pytest.raises(InputError, match=r"levantate.csv: expected the HOAP-3 recording"):
         identify_hoap3()
 
@@ -274,7 +274,7 @@ def test_missing_recordings_give_a_clear_error(monkeypatch: pytest.MonkeyPatch) 
 def test_the_torque_text_is_built_from_the_settings() -> None:
     # issue 14 item 7: the text said "2 motors × 9 N·m" whatever the settings
     from rewardlfd.cli.identify import _text
-    from rewardlfd.io import json_ready
+    from rewardlfd.util.io import json_ready
 
     t, q = _trajectory()
     qd, qdd = savgol_derivatives(q, t[1] - t[0])
@@ -358,7 +358,7 @@ def test_find_recordings_lists_what_the_identification_reads(hoap3_data: Path) -
 
 def test_a_zmp_that_ends_outside_the_support_is_reported_not_an_index_error() -> None:
     from rewardlfd.cli.identify import _text
-    from rewardlfd.io import json_ready
+    from rewardlfd.util.io import json_ready
 
     t, q = _trajectory()
     qd, qdd = savgol_derivatives(q, t[1] - t[0])

@@ -6,8 +6,8 @@ from pathlib import Path
 
 import pytest
 
-from rewardlfd.demos import DemoSettings, input_files, scan_demonstrations
 from rewardlfd.errors import InputError
+from rewardlfd.mocap import DemoSettings, input_files, scan_demonstrations
 
 
 def _folder(root: Path) -> Path:
@@ -24,7 +24,7 @@ def _folder(root: Path) -> Path:
 def test_input_files_are_exactly_what_the_loader_reads(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    import rewardlfd.demos._scan as dataset
+    import rewardlfd.mocap._scan as dataset
 
     folder = _folder(tmp_path / "lab")
     read: list[Path] = []
@@ -48,7 +48,7 @@ def test_input_files_are_exactly_what_the_loader_reads(
 
 
 def test_the_fingerprint_changes_when_an_odd_case_trial_changes(tmp_path: Path) -> None:
-    from rewardlfd.pipeline import _fingerprint
+    from rewardlfd.app.run import _fingerprint
 
     folder = _folder(tmp_path / "lab")
     before = _fingerprint(folder, input_files(folder))

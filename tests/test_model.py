@@ -53,12 +53,16 @@ def test_straight_leaning_chain_gravity_moments() -> None:
     theta = 0.3
     tau = chain.inverse_dynamics([theta, 0, 0], [0, 0, 0], [0, 0, 0])
     s = np.sin(theta)
-    expected = -GRAVITY * s * np.array(
-        [
-            m1 * l1 + m2 * (l1 + l2) + m3 * (l1 + l2 + l3),
-            m2 * l2 + m3 * (l2 + l3),
-            m3 * l3,
-        ]
+    expected = (
+        -GRAVITY
+        * s
+        * np.array(
+            [
+                m1 * l1 + m2 * (l1 + l2) + m3 * (l1 + l2 + l3),
+                m2 * l2 + m3 * (l2 + l3),
+                m3 * l3,
+            ]
+        )
     )
     np.testing.assert_allclose(tau, expected, rtol=TIGHT)
 
@@ -78,9 +82,7 @@ def test_seated_posture_with_horizontal_thigh() -> None:
 def test_joint_positions_of_a_known_posture() -> None:
     chain = Chain(masses=(1, 1, 1), lengths=(1.0, 2.0, 3.0))
     pos = chain.joint_positions([np.pi / 2, -np.pi / 2, -np.pi / 2])
-    np.testing.assert_allclose(
-        pos, [[0, 0], [1, 0], [1, 2], [-2, 2]], atol=1e-12
-    )
+    np.testing.assert_allclose(pos, [[0, 0], [1, 0], [1, 2], [-2, 2]], atol=1e-12)
 
 
 def test_upright_posture_needs_no_torque_and_has_zmp_at_the_ankle() -> None:

@@ -8,8 +8,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from rewardlfd import evaluation as ob
 from rewardlfd import markov
-from rewardlfd import objective as ob
 from rewardlfd.cli import main
 from rewardlfd.model import human_chain
 
@@ -112,7 +112,7 @@ def test_settings_reject_bad_horizons() -> None:
 
 @pytest.fixture(scope="module")
 def small_demos(tmp_path_factory: pytest.TempPathFactory):
-    from rewardlfd.demos import generate_dataset, load_demonstrations
+    from rewardlfd.mocap import generate_dataset, load_demonstrations
 
     folder = tmp_path_factory.mktemp("demos")
     generate_dataset(folder, seed=0, participants=(1, 2, 5), n_trials=4)
@@ -154,7 +154,7 @@ def test_leave_one_participant_out(small_demos, small_validation) -> None:
         )
     lo, med, hi = v.human_seat_off_fraction
     assert 0.0 < lo <= med <= hi < 1.0
-    s = ob.summary(v, {1: 0.5, 5: med, "open_loop": 0.05})
+    s = ob.validation_summary(v, {1: 0.5, 5: med, "open_loop": 0.05})
     assert s["demonstrations"] == "generated"
     assert [r["imitation_liftoff_fraction"] for r in s["rows"]] == [0.5, med, 0.05]
     json.dumps(s, allow_nan=False)
@@ -174,14 +174,19 @@ def test_recommendation_rules(small_validation) -> None:
 
 
 def test_human_profiles_are_the_behaviour_stage_s(small_demos, small_validation) -> None:
-    """Held-out humans are scored on the profiles of rewardlfd.behaviour, not a re-derivation.
+    """Held-out humans are scored on the profiles of rewardlfd.human, not a re-derivation.
 
     The RTPM comes from the other participants with the run's ZMP model (segments); the
     held-out trials are scored through the chain, like the non-human motions and the robot.
     """
-    from rewardlfd.behaviour import RtpmSettings, build_rtpm, human_signals, reward_profiles
-    from rewardlfd.engine import EngineSettings, HumanTemplate, typicality_term
-    from rewardlfd.human import HumanSettings
+    from rewardlfd.human import (
+        HumanSettings,
+        RtpmSettings,
+        build_rtpm,
+        human_signals,
+        reward_profiles,
+    )
+    from rewardlfd.optimise import EngineSettings, HumanTemplate, typicality_term
 
     rs = RtpmSettings()
     signals = human_signals(small_demos)
@@ -232,8 +237,8 @@ def opencap_folder(tmp_path: Path) -> Path:
 
 
 def test_real_recordings(opencap_folder: Path) -> None:
-    from rewardlfd.config import RunConfig
-    from rewardlfd.demos import DemoSettings
+    from rewardlfd.app.config import RunConfig
+    from rewardlfd.mocap import DemoSettings
 
     config = RunConfig(demos=DemoSettings(marker_set="opencap"))
     v = ob.validate_folder(opencap_folder, config, ob.ObjectiveSettings(horizons=(1, "open_loop")))

@@ -8,9 +8,9 @@ from pathlib import Path
 
 import pytest
 
-from rewardlfd import outdir
 from rewardlfd.errors import InputError
-from rewardlfd.outdir import (
+from rewardlfd.util import outdir
+from rewardlfd.util.outdir import (
     JOURNAL,
     check_output_dir,
     check_output_file,

@@ -11,10 +11,10 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from rewardlfd.app.config import load_config
+from rewardlfd.app.run import STAGES, run
 from rewardlfd.cli import main
-from rewardlfd.config import load_config
-from rewardlfd.demos import generate_dataset
-from rewardlfd.pipeline import STAGES, run
+from rewardlfd.mocap import generate_dataset
 
 # Small enough for CI (a few seconds of optimisation), large enough that every stage does its
 # real work: 8 participants x 3 trials, short DE runs, 3 posture pairs.
@@ -255,7 +255,7 @@ def test_an_interrupted_run_leaves_the_finished_result_untouched(
     workspace: dict[str, Path], monkeypatch: pytest.MonkeyPatch
 ) -> None:
     # defect 12: an interrupted run used to leave its summary.json beside the older report.html
-    import rewardlfd.report.outputs as outputs
+    import rewardlfd.app.outputs as outputs
 
     out = _copy_out(workspace, "out-interrupted")
     before = _hashes(out)
@@ -309,7 +309,7 @@ def test_a_crafted_or_corrupt_cache_entry_runs_nothing_and_is_recomputed(
     out = _copy_out(workspace, "out-crafted")
     marker = workspace["root"] / "ran-a-shell-command"
     (entry,) = (out / ".cache").glob("ingest-*.npz")
-    tree = {"__dc__": "rewardlfd.paths:os.system", "fields": {"command": f"touch {marker}"}}
+    tree = {"__dc__": "rewardlfd.util.paths:os.system", "fields": {"command": f"touch {marker}"}}
     np.savez(entry, __tree__=np.array(json.dumps({"format": 1, "tree": tree})))
     (rtpm,) = (out / ".cache").glob("rtpm-*.npz")
     rtpm.write_bytes(rtpm.read_bytes()[:100])
@@ -328,13 +328,13 @@ def test_a_crafted_or_corrupt_cache_entry_runs_nothing_and_is_recomputed(
 def test_bad_output_locations_fail_before_any_work_in_one_line(
     tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    import rewardlfd.demos
-    from rewardlfd.outdir import output_lock
+    import rewardlfd.mocap
+    from rewardlfd.util.outdir import output_lock
 
     def no_work(*args: object, **kwargs: object) -> None:
         raise AssertionError("no stage may start")
 
-    monkeypatch.setattr(rewardlfd.demos, "default_dataset", no_work)
+    monkeypatch.setattr(rewardlfd.mocap, "default_dataset", no_work)
     a_file = tmp_path / "summary.txt"
     a_file.write_text("x")
     busy = tmp_path / "busy"
@@ -354,12 +354,12 @@ def test_bad_output_locations_fail_before_any_work_in_one_line(
 def test_an_os_error_of_any_command_is_one_line_naming_the_path(
     capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    import rewardlfd.pipeline
+    import rewardlfd.app.run
 
     def disk_full(*args: object, **kwargs: object) -> None:
         raise OSError(28, "No space left on device", "/results/figures/fig05.png")
 
-    monkeypatch.setattr(rewardlfd.pipeline, "run", disk_full)
+    monkeypatch.setattr(rewardlfd.app.run, "run", disk_full)
     assert main(["run", "--quiet"]) == 1
     err = capsys.readouterr().err
     assert err == "rewardlfd: error: /results/figures/fig05.png: No space left on device\n"
@@ -380,7 +380,7 @@ def test_a_run_killed_while_publishing_is_completed_by_the_next(
 ) -> None:
     import os
 
-    import rewardlfd.outdir as outdir
+    import rewardlfd.util.outdir as outdir
 
     out = _copy_out(workspace, "out-publishing")
     config = load_config(_config_without_figures(workspace))

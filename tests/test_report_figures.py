@@ -8,11 +8,11 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from rewardlfd.io import save_figure
 from rewardlfd.model import hoap3_table1, human_chain
 from rewardlfd.report.animation import Motion, write_animation
 from rewardlfd.report.fig_human import fig_rtpm_pair
 from rewardlfd.report.fig_robot import fig16_rtpm_human_robot
+from rewardlfd.util.io import save_figure
 
 
 def _rtpm(n: int, rng: np.random.Generator) -> np.ndarray:

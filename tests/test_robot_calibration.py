@@ -8,8 +8,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from rewardlfd.robot import sensor_calibration, summary
-from rewardlfd.robot._calibration import MIN_HALF_SAMPLES
+from rewardlfd.fullbody import replay_summary, sensor_calibration
+from rewardlfd.fullbody._calibration import MIN_HALF_SAMPLES
 
 pytest.importorskip("mujoco", reason="MuJoCo is a dependency: pip install -e .")
 
@@ -71,7 +71,7 @@ def test_too_few_samples_skip_the_diagnostic_with_a_reason() -> None:
 
 
 def test_the_replay_reports_the_calibration_beside_the_raw_numbers(hoap3_data: Path) -> None:
-    from rewardlfd.robot import replay_recording
+    from rewardlfd.fullbody import replay_recording
 
     replay = replay_recording()
     lift, n = replay.liftoff_index, len(replay.zmp_measured)
@@ -116,7 +116,7 @@ def test_the_replay_reports_the_calibration_beside_the_raw_numbers(hoap3_data: P
     assert both["chain_rmse_m"] == pytest.approx(replay.chain_rmse_m)
     for foot in ("right", "left"):
         assert cal[foot]["held_out"]["raw"]["rmse_m"] == pytest.approx(replay.feet[foot]["rmse_m"])
-    block = summary(replay, [])["replay"]
+    block = replay_summary(replay, [])["replay"]
     assert block["cop_rmse_m"] == replay.cop_rmse_m
     assert block["sensor_calibration"] is replay.calibration
 

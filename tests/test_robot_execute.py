@@ -9,11 +9,10 @@ import numpy as np
 import pytest
 
 from rewardlfd.errors import InputError
-from rewardlfd.hoap3 import read_log
-from rewardlfd.robot import (
+from rewardlfd.fullbody import (
+    PhysicsRun,
     Plan,
     RobotSettings,
-    Simulation,
     check_log,
     classify,
     execute_log,
@@ -22,6 +21,7 @@ from rewardlfd.robot import (
     read_mass_properties,
     replay_recording,
 )
+from rewardlfd.hoap3 import read_log
 
 pytest.importorskip("mujoco", reason="MuJoCo is a dependency: pip install -e .")
 
@@ -29,7 +29,7 @@ SOLE = (-0.040, 0.068)
 WEIGHT = 86.3
 
 
-def fake_run(n: int = 200, **arrays: np.ndarray) -> Simulation:
+def fake_run(n: int = 200, **arrays: np.ndarray) -> PhysicsRun:
     """A motionless stand with the weight on four pads; keyword arrays override fields."""
     fields = {
         "t": np.arange(n) * 0.002,
@@ -45,7 +45,7 @@ def fake_run(n: int = 200, **arrays: np.ndarray) -> Simulation:
         "qpos": np.zeros((n, 27)),
     }
     fields.update(arrays)
-    return Simulation(weight=WEIGHT, diverged_at=None, **fields)
+    return PhysicsRun(weight=WEIGHT, diverged_at=None, **fields)
 
 
 def test_classify_a_quiet_stand() -> None:
@@ -232,7 +232,7 @@ def test_frames_rendered_and_drawn(recording, props) -> None:
 def test_execute_run_reports_both_verdicts(hoap3_data: Path, recording, props) -> None:
     from types import SimpleNamespace
 
-    from rewardlfd.robot import execute_run
+    from rewardlfd.fullbody import execute_run
 
     zmp = np.zeros(len(recording.t))
     slow = SimpleNamespace(t=recording.t, q=recording.q, zmp=zmp, feasible=True)
@@ -296,8 +296,8 @@ def test_plan_logs_in_memory_are_the_written_files(tmp_path: Path, recording) ->
 
 def test_batched_simulations_are_the_ones_stepped_alone(recording, props) -> None:
     """Runs simulated together on threads give, bit for bit, what each gives alone."""
-    from rewardlfd.robot import build_model, simulate, simulate_batch
-    from rewardlfd.robot._model import joint_values_from_counts
+    from rewardlfd.fullbody import build_model, simulate, simulate_batch
+    from rewardlfd.fullbody._model import joint_values_from_counts
 
     unstable = RobotSettings(
         timestep_s=0.02, kp_nm_per_rad=1e5, kv_nms_per_rad=0.0, armature_kgm2=0.0
@@ -323,9 +323,9 @@ def test_batched_simulations_are_the_ones_stepped_alone(recording, props) -> Non
 
 def test_a_plan_written_by_the_tool_brings_its_3_link_zmp(tmp_path: Path, recording) -> None:
     """``NAME_hoap3.csv`` with the engine's ``NAME.csv`` beside it: the chain's ZMP is compared."""
-    from rewardlfd.engine import CSV_COLUMNS
+    from rewardlfd.fullbody import execution_record
     from rewardlfd.hoap3 import write_log
-    from rewardlfd.robot import execution_record
+    from rewardlfd.optimise import CSV_COLUMNS
 
     write_log(tmp_path / "plan_hoap3.csv", recording.t, recording.q, recording)
     table = np.zeros((len(recording.t), len(CSV_COLUMNS)))

@@ -9,16 +9,16 @@ import numpy as np
 import pytest
 
 from rewardlfd.errors import InputError
-from rewardlfd.hoap3 import ROBOT_MASS_KG, read_log
-from rewardlfd.robot import (
+from rewardlfd.fullbody import (
     RobotSettings,
     build_model,
     hoap3_tree,
     kinematic_pose,
     read_mass_properties,
 )
-from rewardlfd.robot._mass import LIMB_LINKS, REQUIRED_LENGTHS
-from rewardlfd.robot._model import joint_values_from_counts
+from rewardlfd.fullbody._mass import LIMB_LINKS, REQUIRED_LENGTHS
+from rewardlfd.fullbody._model import joint_values_from_counts
+from rewardlfd.hoap3 import ROBOT_MASS_KG, read_log
 
 mujoco = pytest.importorskip("mujoco", reason="MuJoCo is a dependency: pip install -e .")
 
@@ -167,8 +167,8 @@ def test_seated_on_the_chair_with_flat_feet(props, log) -> None:
 
 def test_trunk_carries_body_and_head_in_their_own_frames(props, log) -> None:
     """Body links 1-2 and head links 1-2 combined: mass, COM and inertia of the trunk body."""
-    from rewardlfd.robot._model import _trunk_inertial
-    from rewardlfd.robot._tree import trunk_link_frames
+    from rewardlfd.fullbody._model import _trunk_inertial
+    from rewardlfd.fullbody._tree import trunk_link_frames
 
     mass, com, inertia = _trunk_inertial(props)
     parts = [link for limb in ("body", "head") for link in props.links[limb]]

@@ -10,9 +10,9 @@ from pathlib import Path
 
 import pytest
 
-from rewardlfd.config import RunConfig
+from rewardlfd.app.config import RunConfig
+from rewardlfd.app.sweep import SweepConfig, load_sweep_config, plan_cells, sweep
 from rewardlfd.errors import InputError
-from rewardlfd.sweep import SweepConfig, load_sweep_config, plan_cells, sweep
 
 pytest.importorskip("distributed")
 pd = pytest.importorskip("pandas")
@@ -20,7 +20,7 @@ pd = pytest.importorskip("pandas")
 
 @pytest.fixture(scope="module")
 def small_demos(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    from rewardlfd.demos import generate_dataset
+    from rewardlfd.mocap import generate_dataset
 
     return generate_dataset(
         tmp_path_factory.mktemp("demos"), seed=0, participants=[2, 6], n_trials=3
@@ -48,10 +48,10 @@ def test_plan_has_one_cell_per_combination_with_stable_distinct_ids() -> None:
 def test_posture_pair_i_is_the_posture_studys_pair_i() -> None:
     import numpy as np
 
-    from rewardlfd.engine import EngineSettings, default_postures
-    from rewardlfd.engine._study import draw_postures
+    from rewardlfd.app.sweep import posture_pair
     from rewardlfd.model import hoap3_limits, hoap3_table1
-    from rewardlfd.sweep import posture_pair
+    from rewardlfd.optimise import EngineSettings, default_postures
+    from rewardlfd.optimise._study import draw_postures
 
     chain, limits, settings = hoap3_table1(), hoap3_limits(), EngineSettings(seed=11)
     a, b = default_postures()
@@ -176,8 +176,8 @@ def test_sweep_on_a_separately_started_scheduler_and_worker(
 def test_study_tasks_opened_early_run_on_the_cluster_and_close_in_the_background() -> None:
     import operator
 
-    from rewardlfd.engine import EngineSettings
-    from rewardlfd.sweep import StudyTasks
+    from rewardlfd.app.sweep import StudyTasks
+    from rewardlfd.optimise import EngineSettings
 
     with StudyTasks(EngineSettings(study_workers=1)) as tasks:
         assert tasks.start() is tasks  # opens in the background; the caller goes on
@@ -195,8 +195,8 @@ def test_study_tasks_run_here_with_a_warning_when_no_cluster_starts(
     from collections.abc import Iterator
     from contextlib import contextmanager
 
-    import rewardlfd.sweep as sweep_module
-    from rewardlfd.engine import EngineSettings
+    import rewardlfd.app.sweep as sweep_module
+    from rewardlfd.optimise import EngineSettings
 
     @contextmanager
     def no_processes(*args: object) -> Iterator[None]:

@@ -6,14 +6,14 @@ from pathlib import Path
 
 import pytest
 
-from rewardlfd import engine
+from rewardlfd import optimise as engine
 
 
 def test_verified_imitation_stands_in_full_body_physics(
     hoap3_data: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     pytest.importorskip("mujoco")
-    from rewardlfd import robot
+    from rewardlfd import fullbody as robot
 
     monkeypatch.setenv("REWARDLFD_HOAP3_DIR", str(hoap3_data))
     template = engine.synthetic_template()
@@ -33,7 +33,7 @@ def test_verified_imitation_stands_in_full_body_physics(
 
 def test_the_run_configurations_hoap3_folder_is_the_one_verified(tmp_path: Path) -> None:
     """``[robot] hoap3_dir`` is where the check looks: a folder without mass properties fails."""
-    from rewardlfd.config import config_toml, load_config
+    from rewardlfd.app.config import config_toml, load_config
     from rewardlfd.errors import InputError
 
     folder = tmp_path / "hoap3"
@@ -57,7 +57,7 @@ def test_the_run_configurations_hoap3_folder_is_the_one_verified(tmp_path: Path)
 
 
 def test_two_hoap3_folders_are_refused(tmp_path: Path) -> None:
-    from rewardlfd.config import load_config
+    from rewardlfd.app.config import load_config
     from rewardlfd.errors import InputError
 
     path = tmp_path / "run.toml"

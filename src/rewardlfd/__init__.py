@@ -7,13 +7,13 @@ Humanoid Robot with Both Imitation Learning and Skill Innovation* (IJHR 2014):
 subpackage / module           stage
 ============================  ================================================================
 :mod:`rewardlfd.model`        planar 3-link chain: kinematics, dynamics (17-27), ZMP (16)
-:mod:`rewardlfd.demos`        C3D ingest, processing, the generated default dataset
+:mod:`rewardlfd.mocap`        C3D ingest, processing, the generated default dataset
 :mod:`rewardlfd.reward`       reward functions (28)-(30) and the total reward (31)-(34)
 :mod:`rewardlfd.markov`       reward transition probability matrix (Alg. 1), prediction (4)-(9),
                               comparison (35)-(36)
 :mod:`rewardlfd.hoap3`        HOAP-3 log format and robot identification (Sec. 5.1.2)
-:mod:`rewardlfd.engine`       spline, PD simulation, fitness (10)-(14), differential evolution
-:mod:`rewardlfd.robot`        full-body HOAP-3 in MuJoCo: replay of the recording, execution
+:mod:`rewardlfd.optimise`       spline, PD simulation, fitness (10)-(14), differential evolution
+:mod:`rewardlfd.fullbody`        full-body HOAP-3 in MuJoCo: replay of the recording, execution
                               of every plan
 :mod:`rewardlfd.report`       figures, summary and the HTML report
 :mod:`rewardlfd.cli`          the ``rewardlfd`` command

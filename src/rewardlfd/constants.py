@@ -28,8 +28,8 @@ PAPER_HUMAN_ROBOT_PE_PERCENT = 0.1128
 """The paper reports Pe (36) = 0.1128 % between the human and the robot RTPM (Sec. 6.4)."""
 
 # ---------------------------------------------------------------- the engine (simulation, penalty)
-# Shared by the compiled kernel (rewardlfd.engine._fast) and the numpy reference
-# (rewardlfd.engine._simulate), so that the two cannot drift apart.
+# Shared by the compiled kernel (rewardlfd.optimise._fast) and the numpy reference
+# (rewardlfd.optimise._simulate), so that the two cannot drift apart.
 
 __all__ += [
     "DIVERGED_VIOLATION",
@@ -55,7 +55,7 @@ vertical ground force is not positive (the ZMP (16) does not exist there)."""
 PENALTY_OFFSET = 1.0
 """An infeasible candidate's fitness is ``bound + PENALTY_OFFSET + violation``, with ``bound``
 an upper bound of the objective over feasible candidates, so that every feasible candidate beats
-every infeasible one (:func:`rewardlfd.engine.penalised_fitness`)."""
+every infeasible one (:func:`rewardlfd.optimise.penalised_fitness`)."""
 
 GAUSSIAN_WIDTH = 36.0
 """The constant of the Gaussian-like reward (30): ``exp(-36 (x - med)² / (2 (hi - lo)²))``."""

@@ -63,7 +63,6 @@ QUARTIC_HALFWAY_REWARD = 0.8
 """Value of the quartic halfway between ``med`` and each limit (the 0.8 of eq. 29)."""
 
 
-
 def _check_limits(
     lo: NDArray[np.float64], med: NDArray[np.float64], hi: NDArray[np.float64]
 ) -> None:

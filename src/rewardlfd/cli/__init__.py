@@ -29,7 +29,7 @@ def settings_from_options(cls: type[M], given: dict[str, Any]) -> M:
     Parameters
     ----------
     cls : type
-        A pydantic settings model (e.g. :class:`rewardlfd.engine.EngineSettings`).
+        A pydantic settings model (e.g. :class:`rewardlfd.optimise.EngineSettings`).
     given : dict
         ``{field: value}``; ``None`` means the option was not given.
 

@@ -32,7 +32,7 @@ def register(sub: Any) -> None:
     cop.add_argument("--config", type=Path, default=None, metavar="FILE", help="TOML settings")
     from typing import get_args
 
-    from rewardlfd.demos import DemoSettings
+    from rewardlfd.mocap import DemoSettings
 
     cop.add_argument(
         "--marker-set",
@@ -45,13 +45,13 @@ def register(sub: Any) -> None:
 
 
 def _cop(args: argparse.Namespace) -> int:
-    from rewardlfd.config import load_config
+    from rewardlfd.app.config import load_config
     from rewardlfd.human import cop_summary, recording_cop
 
     config = load_config(args.config)
     demos = config.demos
     if args.marker_set is not None:
-        from rewardlfd.demos import DemoSettings
+        from rewardlfd.mocap import DemoSettings
 
         given = demos.model_dump(exclude={"labels", "marker_set"})
         demos = DemoSettings.model_validate({**given, "marker_set": args.marker_set})

@@ -1,6 +1,6 @@
 """``rewardlfd demos``: generate, check and inspect human demonstrations (SPEC §3).
 
-Handlers only parse arguments and call :mod:`rewardlfd.demos`. Results go to stdout (the
+Handlers only parse arguments and call :mod:`rewardlfd.mocap`. Results go to stdout (the
 listing of ``check``, JSON), status messages to stderr.
 """
 
@@ -89,14 +89,14 @@ def add_config_option(parser: argparse.ArgumentParser) -> None:
 
 
 def demo_settings(args: argparse.Namespace) -> Any:
-    """Return the :class:`~rewardlfd.demos.DemoSettings` of ``--config`` (defaults without it)."""
-    from rewardlfd.config import load_config
+    """Return the :class:`~rewardlfd.mocap.DemoSettings` of ``--config`` (defaults without it)."""
+    from rewardlfd.app.config import load_config
 
     return load_config(args.config).demos
 
 
 def _generate(args: argparse.Namespace) -> int:
-    from rewardlfd.demos import generate_dataset
+    from rewardlfd.mocap import generate_dataset
 
     start = time.perf_counter()
     out = generate_dataset(
@@ -113,7 +113,7 @@ def _generate(args: argparse.Namespace) -> int:
 
 
 def _check(args: argparse.Namespace) -> int:
-    from rewardlfd.demos import scan_demonstrations
+    from rewardlfd.mocap import scan_demonstrations
 
     demos = scan_demonstrations(args.folder, demo_settings(args))
     rows: list[dict[str, Any]] = []
@@ -186,9 +186,9 @@ def _check(args: argparse.Namespace) -> int:
 def _angles(args: argparse.Namespace) -> int:
     import numpy as np
 
-    from rewardlfd.demos import read_recording, sagittal_kinematics
-    from rewardlfd.io import write_table
-    from rewardlfd.outdir import check_output_file
+    from rewardlfd.mocap import read_recording, sagittal_kinematics
+    from rewardlfd.util.io import write_table
+    from rewardlfd.util.outdir import check_output_file
 
     check_output_file(args.out, "--out")
     settings = demo_settings(args)

@@ -8,7 +8,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
-    from rewardlfd.engine import EngineSettings, HumanSource
+    from rewardlfd.optimise import EngineSettings, HumanSource
 
 __all__ = ["register"]
 
@@ -72,9 +72,9 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
 
 
 def _settings(args: argparse.Namespace) -> EngineSettings:
+    from rewardlfd.app.config import load_config
     from rewardlfd.cli import settings_from_options
-    from rewardlfd.config import load_config
-    from rewardlfd.engine import EngineSettings
+    from rewardlfd.optimise import EngineSettings
 
     options = {"seed": args.seed, "maxiter": args.maxiter}
     given = {
@@ -104,10 +104,10 @@ def _print(args: argparse.Namespace, payload: dict[str, Any], lines: list[str]) 
 
 
 def _human(args: argparse.Namespace) -> HumanSource:
-    from rewardlfd.config import load_config
-    from rewardlfd.demos import default_dataset
-    from rewardlfd.engine import human_template
-    from rewardlfd.outdir import check_output_dir
+    from rewardlfd.app.config import load_config
+    from rewardlfd.mocap import default_dataset
+    from rewardlfd.optimise import human_template
+    from rewardlfd.util.outdir import check_output_dir
 
     check_output_dir(args.out, "--out")  # before any work
     config = load_config(args.config)
@@ -118,11 +118,11 @@ def _human(args: argparse.Namespace) -> HumanSource:
 
 
 def _imitate(args: argparse.Namespace) -> int:
-    from rewardlfd.engine import run_imitation, summary
+    from rewardlfd.optimise import motion_summary, run_imitation
 
     human = _human(args)
     result = run_imitation(args.out, human, _settings(args))
-    data = summary(result)
+    data = motion_summary(result)
     lines = [
         f"Human RTPM from {human.n_trials} {human.label.upper()} demonstrations ({human.source})",
         _line("imitation", data),
@@ -133,13 +133,13 @@ def _imitate(args: argparse.Namespace) -> int:
 
 
 def _innovate(args: argparse.Namespace) -> int:
-    from rewardlfd.engine import run_innovation, summary
+    from rewardlfd.optimise import motion_summary, run_innovation
     from rewardlfd.report.fig_robot import save_robot_figures
 
     human = _human(args)
     imitation, innovation, reused = run_innovation(args.out, human, _settings(args))
     save_robot_figures(imitation, innovation, None, human.generated, args.out)
-    a, b = summary(imitation), summary(innovation)
+    a, b = motion_summary(imitation), motion_summary(innovation)
     lines = [
         f"Human RTPM from {human.n_trials} {human.label.upper()} demonstrations ({human.source})",
         _line("imitation" + (" (from DIR)" if reused else ""), a),
@@ -154,9 +154,9 @@ def _innovate(args: argparse.Namespace) -> int:
 
 
 def _study(args: argparse.Namespace) -> int:
-    from rewardlfd.engine import posture_study, write_study
+    from rewardlfd.app.sweep import study_tasks
+    from rewardlfd.optimise import posture_study, write_study
     from rewardlfd.report.fig_robot import save_study_figure
-    from rewardlfd.sweep import study_tasks
 
     human = _human(args)
     settings = _settings(args)
@@ -179,7 +179,7 @@ def _study(args: argparse.Namespace) -> int:
 
 
 def _bench(args: argparse.Namespace) -> int:
-    from rewardlfd.engine import bench
+    from rewardlfd.optimise import bench
 
     result = bench(
         engine_seconds=args.seconds, reference_candidates=args.reference, rounds=args.rounds
@@ -212,7 +212,7 @@ def _bench(args: argparse.Namespace) -> int:
         f"  largest fitness difference engine vs reference: {d['max_fitness_difference']:.3g}",
     ]
     if args.checks > 0:
-        from rewardlfd.engine import bench_checks
+        from rewardlfd.optimise import bench_checks
 
         checks = bench_checks(args.checks).as_dict()
         d["checks"] = checks

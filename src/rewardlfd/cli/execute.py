@@ -163,9 +163,9 @@ def _text(results: list[dict[str, Any]]) -> str:
 
 def run(args: argparse.Namespace) -> int:
     """Execute every log; print a table or JSON; write results under ``args.out``."""
-    from rewardlfd.io import atomic_write_json, json_ready
-    from rewardlfd.outdir import check_output_dir
-    from rewardlfd.robot import execution_record
+    from rewardlfd.fullbody import execution_record
+    from rewardlfd.util.io import atomic_write_json, json_ready
+    from rewardlfd.util.outdir import check_output_dir
 
     if args.out is not None:
         check_output_dir(args.out, "--out")  # before any work

@@ -24,7 +24,7 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
             "tips) by differential evolution so that its ZMP (16) matches the measured foot ZMP "
             "of a stand-up, under the lumped torque limits; compare with the paper's Table 1. "
             "The ZMP does not determine the mass scale, which is fixed explicitly. Defaults to "
-            "the HOAP-3 recordings found by rewardlfd.paths (REWARDLFD_HOAP3_DIR)."
+            "the HOAP-3 recordings found by rewardlfd.util.paths (REWARDLFD_HOAP3_DIR)."
         ),
     )
     parser.add_argument("--log", metavar="FILE", type=Path, help="joint log (levantate.csv)")
@@ -170,8 +170,8 @@ def run(args: argparse.Namespace) -> int:
     """Identify the chain; print a summary or JSON; write results under ``args.out``."""
     from rewardlfd.errors import InputError
     from rewardlfd.hoap3 import identify_hoap3
-    from rewardlfd.io import atomic_write_json, json_ready
-    from rewardlfd.outdir import check_output_dir
+    from rewardlfd.util.io import atomic_write_json, json_ready
+    from rewardlfd.util.outdir import check_output_dir
 
     settings = _settings(args)
     props = args.mass_properties

@@ -55,7 +55,7 @@ def _horizon(h: Any) -> str:
 
 
 def _text(data: dict[str, Any]) -> str:
-    from rewardlfd.objective import MOTION_KINDS
+    from rewardlfd.evaluation import MOTION_KINDS
 
     kind = data["demonstrations"].upper()
     lines = [
@@ -93,12 +93,12 @@ def _text(data: dict[str, Any]) -> str:
 
 
 def _check(args: argparse.Namespace) -> int:
-    from rewardlfd import objective
+    from rewardlfd import evaluation as objective
+    from rewardlfd.app.config import load_config
     from rewardlfd.cli import settings_from_options
-    from rewardlfd.config import load_config
 
     config = load_config(args.config)
     settings = settings_from_options(objective.ObjectiveSettings, {"fitness": args.fitness})
-    data = objective.summary(objective.validate_folder(args.data, config, settings))
+    data = objective.validation_summary(objective.validate_folder(args.data, config, settings))
     print(json.dumps(data, indent=2) if args.json else _text(data))
     return 0

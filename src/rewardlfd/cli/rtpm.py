@@ -9,9 +9,8 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
-    from rewardlfd.behaviour import RtpmSettings
-    from rewardlfd.demos import DemoSettings
-    from rewardlfd.human import HumanSettings
+    from rewardlfd.human import HumanSettings, RtpmSettings
+    from rewardlfd.mocap import DemoSettings
 
 __all__ = ["register"]
 
@@ -63,9 +62,9 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
 
 def _settings(args: argparse.Namespace) -> tuple[RtpmSettings, DemoSettings, HumanSettings]:
     """Return the behaviour settings (``--config``, then the options), demo and human settings."""
-    from rewardlfd.behaviour import RtpmSettings
+    from rewardlfd.app.config import load_config
     from rewardlfd.cli import settings_from_options
-    from rewardlfd.config import load_config
+    from rewardlfd.human import RtpmSettings
 
     config = load_config(args.config)
     options = {
@@ -135,15 +134,15 @@ def _text(data: dict[str, Any]) -> str:
 
 def run(args: argparse.Namespace) -> int:
     """Run the stage on ``args.folder``; print a summary; write results under ``args.out``."""
-    from rewardlfd.behaviour import human_behaviour_from_folder, summary
-    from rewardlfd.io import atomic_write_json
-    from rewardlfd.outdir import check_output_dir
+    from rewardlfd.human import behaviour_summary, human_behaviour_from_folder
+    from rewardlfd.util.io import atomic_write_json
+    from rewardlfd.util.outdir import check_output_dir
 
     if args.out is not None:
         check_output_dir(args.out, "--out")  # before any work
     settings, demo_settings, human = _settings(args)
     result = human_behaviour_from_folder(args.folder, settings, demo_settings, human)
-    data = summary(result, include_matrices=True)
+    data = behaviour_summary(result, include_matrices=True)
     if args.out is not None:
         from rewardlfd.report.fig_human import save_human_figures
 
@@ -164,7 +163,7 @@ def _write_rtpm_tables(result: Any, out: Path, source: str) -> None:
     """``rtpm.csv`` (row: state at k, column: state at k + 1) and ``rtpm_states.csv`` (bins)."""
     import numpy as np
 
-    from rewardlfd.io import write_table
+    from rewardlfd.util.io import write_table
 
     model = result.rtpm
     edges = np.asarray(model.edges, dtype=float)

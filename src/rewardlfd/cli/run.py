@@ -43,8 +43,8 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
 
 
 def _run(args: argparse.Namespace) -> int:
-    from rewardlfd.config import load_config
-    from rewardlfd.pipeline import run
+    from rewardlfd.app.config import load_config
+    from rewardlfd.app.run import run
 
     if args.seed is not None and args.seed < 0:
         print("rewardlfd: error: --seed: expected a non-negative integer", file=sys.stderr)
@@ -62,7 +62,7 @@ def _run(args: argparse.Namespace) -> int:
 
 
 def _config(args: argparse.Namespace) -> int:
-    from rewardlfd.config import config_toml, default_config_toml, load_config
+    from rewardlfd.app.config import config_toml, default_config_toml, load_config
 
     if args.default:
         sys.stdout.write(default_config_toml())

@@ -40,8 +40,8 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
 
 
 def _sweep(args: argparse.Namespace) -> int:
+    from rewardlfd.app.sweep import load_sweep_config, scaling, sweep
     from rewardlfd.errors import InputError
-    from rewardlfd.sweep import load_sweep_config, scaling, sweep
 
     if args.workers is not None and args.workers < 1:
         raise InputError(None, "--workers", "a positive number of workers", str(args.workers))

@@ -699,7 +699,7 @@ def identify_hoap3(
     settings: IdentifySettings | None = None,
     mass_properties: str | Path | None = None,
 ) -> Identification:
-    """Identify the chain from HOAP-3 files (by default the recordings of :mod:`rewardlfd.paths`).
+    """Identify the chain from HOAP-3 files (default: :mod:`rewardlfd.util.paths`).
 
     Parameters
     ----------
@@ -721,7 +721,7 @@ def identify_hoap3(
     InputError
         If a file is missing or malformed, or the log and ZMP lengths differ.
     """
-    from rewardlfd.paths import HOAP3_ENV, hoap3_file
+    from rewardlfd.util.paths import HOAP3_ENV, hoap3_file
 
     def pick(given: str | Path | None, name: str) -> Path:
         if given is not None:

@@ -32,7 +32,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from rewardlfd.errors import InputError
-from rewardlfd.io import atomic_open
+from rewardlfd.util.io import atomic_open
 
 __all__ = [
     "COUNTS_PER_DEGREE",

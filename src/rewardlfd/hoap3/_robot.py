@@ -67,7 +67,7 @@ def find_recordings(folder: str | Path | None = None) -> tuple[Path | None, Reco
     Parameters
     ----------
     folder : str or Path, optional
-        The configured folder; empty or ``None`` searches :mod:`rewardlfd.paths`.
+        The configured folder; empty or ``None`` searches :mod:`rewardlfd.util.paths`.
 
     Returns
     -------
@@ -76,7 +76,7 @@ def find_recordings(folder: str | Path | None = None) -> tuple[Path | None, Reco
     recordings : Recordings or None
         The recordings, when the folder holds the joint log ``levantate.csv``.
     """
-    from rewardlfd.paths import hoap3_dir
+    from rewardlfd.util.paths import hoap3_dir
 
     root = Path(folder) if folder else hoap3_dir()
     if root is None or not (root / "levantate.csv").is_file():
@@ -139,7 +139,7 @@ def robot_chain(
     RobotChain
         The chain, its limits (:func:`rewardlfd.model.hoap3_limits`) and its origin.
     """
-    from rewardlfd.paths import HOAP3_ENV
+    from rewardlfd.util.paths import HOAP3_ENV
 
     note = None
     if identification is None:

@@ -17,8 +17,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import NDArray
 
-from rewardlfd.io import atomic_replace
 from rewardlfd.model import Chain
+from rewardlfd.util.io import atomic_replace
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes

@@ -15,7 +15,7 @@ from numpy.typing import NDArray
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
-    from rewardlfd.robot import Execution, FullBodyResult, Replay
+    from rewardlfd.fullbody import Execution, FullBodyResult, Replay
 
 __all__ = [
     "FIGURE_CAPTIONS",
@@ -44,7 +44,7 @@ def fig_replay_cop(replay: Replay) -> Figure:
     Parameters
     ----------
     replay : Replay
-        From :func:`rewardlfd.robot.replay_recording`.
+        From :func:`rewardlfd.fullbody.replay_recording`.
 
     Returns
     -------
@@ -117,13 +117,13 @@ def save_replay_figure(replay: Replay, out_dir: str | Path) -> list[Path]:
     list of Path
         The files.
     """
-    from rewardlfd.io import save_figure
+    from rewardlfd.util.io import save_figure
 
     return save_figure(fig_replay_cop(replay), out_dir, REPLAY_FIGURE)
 
 
 def _render(execution: Execution, samples: NDArray[np.int64], size: tuple[int, int]) -> Any:
-    from rewardlfd.robot._gl import import_mujoco
+    from rewardlfd.fullbody._gl import import_mujoco
 
     mujoco = import_mujoco()
     m = execution.model.compile()
@@ -149,7 +149,7 @@ def _draw(execution: Execution, samples: NDArray[np.int64], size: tuple[int, int
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
-    from rewardlfd.robot._gl import import_mujoco
+    from rewardlfd.fullbody._gl import import_mujoco
 
     mujoco = import_mujoco()
     m = execution.model.compile()
@@ -191,7 +191,7 @@ def frames_image(
     """Frames of a simulated execution side by side.
 
     MuJoCo's offscreen renderer is used when the machine offers an OpenGL backend (EGL or
-    OSMesa, :func:`rewardlfd.robot._gl.import_mujoco`); otherwise the model's capsules and
+    OSMesa, :func:`rewardlfd.fullbody._gl.import_mujoco`); otherwise the model's capsules and
     boxes are drawn in side view with matplotlib.
 
     Parameters
@@ -237,7 +237,7 @@ def save_frames(execution: Execution, out_dir: str | Path, name: str) -> Path:
     """
     from PIL import Image
 
-    from rewardlfd.io import atomic_open
+    from rewardlfd.util.io import atomic_open
 
     image, _ = frames_image(execution)
     path = Path(out_dir) / f"{FRAMES_PREFIX}{name}.png"
@@ -252,7 +252,7 @@ def save_fullbody_figures(result: FullBodyResult, out_dir: str | Path) -> list[P
     Parameters
     ----------
     result : FullBodyResult
-        From :func:`rewardlfd.robot.execute_run`.
+        From :func:`rewardlfd.fullbody.execute_run`.
     out_dir : str or Path
         Destination folder (the run's ``figures/``).
 
@@ -335,7 +335,7 @@ def fullbody_report_parts(
     Parameters
     ----------
     result : FullBodyResult
-        From :func:`rewardlfd.robot.execute_run`.
+        From :func:`rewardlfd.fullbody.execute_run`.
 
     Returns
     -------

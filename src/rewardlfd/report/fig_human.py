@@ -2,7 +2,7 @@
 
 Each ``fig_*`` function takes arrays and returns a :class:`matplotlib.figure.Figure` built with
 the object API (no pyplot state); :func:`save_human_figures` renders all of them from a
-:class:`rewardlfd.behaviour.BehaviourResult` with :func:`rewardlfd.io.save_figure`.
+:class:`rewardlfd.human.BehaviourResult` with :func:`rewardlfd.util.io.save_figure`.
 :func:`draw_rtpm` is reusable for other RTPM panels (e.g. Fig. 16).
 """
 
@@ -20,7 +20,7 @@ if TYPE_CHECKING:
     from matplotlib.figure import Figure
     from matplotlib.image import AxesImage
 
-    from rewardlfd.behaviour import BehaviourResult
+    from rewardlfd.human import BehaviourResult
 
 __all__ = [
     "draw_rtpm",
@@ -317,7 +317,7 @@ def save_human_figures(
     participant : int, optional
         Participant of Figs. 5-6; default participant 1 (the paper's) if present, else the first.
     formats : sequence of str, optional
-        File formats (:func:`rewardlfd.io.save_figure`).
+        File formats (:func:`rewardlfd.util.io.save_figure`).
 
     Returns
     -------
@@ -326,7 +326,7 @@ def save_human_figures(
     """
     from functools import partial
 
-    from rewardlfd.io import save_figure as save_all
+    from rewardlfd.util.io import save_figure as save_all
 
     save_figure = partial(save_all, formats=formats)
     s = result.signals

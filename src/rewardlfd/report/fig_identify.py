@@ -2,7 +2,7 @@
 
 :func:`fig_zmp_identification` takes arrays and returns a :class:`matplotlib.figure.Figure` built
 with the object API; :func:`save_identification_figure` renders it from a
-:class:`rewardlfd.hoap3.Identification` with :func:`rewardlfd.io.save_figure`.
+:class:`rewardlfd.hoap3.Identification` with :func:`rewardlfd.util.io.save_figure`.
 """
 
 from __future__ import annotations
@@ -94,14 +94,14 @@ def save_identification_figure(
     out_dir : str or Path
         Destination folder.
     formats : sequence of str, optional
-        File formats (:func:`rewardlfd.io.save_figure`).
+        File formats (:func:`rewardlfd.util.io.save_figure`).
 
     Returns
     -------
     list of Path
         The written files.
     """
-    from rewardlfd.io import save_figure
+    from rewardlfd.util.io import save_figure
 
     fig = fig_zmp_identification(
         result.t,

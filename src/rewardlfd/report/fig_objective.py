@@ -1,9 +1,9 @@
 """The objective's validation, the baselines and the ρ front: figures, tables, summary, headline.
 
-Inputs are the results of :func:`rewardlfd.objective.validate_objective` (one per data set),
-:func:`rewardlfd.engine._front.imitation_innovation_front` and
-:func:`rewardlfd.engine._baselines.baseline_rows`. Figures use the matplotlib Figure API (no
-pyplot state) and are saved with :func:`rewardlfd.io.save_figure`.
+Inputs are the results of :func:`rewardlfd.evaluation.validate_objective` (one per data set),
+:func:`rewardlfd.evaluation._front.imitation_innovation_front` and
+:func:`rewardlfd.evaluation._baselines.baseline_rows`. Figures use the matplotlib Figure API (no
+pyplot state) and are saved with :func:`rewardlfd.util.io.save_figure`.
 
 * :func:`objective_summary` — the block for ``summary.json``;
 * :func:`objective_tables` and :func:`objective_sections` — the report's tables (heading,
@@ -22,9 +22,9 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 if TYPE_CHECKING:
-    from rewardlfd.engine._baselines import BaselineRow
-    from rewardlfd.engine._front import FrontResult
-    from rewardlfd.objective import ObjectiveValidation
+    from rewardlfd.evaluation import ObjectiveValidation
+    from rewardlfd.evaluation._baselines import BaselineRow
+    from rewardlfd.evaluation._front import FrontResult
 
 __all__ = [
     "fig_baseline_trajectories",
@@ -63,7 +63,7 @@ def _horizon_label(h: Any) -> str:
 
 def _horizon_of(validation: Any, horizon: Any) -> Any:
     """Return the run's horizon if the validation scored it, else the validation's choice."""
-    from rewardlfd.objective import recommend_horizon
+    from rewardlfd.evaluation import recommend_horizon
 
     if horizon is not None and any(r.horizon == horizon for r in validation.rows):
         return horizon
@@ -127,7 +127,7 @@ def fig_front(front: Any, imitation: Any, innovation: Any, baselines: Sequence[A
     ----------
     front : FrontResult
         The ρ sweep.
-    imitation, innovation : rewardlfd.engine.MotionResult
+    imitation, innovation : rewardlfd.optimise.MotionResult
         The paper's two solutions (marked).
     baselines : sequence of BaselineRow, optional
         Other methods to mark (feasible filled, infeasible hollow).
@@ -227,7 +227,7 @@ def save_objective_figures(
         One per data set.
     front : FrontResult
         The ρ sweep.
-    imitation, innovation : rewardlfd.engine.MotionResult
+    imitation, innovation : rewardlfd.optimise.MotionResult
         The paper's solutions.
     baselines : sequence of BaselineRow
         The baselines table.
@@ -239,7 +239,7 @@ def save_objective_figures(
     list of (Path, str)
         PNG path and caption of each figure.
     """
-    from rewardlfd.io import save_figure
+    from rewardlfd.util.io import save_figure
 
     out = Path(out_dir)
     names = ", ".join(
@@ -301,14 +301,14 @@ def objective_summary(
     Returns
     -------
     dict
-        ``validation`` (per data set, :func:`rewardlfd.objective.summary`), ``baselines``
+        ``validation`` (per data set, :func:`rewardlfd.evaluation.summary`), ``baselines``
         (rows), ``front`` (``rows``, ``monotonicity``, ``popsize``, ``maxiter``,
         ``evaluations``), ``headline``.
     """
-    from rewardlfd import objective
+    from rewardlfd import evaluation as objective
 
     return {
-        "validation": {k: objective.summary(v) for k, v in validations.items()},
+        "validation": {k: objective.validation_summary(v) for k, v in validations.items()},
         "baselines": [row.summary() for row in baselines],
         "front": {
             "rows": front.table(),
@@ -346,7 +346,7 @@ def objective_tables(
     list of (str, list of str, list of list of str)
         Heading, column names and formatted rows (the form ``render_report(tables=...)`` takes).
     """
-    from rewardlfd.objective import MOTION_KINDS
+    from rewardlfd.evaluation import MOTION_KINDS
 
     out: list[tuple[str, list[str], list[list[str]]]] = []
     for name, v in validations.items():

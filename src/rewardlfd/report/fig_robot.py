@@ -1,8 +1,9 @@
 """Figures of the robot's motions (paper Figs. 12-16): ZMP, torques, rewards, snapshots, RTPMs.
 
-Every function takes results of :mod:`rewardlfd.engine` and returns a
+Every function takes results of :mod:`rewardlfd.optimise` and returns a
 :class:`matplotlib.figure.Figure` (Figure API, no pyplot state); save with
-:func:`rewardlfd.io.save_figure`. :func:`save_robot_figures` and :func:`save_study_figure` do both.
+:func:`~rewardlfd.util.io.save_figure`. :func:`save_robot_figures` and
+:func:`save_study_figure` do both.
 """
 
 from __future__ import annotations
@@ -18,7 +19,7 @@ if TYPE_CHECKING:
     from matplotlib.axes import Axes
     from matplotlib.figure import Figure
 
-    from rewardlfd.engine import MotionResult, StudyResult
+    from rewardlfd.optimise import MotionResult, StudyResult
 
 __all__ = [
     "fig12_zmp_robot",
@@ -51,7 +52,7 @@ def fig12_zmp_robot(imitation: MotionResult, innovation: MotionResult) -> Figure
 
     Parameters
     ----------
-    imitation, innovation : rewardlfd.engine.MotionResult
+    imitation, innovation : rewardlfd.optimise.MotionResult
         The two motions.
 
     Returns
@@ -83,7 +84,7 @@ def fig13_torque_robot(imitation: MotionResult, innovation: MotionResult) -> Fig
 
     Parameters
     ----------
-    imitation, innovation : rewardlfd.engine.MotionResult
+    imitation, innovation : rewardlfd.optimise.MotionResult
         The two motions.
 
     Returns
@@ -113,7 +114,7 @@ def fig14_reward_robot(imitation: MotionResult, innovation: MotionResult) -> Fig
 
     Parameters
     ----------
-    imitation, innovation : rewardlfd.engine.MotionResult
+    imitation, innovation : rewardlfd.optimise.MotionResult
         The two motions.
 
     Returns
@@ -147,7 +148,7 @@ def fig15_snapshots(
 
     Parameters
     ----------
-    imitation, innovation : rewardlfd.engine.MotionResult
+    imitation, innovation : rewardlfd.optimise.MotionResult
         The two motions.
     n_snapshots : int
         Snapshots per motion, equally spaced in time, drawn side by side.
@@ -234,16 +235,16 @@ def save_robot_figures(
 
     Parameters
     ----------
-    imitation, innovation : rewardlfd.engine.MotionResult
+    imitation, innovation : rewardlfd.optimise.MotionResult
         The two motions.
-    study : rewardlfd.engine.StudyResult or None
+    study : rewardlfd.optimise.StudyResult or None
         The posture study (Fig. 16); None to skip it.
     generated : bool
         The human demonstrations are generated (the label of Fig. 16).
     out_dir : str or Path
         Folder.
     formats : sequence of str, optional
-        File formats of each figure (:func:`rewardlfd.io.save_figure`).
+        File formats of each figure (:func:`rewardlfd.util.io.save_figure`).
 
     Returns
     -------
@@ -253,7 +254,7 @@ def save_robot_figures(
     import matplotlib
 
     matplotlib.use("Agg")
-    from rewardlfd.io import save_figure
+    from rewardlfd.util.io import save_figure
 
     written: list[Path] = []
     for name, make in (
@@ -274,18 +275,18 @@ def save_study_figure(
     generated: bool,
     formats: Sequence[str] = ("png", "svg"),
 ) -> list[Path]:
-    """Write Fig. 16 of a :class:`rewardlfd.engine.StudyResult` into ``out_dir``.
+    """Write Fig. 16 of a :class:`rewardlfd.optimise.StudyResult` into ``out_dir``.
 
     Parameters
     ----------
-    study : rewardlfd.engine.StudyResult
+    study : rewardlfd.optimise.StudyResult
         The posture study.
     out_dir : str or Path
         Folder.
     generated : bool
         The human demonstrations are generated.
     formats : sequence of str, optional
-        File formats (:func:`rewardlfd.io.save_figure`).
+        File formats (:func:`rewardlfd.util.io.save_figure`).
 
     Returns
     -------
@@ -295,7 +296,7 @@ def save_study_figure(
     import matplotlib
 
     matplotlib.use("Agg")
-    from rewardlfd.io import save_figure
+    from rewardlfd.util.io import save_figure
 
     fig = fig16_rtpm_human_robot(
         study.T_human, study.T_robot, study.edges, study.e, study.pe, study.p_value, generated

@@ -1,0 +1,731 @@
+"""Everything ``rewardlfd run`` writes: trajectories, figures, animation, summary and report.
+
+Layout of the output folder::
+
+    summary.json            every headline number; timings only under "timings_s"
+    config.toml             the effective configuration
+    report.html             self-contained report (figures embedded)
+    animation.gif           a human demonstration and the robot standing up (``[output]
+                            animation``)
+    figures/                fig04 … fig17 as PNG, and SVG with ``[output] svg``
+    trajectories/           imitation.csv, innovation.csv (units in the column names),
+                            *_hoap3.csv (the robot's joint-log format), and their sidecars
+                            imitation.json, innovation.json (columns, provenance, results)
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from collections.abc import Callable, Mapping
+from pathlib import Path
+from typing import TYPE_CHECKING, Any, Protocol
+
+from rewardlfd.util.io import atomic_write_json, atomic_write_text, figure_formats, json_ready
+
+if TYPE_CHECKING:
+    from rewardlfd.app.config import OutputConfig, RunConfig
+    from rewardlfd.evaluation import ObjectiveValidation
+    from rewardlfd.evaluation._baselines import MethodComparison
+    from rewardlfd.fullbody import FullBodyResult
+    from rewardlfd.hoap3 import Identification
+    from rewardlfd.human import BehaviourResult
+    from rewardlfd.mocap import DemoSet, Trial
+    from rewardlfd.optimise import MotionResult, StudyResult
+    from rewardlfd.report.html import Headline
+
+__all__ = ["Figures", "finish_summary", "fullbody_figures", "write_all"]
+
+_TIMING_KEYS = ("seconds", "elapsed_s", "seconds_per_execution")
+
+
+def _strip_timings(obj: Any) -> Any:
+    """Drop wall-clock fields so that ``summary.json`` is reproducible; timings go elsewhere."""
+    if isinstance(obj, dict):
+        return {k: _strip_timings(v) for k, v in obj.items() if k not in _TIMING_KEYS}
+    if isinstance(obj, list):
+        return [_strip_timings(v) for v in obj]
+    return obj
+
+
+def _identification_summary(ident: Identification | None) -> dict[str, Any]:
+    if ident is None:
+        return {"available": False}
+    return {
+        "available": True,
+        "source": ident.source,
+        "masses_kg": list(ident.masses_kg),
+        "lengths_m": list(ident.lengths_m),
+        "zmp_rmse_m": ident.zmp_rmse_m,
+        "table1_zmp_rmse_m": ident.table1_zmp_rmse_m,
+        "rmse_m": ident.rmse_m,
+        "segment": ident.segment,
+        "mass_scale": ident.mass_scale,
+        "total_mass_kg": ident.total_mass_kg,
+        "torque_limit_Nm": list(ident.torque_limit_nm),
+        "torque_peak_Nm": list(ident.torque_peak_nm),
+        "scale_invariance_m": ident.scale_invariance_m,
+        "notes": list(ident.notes),
+    }
+
+
+def _f(v: float | None, fmt: str) -> str:
+    return "—" if v is None else format(v, fmt)
+
+
+def _headline_rows(summary: Mapping[str, Any]) -> list[Headline]:
+    """Rows of the headline table: each of this run's numbers beside the paper's."""
+    rows = _human_rows(summary)
+    if summary["identification"]["available"]:
+        rows += _identification_rows(summary["identification"])
+    return rows + _robot_rows(summary)
+
+
+def _human_rows(summary: Mapping[str, Any]) -> list[Headline]:
+    from rewardlfd.constants import PAPER_GROUP_E, PAPER_GROUP_PE_PERCENT
+    from rewardlfd.mocap import N_TRIALS, TABLE2_PARTICIPANTS
+    from rewardlfd.report.html import Headline
+
+    d = summary["demonstrations"]
+    rows = [
+        Headline(
+            "demonstration trials used / excluded",
+            f"{d['n_used']} / {d['n_excluded']}",
+            f"{len(TABLE2_PARTICIPANTS) * N_TRIALS} / —",
+            "generated, not recorded" if d["generated"] else "recorded",
+        )
+    ]
+    g = summary["human"].get("groups")
+    if g:
+        rows += [
+            Headline("group split e (35)", _f(g["e"], ".4f"), _f(PAPER_GROUP_E, ".4f")),
+            Headline(
+                "group split Pe (36)",
+                _f(g["pe_percent"], ".4f") + " %",
+                _f(PAPER_GROUP_PE_PERCENT, ".4f") + " %",
+                f"the paper's Pe is not its e/35 ({100 * PAPER_GROUP_E / 35:.4f} %)",
+            ),
+            Headline(
+                "group split permutation p (trials / participants)",
+                f"{_f(g['p_value'], '.3f')} / {_f(g['p_value_participants'], '.3f')}",
+                "no test",
+                "H0: both groups share one RTPM; with these groups the participant-level p "
+                f"cannot go below {_f(g.get('p_value_participants_min'), '.3f')}",
+            ),
+        ]
+    return rows
+
+
+def _identification_rows(ident: Mapping[str, Any]) -> list[Headline]:
+    from rewardlfd.model import hoap3_table1
+    from rewardlfd.report.html import Headline
+
+    table1 = hoap3_table1()
+    return [
+        Headline(
+            "identification ZMP RMSE, identified / Table 1",
+            f"{1000 * ident['zmp_rmse_m']:.1f} / {1000 * ident['table1_zmp_rmse_m']:.1f} mm",
+            "—",
+            f"fitted {ident['segment'].replace('_', ' ')}",
+        ),
+        Headline(
+            "identified masses (kg)",
+            ", ".join(f"{m:.3f}" for m in ident["masses_kg"]),
+            ", ".join(f"{m:.3f}" for m in table1.masses),
+            f"mass scale fixed by '{ident['mass_scale']}' ({ident['total_mass_kg']:.3f} kg)",
+        ),
+        Headline(
+            "identified lengths (m)",
+            ", ".join(f"{v:.3f}" for v in ident["lengths_m"]),
+            ", ".join(f"{v:.3f}" for v in table1.lengths),
+        ),
+    ]
+
+
+def _robot_rows(summary: Mapping[str, Any]) -> list[Headline]:
+    from rewardlfd.constants import PAPER_HUMAN_ROBOT_E, PAPER_HUMAN_ROBOT_PE_PERCENT
+    from rewardlfd.report.html import Headline
+
+    rows = []
+    for name in ("imitation", "innovation"):
+        m = summary[name]
+        state = "feasible" if m["feasible"] else "INFEASIBLE"
+        margins = m["margins"]
+        rows.append(
+            Headline(
+                f"{name}: mean reward",
+                _f(m["mean_reward"], ".4f"),
+                "—",
+                f"{state}; margins ZMP {_f(margins.get('zmp_m'), '.4f')} m, torque "
+                f"{_f(margins.get('torque_Nm'), '.3f')} N·m, joints "
+                f"{_f(margins.get('joint_rad'), '.3f')} rad",
+            )
+        )
+    s = summary["study"]
+    return [
+        *rows,
+        Headline(
+            "robot vs human RTPM e (35)",
+            _f(s["e"], ".4f"),
+            _f(PAPER_HUMAN_ROBOT_E, ".4f"),
+            f"{s['n_feasible']} of {s['n_pairs']} posture pairs feasible",
+        ),
+        Headline(
+            "robot vs human RTPM e over the states both visit",
+            _f(s.get("e_common_states"), ".4f"),
+            "—",
+            "rows only one of them visits are self-loops for the other",
+        ),
+        Headline(
+            "robot vs human RTPM Pe (36)",
+            _f(s["pe_percent"], ".4f") + " %",
+            _f(PAPER_HUMAN_ROBOT_PE_PERCENT, ".4f") + " %",
+        ),
+        Headline(
+            "robot vs human permutation p",
+            _f(s.get("p_value"), ".3f"),
+            "no test",
+            "H0: robot and humans share one RTPM",
+        ),
+    ]
+
+
+def write_all(
+    out: Path,
+    *,
+    config: RunConfig,
+    config_text: str,
+    summary: dict[str, Any],
+    demo_set: DemoSet,
+    human: BehaviourResult,
+    identification: Identification | None,
+    chain_name: str,
+    imitation: MotionResult,
+    innovation: MotionResult,
+    study: StudyResult,
+    fullbody: FullBodyResult | None,
+    validation: ObjectiveValidation | None,
+    comparison: MethodComparison,
+    timings: Mapping[str, float],
+    cache_hits: Mapping[str, bool],
+    versions: Mapping[str, str],
+    figures: Figures | None = None,
+) -> list[Path]:
+    """Write every output of a run (see the module docstring).
+
+    Parameters
+    ----------
+    out : Path
+        Output folder.
+    config : RunConfig
+        The effective configuration.
+    config_text : str
+        Its TOML text.
+    summary : dict
+        The summary started by the pipeline (provenance, notes); completed here.
+    demo_set : rewardlfd.mocap.DemoSet
+        The demonstrations.
+    human : rewardlfd.human.BehaviourResult
+        The human behaviour stage.
+    identification : rewardlfd.hoap3.Identification or None
+        The identification, if the recordings were found.
+    chain_name : str
+        Which robot chain was used, in words.
+    imitation, innovation : rewardlfd.optimise.MotionResult
+        The two optimised motions.
+    study : rewardlfd.optimise._study.StudyResult
+        The posture study.
+    fullbody : rewardlfd.fullbody.FullBodyResult or None
+        The plans executed in full-body physics (None when the stage was skipped).
+    validation : rewardlfd.evaluation.ObjectiveValidation or None
+        The objective's validation on these demonstrations (None with one participant).
+    comparison : rewardlfd.evaluation._baselines.MethodComparison
+        The baselines and the imitation-innovation front.
+    timings, cache_hits : mapping
+        Per-stage wall time (s) and whether it came from the cache.
+    versions : mapping
+        Package versions.
+    figures : Figures, optional
+        The figures and the animation, already started stage by stage (the run's); default
+        all of them drawn here, one after the other.
+
+    Returns
+    -------
+    list of Path
+        Files written.
+    """
+    from rewardlfd import optimise as engine
+
+    if figures is None:
+        figures = Figures(out, config.output)
+        figures.human(human)
+        figures.identification(identification)
+        figures.animation(demo_set.trials[0], demo_set.generated, imitation, innovation)
+        figures.robot(imitation, innovation, study, human.generated)
+        if fullbody is not None:
+            figures.include(fullbody_figures(fullbody, out, config.output))
+
+    written: list[Path] = [atomic_write_text(out / "config.toml", config_text)]
+    summary = _complete_summary(
+        summary, config_text, versions, demo_set, human, identification, chain_name,
+        imitation, innovation, study,
+    )  # fmt: skip
+    summary["fullbody"] = (
+        {"available": False}
+        if fullbody is None
+        else json_ready(_strip_timings({"available": True, **fullbody.summary()}))
+    )
+    from rewardlfd.report import fig_objective
+
+    label = "generated" if demo_set.generated else "recorded"
+    validations = {} if validation is None else {label: validation}
+    objective_args = (validations, comparison.front, comparison.rows)
+    horizon = config.engine.horizon
+    summary["objective"] = json_ready(
+        _strip_timings(fig_objective.objective_summary(*objective_args, horizon))
+    )
+    summary["timings_s"] = {k: round(v, 3) for k, v in timings.items()}
+    summary["cache"] = dict(cache_hits)
+
+    traj = out / "trajectories"
+    provenance = engine.HumanSource.from_behaviour(human).provenance()
+    written += engine.write_motion(imitation, traj, "imitation", provenance)
+    written += engine.write_motion(innovation, traj, "innovation", provenance)
+
+    captioned: list[tuple[Path, str]] = []
+    if config.output.figures:
+        # drawn here while the figures started earlier are finished elsewhere
+        with figure_formats(figures.formats):
+            objective_figures = fig_objective.save_objective_figures(
+                out / "figures", validations, comparison.front, imitation, innovation,
+                comparison.rows, imitation.limits,
+            )  # fmt: skip
+    else:
+        objective_figures = []
+    paths = figures.paths()
+    written += paths
+    captioned = [(p, _caption(p.stem)) for p in paths if p.suffix == ".png"]
+    captioned += objective_figures
+    written += [p for p, _ in objective_figures]
+    if config.output.animation:
+        captioned.append(
+            (
+                out / "animation.gif",
+                "Animation: a human demonstration"
+                + (" (generated)" if demo_set.generated else "")
+                + ", the robot's imitation and its innovation, each over its own duration, "
+                "drawn at one scale (true relative size), with the chair at the seated hip "
+                "height and a scale bar.",
+            )
+        )
+    atomic_write_json(out / "summary.json", summary)
+    written.append(out / "summary.json")
+    if config.output.report:
+        extra = (
+            fig_objective.objective_sections(*objective_args, horizon),
+            fig_objective.objective_tables(*objective_args),
+        )
+        written.append(_report(out, summary, demo_set, captioned, config_text, fullbody, extra))
+    return written
+
+
+def _caption(stem: str) -> str:
+    from rewardlfd.report.fig_fullbody import FIGURE_CAPTIONS
+
+    return _CAPTIONS.get(stem) or FIGURE_CAPTIONS.get(stem) or stem
+
+
+_CAPTIONS = {
+    "fig04_zmp_identification": "Fig. 4 — measured HOAP-3 ZMP vs the chain's ZMP (16), Table 1 "
+    "and identified parameters, with the support limits.",
+    "fig05_zmp_human": "Fig. 5 — ZMP of one participant's trials, mean ± sd and the ZMP limits.",
+    "fig06_torque_human": "Fig. 6 — joint torques of the same trials.",
+    "fig07_reward_functions": "Fig. 7 — the polynomial (28) and Gaussian-like (30) rewards.",
+    "fig08_reward_human": "Fig. 8 — mean reward of each participant and of all trials ± sd.",
+    "fig11_rtpm_human": "Fig. 11 — RTPM of all trials: (a) polynomial with weights (32)/(34), "
+    "(b) Gaussian-like with constant weights.",
+    "fig12_zmp_robot": "Fig. 12 — ZMP of the robot's imitation and innovation with the limits.",
+    "fig13_torque_robot": "Fig. 13 — joint torques of imitation and innovation with the limits.",
+    "fig14_reward_robot": "Fig. 14 — imitation reward, the RTPM's predicted reward, innovation "
+    "reward.",
+    "fig15_snapshots": "Fig. 15 — stick-figure snapshots of imitation and innovation.",
+    "fig16_rtpm_human_robot": "Fig. 16 — human RTPM and the robot RTPM of the posture study.",
+    "fig17_rtpm_groups": "Fig. 17 — RTPMs of the two groups of Appendix A.",
+}
+
+
+def _complete_summary(
+    summary: dict[str, Any],
+    config_text: str,
+    versions: Mapping[str, str],
+    demo_set: DemoSet,
+    human: BehaviourResult,
+    identification: Identification | None,
+    chain_name: str,
+    imitation: MotionResult,
+    innovation: MotionResult,
+    study: StudyResult,
+) -> dict[str, Any]:
+    """Add every stage's numbers to the pipeline's summary; JSON-ready, without timings."""
+    from rewardlfd import human as behaviour
+    from rewardlfd import optimise as engine
+
+    summary["config_sha256"] = hashlib.sha256(config_text.encode("utf-8")).hexdigest()
+    summary["versions"] = dict(versions)
+    summary["demonstrations"].update(
+        {
+            "n_used": len(demo_set.trials),
+            "n_excluded": len(demo_set.excluded),
+            "excluded": [
+                {"file": x.file, "participant": x.participant, "reason": x.reason}
+                for x in demo_set.excluded
+            ],
+            "participants": sorted(int(p) for p in demo_set.participants),
+        }
+    )
+    summary["human"] = behaviour.behaviour_summary(human, include_matrices=False)
+    summary["identification"] = _identification_summary(identification)
+    limits = imitation.limits
+    summary["robot"] = {
+        "chain": chain_name,
+        "masses_kg": list(imitation.chain.masses),
+        "lengths_m": list(imitation.chain.lengths),
+        "torque_limits_Nm": list(limits.torque_nm),
+        "zmp_limits_m": list(limits.zmp_m),
+        "joint_min_rad": list(limits.joint_min_rad),
+        "joint_max_rad": list(limits.joint_max_rad),
+    }
+    summary["imitation"] = engine.motion_summary(imitation)
+    summary["innovation"] = engine.motion_summary(innovation)
+    summary["innovation_beats_imitation"] = bool(innovation.mean_reward > imitation.mean_reward)
+    summary["study"] = study.summary()
+    ready: dict[str, Any] = json_ready(_strip_timings(summary))
+    return ready
+
+
+class Pending(Protocol):
+    """A job started elsewhere (e.g. a :class:`concurrent.futures.Future`)."""
+
+    def result(self) -> Any:
+        """Wait for the job and return what it returned (or raise what it raised)."""
+
+
+class _Later:
+    """A job drawn in this process when its result is asked for."""
+
+    def __init__(self, fn: Callable[..., list[Path]], args: tuple[Any, ...]) -> None:
+        self.fn, self.args = fn, args
+
+    def result(self) -> list[Path]:
+        return self.fn(*self.args)
+
+
+def render(formats: tuple[str, ...], fn: Callable[..., list[Path]], *args: Any) -> list[Path]:
+    """Run a figure function with ``formats`` for the figures it saves (a job of :class:`Figures`).
+
+    Parameters
+    ----------
+    formats : tuple of str
+        ``("png",)`` or ``("png", "svg")`` (:func:`rewardlfd.util.io.figure_formats`).
+    fn : callable
+        Returns the paths it wrote.
+    *args
+        Its arguments.
+
+    Returns
+    -------
+    list of Path
+        What ``fn`` wrote.
+    """
+    with figure_formats(formats):
+        return fn(*args)
+
+
+class Figures:
+    """The figures and the animation of a run, each started as soon as what it shows exists.
+
+    Every figure is an independent job: given ``submit`` (e.g. a process pool's), each job is
+    handed to it when its method is called, so the figures are drawn beside the stages that
+    follow; without it they are drawn one after the other by :meth:`paths`. What is drawn
+    follows the ``[output]`` settings: PNG always, SVG with ``svg``, the GIF with ``animation``,
+    nothing without ``figures`` (the animation still follows ``animation``).
+
+    Parameters
+    ----------
+    out : Path
+        The run's output folder (figures go into ``figures/``).
+    output : rewardlfd.app.config.OutputConfig
+        What to draw.
+    submit : callable, optional
+        ``submit(fn, *args)`` returns a :class:`Pending` whose result is ``fn(*args)``.
+    """
+
+    def __init__(
+        self,
+        out: Path,
+        output: OutputConfig,
+        submit: Callable[..., Pending] | None = None,
+    ) -> None:
+        self.folder = out / "figures"
+        self.gif = out / "animation.gif"
+        self.output = output
+        self.formats: tuple[str, ...] = ("png", "svg") if output.svg else ("png",)
+        self._submit = submit
+        self._pending: list[Pending] = []
+        self._done: list[Path] = []
+
+    def _add(self, fn: Callable[..., list[Path]], *args: Any) -> None:
+        job = (self.formats, fn, *args)
+        self._pending.append(
+            _Later(render, job) if self._submit is None else self._submit(render, *job)
+        )
+
+    def human(self, human: BehaviourResult) -> None:
+        """Figs. 5-8, 11 and 17 (:func:`rewardlfd.report.fig_human.save_human_figures`)."""
+        if self.output.figures:
+            from rewardlfd.report.fig_human import save_human_figures
+
+            self._add(save_human_figures, human, self.folder, None, self.formats)
+
+    def identification(self, identification: Identification | None) -> None:
+        """Fig. 4, when the robot was identified."""
+        if self.output.figures and identification is not None:
+            from rewardlfd.report.fig_identify import save_identification_figure
+
+            self._add(save_identification_figure, identification, self.folder, self.formats)
+
+    def robot(
+        self, imitation: MotionResult, innovation: MotionResult, study: StudyResult, generated: bool
+    ) -> None:
+        """Figs. 12-16 (:func:`rewardlfd.report.fig_robot.save_robot_figures`)."""
+        if self.output.figures:
+            from rewardlfd.report.fig_robot import save_robot_figures
+
+            self._add(save_robot_figures, imitation, innovation, study, generated, self.folder,
+                      self.formats)  # fmt: skip
+
+    def animation(
+        self, trial: Trial, generated: bool, imitation: MotionResult, innovation: MotionResult
+    ) -> None:
+        """``animation.gif``: the human ``trial``, the imitation and the innovation."""
+        if self.output.animation:
+            self._add(_animation, self.gif, trial, generated, imitation, innovation)
+
+    def include(self, paths: list[Path]) -> None:
+        """Count figures another job wrote (e.g. :func:`fullbody_figures`)."""
+        self._done += paths
+
+    def paths(self) -> list[Path]:
+        """Wait for every job; return every file written, sorted.
+
+        Returns
+        -------
+        list of Path
+            The figures and the animation.
+        """
+        written = list(self._done)
+        for job in self._pending:
+            written += job.result()
+        self._pending, self._done = [], written
+        return sorted(set(written))
+
+
+def fullbody_figures(fullbody: FullBodyResult, out: Path, output: OutputConfig) -> list[Path]:
+    """Draw the figures of the full-body stage as ``output`` asks (none without ``figures``).
+
+    Parameters
+    ----------
+    fullbody : rewardlfd.fullbody.FullBodyResult
+        The stage's result.
+    out : Path
+        The run's output folder.
+    output : rewardlfd.app.config.OutputConfig
+        What to draw.
+
+    Returns
+    -------
+    list of Path
+        The files written.
+    """
+    if not output.figures:
+        return []
+    from rewardlfd.report.fig_fullbody import save_fullbody_figures
+
+    return render(("png", "svg") if output.svg else ("png",), save_fullbody_figures, fullbody,
+                  out / "figures")  # fmt: skip
+
+
+def _animation(
+    path: Path, trial: Trial, generated: bool, imitation: MotionResult, innovation: MotionResult
+) -> list[Path]:
+    from rewardlfd.report.animation import Motion, write_animation
+
+    label = "generated human" if generated else "human"
+    motions = [
+        Motion(
+            f"{label}: participant {trial.participant}",
+            trial.chain,
+            trial.t,
+            trial.q,
+            (float(trial.foot_m[0]), float(trial.foot_m[1])),
+        ),
+        *(
+            Motion(f"robot: {m.kind}", m.chain, m.t, m.q, m.limits.zmp_m)
+            for m in (imitation, innovation)
+        ),
+    ]
+    return [write_animation(path, motions)]
+
+
+def _report(
+    out: Path,
+    summary: Mapping[str, Any],
+    demo_set: DemoSet,
+    figures: list[tuple[Path, str]],
+    config_text: str,
+    fullbody: FullBodyResult | None = None,
+    objective: tuple[list[tuple[str, str]], list[tuple[str, list[str], list[list[str]]]]]
+    | None = None,
+) -> Path:
+    from rewardlfd.report.html import render_report
+
+    d = summary["demonstrations"]
+    provenance = {
+        "human demonstrations": d["label"],
+        "demonstrations folder": d["folder"],
+        "files read": d["n_files"],
+        "participants": ", ".join(str(p) for p in d["participants"]),
+        "robot chain": summary["robot"]["chain"],
+        "HOAP-3 recordings": summary["identification"].get("source") or "not found",
+        "seed": summary["seed"],
+        "configuration sha256": summary["config_sha256"],
+        **{f"version of {k}": v for k, v in summary["versions"].items()},
+    }
+    sections = []
+    notes = [*summary["notes"], *summary["human"].get("notes", [])]
+    if notes:
+        sections.append(("Notes", "\n\n".join(notes)))
+    ident = summary["identification"]
+    if ident["available"] and ident["notes"]:
+        sections.append(("What the HOAP-3 data determine", "\n\n".join(ident["notes"])))
+    tables = []
+    rows = summary["human"].get("sensitivity") or []
+    if rows:
+        tables.append(
+            (
+                "Sensitivity of the group comparison to the RTPM's states and steps",
+                ["states", "steps", "e", "Pe (%)", "p (trials)", "p (participants)", "null mean e"],
+                [
+                    [
+                        r["n_states"],
+                        r["n_steps"],
+                        f"{r['e']:.4f}",
+                        f"{r['pe_percent']:.4f}",
+                        f"{r['p_value']:.3f}",
+                        f"{r['p_value_participants']:.3f}",
+                        f"{r['null_mean_e']:.4f}",
+                    ]
+                    for r in rows
+                ],
+            )
+        )
+    cop = summary["human"].get("cop_comparison")
+    if cop:
+        cop_rows = [
+            {**r, "file": f"{Path(r['file']).name} rise {r['rise']}"} for r in cop["trials"]
+        ]
+        cop_rows += [
+            {**r, "file": "all post-seat-off samples", "model": m} for m, r in cop["pooled"].items()
+        ]
+        tables.append(
+            (
+                "Human ZMP models against the measured centre of pressure (seat-off to standing)",
+                ["trial", "model", "samples", "RMSE (cm)", "max (cm)", "outside support (%)"],
+                [
+                    [
+                        r["file"],
+                        r["model"],
+                        r["n_samples"],
+                        f"{100 * r['rmse_m']:.2f}",
+                        f"{100 * r['max_m']:.2f}",
+                        f"{100 * r['outside_share']:.1f}",
+                    ]
+                    for r in cop_rows
+                ],
+            )
+        )
+    if objective is not None:
+        sections = [*objective[0], *sections]  # the headline sentence first
+        tables += objective[1]
+    if fullbody is not None:
+        from rewardlfd.report.fig_fullbody import fullbody_report_parts
+
+        section, (heading, columns, table_rows) = fullbody_report_parts(fullbody)
+        sections.append(section)
+        tables.append((heading, list(columns), table_rows))
+    trials = d.get("trials") or []
+    if trials:
+        tables.append(
+            (
+                "Demonstration trials used (one row per rise of a recording)",
+                ["file", "rise", "participant", "data", "onset (s)", "seat-off (s)",
+                 "seat-off from", "duration (s)"],
+                [
+                    [
+                        t["file"], t["rise"], t["participant"], t["data"].upper()
+                        if t["data"] == "generated" else t["data"], f"{t['onset_s']:.2f}",
+                        f"{t['seat_off_s']:.2f}", t["seat_off_source"], f"{t['duration_s']:.2f}",
+                    ]
+                    for t in trials
+                ],
+            )
+        )  # fmt: skip
+    timings = summary.get("timings_s", {})
+    if timings:
+        cache = summary.get("cache", {})
+        tables.append(
+            (
+                "Seconds per stage (before the outputs were written)",
+                list(timings),
+                [["cached" if cache.get(k) else f"{v:.1f}" for k, v in timings.items()]],
+            )
+        )
+    html_text = render_report(
+        title="rewardlfd — a humanoid learns to stand up from human demonstrations",
+        provenance=provenance,
+        generated=bool(d["generated"]),
+        headlines=_headline_rows(summary),
+        sections=sections,
+        figures=figures,
+        tables=tables,
+        excluded=d["excluded"],
+        config_toml=config_text,
+        summary=summary,
+    )
+    return atomic_write_text(out / "report.html", html_text)
+
+
+def finish_summary(
+    out: Path, timings: Mapping[str, float], cache_hits: Mapping[str, bool]
+) -> dict[str, Any]:
+    """Rewrite ``summary.json`` with the final per-stage timings and cache hits.
+
+    Parameters
+    ----------
+    out : Path
+        Output folder.
+    timings, cache_hits : mapping
+        Per-stage wall time (s) and cache use.
+
+    Returns
+    -------
+    dict
+        The final summary.
+    """
+    path = out / "summary.json"
+    summary: dict[str, Any] = json.loads(path.read_text(encoding="utf-8"))
+    summary["timings_s"] = {k: round(v, 3) for k, v in timings.items()}
+    summary["timings_s"]["total"] = round(sum(timings.values()), 3)
+    summary["cache"] = dict(cache_hits)
+    atomic_write_json(path, summary)
+    return summary

@@ -1,0 +1,80 @@
+"""The full-body HOAP-3 in MuJoCo: model, replay of the recording, execution of plans.
+
+Notation
+--------
+==============  =========================================================================
+name            meaning (units)
+==============  =========================================================================
+``counts``      rows of a HOAP-3 joint log, shape (n, 25), encoder counts
+``values``      the model's 20 hinge values, shape (n, 20), rad
+``cop``         sagittal centre of pressure of a foot's sensors, ankle frame, shape (n,), m
+``com``         whole-body centre of mass, world frame (x forward, z up), shape (n, 3), m
+==============  =========================================================================
+
+Model: :func:`read_mass_properties`, :func:`build_model` (MJCF from the data at run time).
+Running: :func:`simulate` (:func:`simulate_batch` for several runs on parallel threads),
+:func:`execute_log` (a joint log; :func:`execute_logs` for several), :func:`execute_plans` (3-link
+plans through the log format), :func:`replay_recording` (the recording against its force
+sensors; :func:`sensor_calibration` the sensors' affine calibration, a diagnostic beside it),
+:func:`classify` (stood, or how it failed), :func:`first_standing` (verification of
+optimiser candidates), :func:`replay_summary` (the ``summary.json`` block).
+"""
+
+from rewardlfd.fullbody._calibration import sensor_calibration
+from rewardlfd.fullbody._execute import (
+    Execution,
+    Outcome,
+    OutcomeThresholds,
+    Plan,
+    Replay,
+    check_log,
+    classify,
+    execute_log,
+    execute_logs,
+    execute_plans,
+    first_standing,
+    replay_recording,
+    replay_summary,
+    run_plans,
+)
+from rewardlfd.fullbody._files import execution_record, plan_zmp
+from rewardlfd.fullbody._mass import LinkInertial, MassProperties, read_mass_properties
+from rewardlfd.fullbody._model import RobotModel, RobotSettings, build_model, kinematic_pose
+from rewardlfd.fullbody._run import FullBodyResult, execute_run, plan_from_motion
+from rewardlfd.fullbody._simulate import PhysicsRun, simulate, simulate_batch
+from rewardlfd.fullbody._tree import JointSpec, hoap3_tree
+
+__all__ = [
+    "Execution",
+    "FullBodyResult",
+    "JointSpec",
+    "LinkInertial",
+    "MassProperties",
+    "Outcome",
+    "OutcomeThresholds",
+    "PhysicsRun",
+    "Plan",
+    "Replay",
+    "RobotModel",
+    "RobotSettings",
+    "build_model",
+    "check_log",
+    "classify",
+    "execute_log",
+    "execute_logs",
+    "execute_plans",
+    "execute_run",
+    "execution_record",
+    "first_standing",
+    "hoap3_tree",
+    "kinematic_pose",
+    "plan_from_motion",
+    "plan_zmp",
+    "read_mass_properties",
+    "replay_recording",
+    "replay_summary",
+    "run_plans",
+    "sensor_calibration",
+    "simulate",
+    "simulate_batch",
+]

@@ -1,0 +1,919 @@
+"""Executing HOAP-3 joint logs on the simulated robot: outcomes, the replay of the recording.
+
+A log (the recording ``levantate.csv`` or a plan's ``*_hoap3.csv``) drives the 20 servos of
+the model built for its first row. :func:`classify` reads the run like an experimenter would:
+
+==================  ===========================================================================
+outcome             when (thresholds of :class:`OutcomeThresholds`)
+==================  ===========================================================================
+``diverged``        the physics became unstable (the run stops; reported, never raised)
+``fell forward``    after lift-off the COM left the sole by more than ``fall_margin_m`` in
+``fell back``       front of the toes / behind the heels, or the trunk leaned beyond
+                    ``fall_lean_deg``
+``did not lift``    the seat carried weight to the end and never released it
+``sat back down``   the seat released and then carried weight again at the end
+``foot lifted``     after lift-off a sole tilted more than ``sole_tilt_deg`` or a foot was
+                    unloaded for longer than ``unloaded_s``
+``slipped``         an ankle moved horizontally more than ``slip_m``
+``stood``           none of the above
+==================  ===========================================================================
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from rewardlfd.errors import InputError
+from rewardlfd.fullbody._calibration import sensor_calibration
+from rewardlfd.fullbody._mass import MassProperties, read_mass_properties
+from rewardlfd.fullbody._model import (
+    RobotModel,
+    RobotSettings,
+    build_model,
+    joint_values_from_counts,
+    kinematic_pose,
+)
+from rewardlfd.fullbody._simulate import PhysicsRun, simulate_batch
+from rewardlfd.fullbody._tree import LEG_RANGES_DEG
+from rewardlfd.hoap3 import LOG_PERIOD_S, HoapLog, liftoff_index, log_from_angles, read_log
+
+if TYPE_CHECKING:
+    from rewardlfd.model import Chain
+
+__all__ = [
+    "Execution",
+    "Outcome",
+    "OutcomeThresholds",
+    "Plan",
+    "Replay",
+    "check_log",
+    "classify",
+    "execute_log",
+    "execute_logs",
+    "execute_plans",
+    "first_standing",
+    "replay_recording",
+    "replay_summary",
+    "run_plans",
+]
+
+FloatArray = NDArray[np.float64]
+
+_LEG_COLUMNS = {"right": 2, "left": 12}
+_FEET = ("right", "left")
+_LEG_NAMES = ("hip yaw", "hip roll", "hip pitch", "knee pitch", "ankle pitch", "ankle roll")
+
+
+@dataclass(frozen=True)
+class OutcomeThresholds:
+    """Thresholds of :func:`classify` (see the module docstring).
+
+    Parameters
+    ----------
+    seat_share : float
+        Seat load below this share of the weight counts as released.
+    fall_margin_m : float
+        COM beyond the sole edge by this much after lift-off is a fall (m).
+    fall_lean_deg : float
+        Trunk lean beyond this is a fall (degrees).
+    sole_tilt_deg : float
+        A sole tilted more than this is a lifted foot (degrees).
+    unloaded_share : float
+        A foot carrying less than this share of the weight is unloaded.
+    unloaded_s : float
+        Longest tolerated unloaded spell of a foot after lift-off (s).
+    slip_m : float
+        Largest tolerated horizontal ankle travel (m).
+    """
+
+    seat_share: float = 0.01
+    fall_margin_m: float = 0.01
+    fall_lean_deg: float = 45.0
+    sole_tilt_deg: float = 3.0
+    unloaded_share: float = 0.02
+    unloaded_s: float = 0.02
+    slip_m: float = 0.005
+
+
+@dataclass(frozen=True)
+class Outcome:
+    """How one execution went.
+
+    Parameters
+    ----------
+    name : str
+        The plan or log.
+    outcome : str
+        ``stood`` or how it failed (module docstring).
+    stood : bool
+        ``outcome == "stood"``.
+    liftoff_s : float or None
+        When the seat released for good (s).
+    cop_margin_m : float or None
+        Smallest distance of the COP of both feet to the sole's edge after lift-off (m;
+        negative when it reached the edge).
+    peak_torque_nm : float
+        Largest motor torque magnitude (N·m).
+    peak_torque_joint : str
+        The joint where it occurred.
+    torque_limit_nm : float
+        The motor limit (N·m).
+    zmp_cop_rmse_m, zmp_cop_max_m : float or None
+        3-link ZMP minus simulated COP (mean of the feet) after lift-off: RMSE and largest
+        magnitude (m).
+    final_com_z_m : float
+        COM height at the end (m).
+    final_trunk_pitch_deg : float
+        Trunk lean at the end (degrees).
+    max_slip_m : float
+        Largest horizontal ankle travel (m).
+    max_sole_tilt_deg : float
+        Largest sole tilt after lift-off (degrees).
+    seconds : float
+        Wall-clock time of the execution: building the model, simulating, classifying (s);
+        runs executed together (:func:`execute_logs`) share their time equally.
+    """
+
+    name: str
+    outcome: str
+    stood: bool
+    liftoff_s: float | None
+    cop_margin_m: float | None
+    peak_torque_nm: float
+    peak_torque_joint: str
+    torque_limit_nm: float
+    zmp_cop_rmse_m: float | None
+    zmp_cop_max_m: float | None
+    final_com_z_m: float
+    final_trunk_pitch_deg: float
+    max_slip_m: float
+    max_sole_tilt_deg: float
+    seconds: float
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain JSON-ready dict.
+
+        Returns
+        -------
+        dict
+            Every field.
+        """
+        return dict(self.__dict__)
+
+
+@dataclass(frozen=True)
+class Execution:
+    """A log played on the robot.
+
+    Parameters
+    ----------
+    outcome : Outcome
+        The classification and numbers.
+    simulation : PhysicsRun
+        Everything recorded.
+    model : RobotModel
+        The model it ran on.
+    log : HoapLog
+        The log played.
+    """
+
+    outcome: Outcome
+    simulation: PhysicsRun
+    model: RobotModel
+    log: HoapLog
+
+
+@dataclass(frozen=True)
+class Plan:
+    """A 3-link trajectory to execute.
+
+    Parameters
+    ----------
+    name : str
+        E.g. ``imitation``.
+    t : ndarray, shape (n,)
+        Times (s) from 0, uniform.
+    q : ndarray, shape (n, 3)
+        (ankle, knee, hip), rad.
+    zmp : ndarray, shape (n,), optional
+        The 3-link model's ZMP of the plan (m).
+    """
+
+    name: str
+    t: FloatArray
+    q: FloatArray
+    zmp: FloatArray | None = None
+
+
+def _spells(mask: NDArray[np.bool_]) -> int:
+    """Longest run of True (samples)."""
+    best = run = 0
+    for value in mask:
+        run = run + 1 if value else 0
+        best = max(best, run)
+    return best
+
+
+def classify(
+    sim: PhysicsRun,
+    sole_x_m: tuple[float, float],
+    zmp: FloatArray | None = None,
+    thresholds: OutcomeThresholds | None = None,
+    *,
+    name: str = "",
+    torque_limit_nm: float = float("nan"),
+    joint_names: Sequence[str] = (),
+    seconds: float = 0.0,
+) -> Outcome:
+    """Classify a simulation (module docstring) and compute its numbers.
+
+    Parameters
+    ----------
+    sim : PhysicsRun
+        The run.
+    sole_x_m : (float, float)
+        Sole's sagittal extent in the ankle frame (m).
+    zmp : ndarray, shape (n,), optional
+        The 3-link model's ZMP at the same samples (m).
+    thresholds : OutcomeThresholds, optional
+        Defaults when omitted.
+    name : str, optional
+        Label of the run.
+    torque_limit_nm : float, optional
+        Motor limit (N·m), reported.
+    joint_names : sequence of str, optional
+        Names of the torque columns.
+    seconds : float, optional
+        Wall-clock time of the run, reported.
+
+    Returns
+    -------
+    Outcome
+        The classification.
+    """
+    th = thresholds or OutcomeThresholds()
+    n = len(sim.t)
+    period = float(sim.t[1] - sim.t[0]) if n > 1 else LOG_PERIOD_S
+    seated = sim.seat_force > th.seat_share * sim.weight
+    released = np.flatnonzero(~seated)
+    loaded_after = np.flatnonzero(seated)
+    lift = None
+    if released.size and not seated[-1]:
+        lift = int(loaded_after[-1]) + 1 if loaded_after.size else 0
+    after = slice(lift if lift is not None else n, n)
+    lo, hi = sole_x_m
+    # COM relative to the mean ankle position (the ankle frame's origin).
+    com_x = sim.com[:, 0] - sim.ankle_xy[:, :, 0].mean(axis=1)
+    lean = np.degrees(np.abs(sim.trunk_pitch))
+    slip = float(np.max(np.linalg.norm(sim.ankle_xy - sim.ankle_xy[:1], axis=2)))
+    tilt = float(np.degrees(np.max(sim.sole_tilt[after]))) if lift is not None else 0.0
+    unloaded = sim.pad_forces[after].sum(axis=2) < th.unloaded_share * sim.weight
+    longest = max((_spells(unloaded[:, f]) for f in range(2)), default=0) * period
+    ahead = com_x[after] > hi + th.fall_margin_m
+    behind = com_x[after] < lo - th.fall_margin_m
+    if sim.diverged_at is not None:
+        outcome = "diverged"
+    elif ahead.any() or (
+        lift is not None and np.any(lean[after] > th.fall_lean_deg) and sim.trunk_pitch[-1] > 0
+    ):
+        outcome = "fell forward"
+    elif behind.any() or np.any(lean > th.fall_lean_deg):
+        outcome = "fell back" if sim.trunk_pitch[-1] <= 0 or behind.any() else "fell forward"
+    elif lift is None and not released.size:
+        outcome = "did not lift off"
+    elif lift is None:
+        outcome = "sat back down"
+    elif tilt > th.sole_tilt_deg or longest > th.unloaded_s:
+        outcome = "foot lifted"
+    elif slip > th.slip_m:
+        outcome = "slipped"
+    else:
+        outcome = "stood"
+    margin = None
+    cop = sim.cop_both[after]
+    if lift is not None and np.any(np.isfinite(cop)):
+        margin = float(np.nanmin(np.minimum(cop - lo, hi - cop)))
+    rmse = worst = None
+    if zmp is not None and lift is not None:
+        diff = np.asarray(zmp[:n], dtype=float)[after] - sim.cop_mean[after]
+        diff = diff[np.isfinite(diff)]
+        if diff.size:
+            rmse = float(np.sqrt(np.mean(diff**2)))
+            worst = float(np.max(np.abs(diff)))
+    tau = np.abs(sim.torque)
+    flat = int(np.nanargmax(tau)) if tau.size else 0
+    joint = joint_names[flat % tau.shape[1]] if joint_names and tau.size else ""
+    return Outcome(
+        name=name,
+        outcome=outcome,
+        stood=outcome == "stood",
+        liftoff_s=None if lift is None else float(sim.t[min(lift, n - 1)]),
+        cop_margin_m=margin,
+        peak_torque_nm=float(np.nanmax(tau)) if tau.size else 0.0,
+        peak_torque_joint=joint,
+        torque_limit_nm=float(torque_limit_nm),
+        zmp_cop_rmse_m=rmse,
+        zmp_cop_max_m=worst,
+        final_com_z_m=float(sim.com[-1, 2]),
+        final_trunk_pitch_deg=float(np.degrees(sim.trunk_pitch[-1])),
+        max_slip_m=slip,
+        max_sole_tilt_deg=tilt,
+        seconds=float(seconds),
+    )
+
+
+def check_log(log: HoapLog) -> None:
+    """Refuse a log the robot cannot play: another period, leg encoders outside their ranges.
+
+    Parameters
+    ----------
+    log : HoapLog
+        From :func:`rewardlfd.hoap3.read_log` (which already checks the column count).
+
+    Raises
+    ------
+    InputError
+        Naming the file, the row (1-based) and the joint.
+    """
+    if not math.isclose(log.period_s, LOG_PERIOD_S):
+        raise InputError(
+            log.source,
+            "row 1, column 1 (period, ms)",
+            f"the robot's period of {LOG_PERIOD_S * 1000:g} ms",
+            f"{log.period_s * 1000:g} ms",
+        )
+    for side, first in _LEG_COLUMNS.items():
+        for i, (lo, hi) in enumerate(LEG_RANGES_DEG):
+            # The left leg's counts are the mirror of the right's.
+            deg = (1 if side == "right" else -1) * log.raw[:, first + i] / 209.0
+            bad = np.flatnonzero((deg < lo) | (deg > hi))
+            if bad.size:
+                k = int(bad[0])
+                raise InputError(
+                    log.source,
+                    f"row {k + 1}, column {first + i + 1} ({side} {_LEG_NAMES[i]})",
+                    f"an encoder value within {lo:g}..{hi:g}° (right-leg signs)",
+                    f"{deg[k]:.2f}°",
+                )
+
+
+def _props(mass_properties: MassProperties | str | Path | None) -> MassProperties:
+    if isinstance(mass_properties, MassProperties):
+        return mass_properties
+    if mass_properties is None:
+        from rewardlfd.util.paths import hoap3_file
+
+        found = hoap3_file("mass_properties.json")
+        if found is None:
+            raise InputError(
+                None,
+                "mass_properties.json",
+                "the HOAP-3 mass properties (set REWARDLFD_HOAP3_DIR)",
+                "no such file",
+            )
+        mass_properties = found
+    return read_mass_properties(mass_properties)
+
+
+def execute_log(
+    log: HoapLog | str | Path,
+    mass_properties: MassProperties | str | Path | None = None,
+    settings: RobotSettings | None = None,
+    zmp: FloatArray | None = None,
+    thresholds: OutcomeThresholds | None = None,
+    name: str | None = None,
+) -> Execution:
+    """Play a HOAP-3 joint log on the simulated robot seated in its first row.
+
+    Parameters
+    ----------
+    log : HoapLog or str or Path
+        The log (read and checked with :func:`check_log`).
+    mass_properties : MassProperties or str or Path, optional
+        Defaults to the recordings' ``mass_properties.json``.
+    settings : RobotSettings, optional
+        Model parameters.
+    zmp : ndarray, shape (n,), optional
+        The 3-link ZMP of the motion at the log's samples (m), compared with the COP.
+    thresholds : OutcomeThresholds, optional
+        Outcome thresholds.
+    name : str, optional
+        Label; defaults to the file's stem.
+
+    Returns
+    -------
+    Execution
+        Outcome, simulation, model, log.
+    """
+    record = log if isinstance(log, HoapLog) else read_log(log)
+    label = name or (Path(record.source).stem if record.source else "log")
+    (run,) = execute_logs([(record, label, zmp)], mass_properties, settings, thresholds)
+    return run
+
+
+def execute_logs(
+    logs: Sequence[tuple[HoapLog, str, FloatArray | None]],
+    mass_properties: MassProperties | str | Path | None = None,
+    settings: RobotSettings | None = None,
+    thresholds: OutcomeThresholds | None = None,
+    threads: int | None = None,
+) -> list[Execution]:
+    """Play several logs (:func:`execute_log`), their physics on parallel threads.
+
+    Each log gets the model built for its first row; the simulations run together
+    (:func:`~rewardlfd.fullbody._simulate.simulate_batch`), each with the result it has alone.
+
+    Parameters
+    ----------
+    logs : sequence of (HoapLog, str, ndarray or None)
+        Each log, its label and the 3-link ZMP of the motion at its samples (m).
+    mass_properties, settings, thresholds
+        As for :func:`execute_log`.
+    threads : int, optional
+        Threads of the simulation; default: the processor cores available.
+
+    Returns
+    -------
+    list of Execution
+        One per log, in order; ``outcome.seconds`` is the wall-clock time of building,
+        simulating and classifying them all, shared equally.
+    """
+    start = time.perf_counter()
+    props = _props(mass_properties)
+    prepared = []
+    for record, _, _ in logs:
+        check_log(record)
+        model = build_model(props, record.raw[0], settings)
+        prepared.append((model, record.t, joint_values_from_counts(model.joints, record.raw)))
+    sims = simulate_batch(prepared, threads=threads)
+    runs = []
+    for (record, label, zmp), (model, _, _), sim in zip(logs, prepared, sims, strict=True):
+        outcome = classify(
+            sim,
+            model.settings.sole_x_m,
+            zmp,
+            thresholds,
+            name=label,
+            torque_limit_nm=model.settings.torque_limit_nm,
+            joint_names=[j.name for j in model.joints],
+        )
+        runs.append(Execution(outcome=outcome, simulation=sim, model=model, log=record))
+    seconds = (time.perf_counter() - start) / max(1, len(runs))
+    return [
+        dataclasses.replace(r, outcome=dataclasses.replace(r.outcome, seconds=seconds))
+        for r in runs
+    ]
+
+
+def _plan_log(plan: Plan, template: HoapLog | None) -> tuple[HoapLog, FloatArray | None]:
+    t = np.asarray(plan.t, dtype=float)
+    t_log = np.arange(0.0, t[-1] + 1e-9, LOG_PERIOD_S)
+    q = np.column_stack([np.interp(t_log, t, plan.q[:, j]) for j in range(3)])
+    zmp = None if plan.zmp is None else np.interp(t_log, t, plan.zmp)
+    return log_from_angles(t_log, q, template), zmp
+
+
+def execute_plans(
+    plans: Iterable[Plan],
+    mass_properties: MassProperties | str | Path | None = None,
+    settings: RobotSettings | None = None,
+    thresholds: OutcomeThresholds | None = None,
+    template: HoapLog | None = None,
+) -> list[Outcome]:
+    """Execute 3-link plans through the HOAP-3 log format, as the robot would receive them.
+
+    Each plan becomes the log :func:`rewardlfd.hoap3.write_log` writes (both legs' hip, knee and
+    ankle pitch from the chain's angles, every other joint held from ``template``'s first row;
+    :func:`rewardlfd.hoap3.log_from_angles`, in memory) and is played as by
+    :func:`execute_log`. A plan the log format refuses (a joint out of range) is reported as
+    ``outside joint range``, not raised.
+
+    Parameters
+    ----------
+    plans : iterable of Plan
+        E.g. imitation, innovation and the study's postures.
+    mass_properties : MassProperties or str or Path, optional
+        Defaults to the recordings' file.
+    settings : RobotSettings, optional
+        Model parameters.
+    thresholds : OutcomeThresholds, optional
+        Outcome thresholds.
+    template : HoapLog, optional
+        Source of the held joints (the recording); the bundled first row without it.
+
+    Returns
+    -------
+    list of Outcome
+        One per plan, in order.
+    """
+    props = _props(mass_properties)
+    return [
+        run if isinstance(run, Outcome) else run.outcome
+        for run in run_plans(plans, props, settings, thresholds, template)
+    ]
+
+
+def run_plans(
+    plans: Iterable[Plan],
+    mass_properties: MassProperties | str | Path | None = None,
+    settings: RobotSettings | None = None,
+    thresholds: OutcomeThresholds | None = None,
+    template: HoapLog | None = None,
+    threads: int | None = None,
+) -> list[Execution | Outcome]:
+    """Execute plans like :func:`execute_plans`, keeping each run's simulation.
+
+    Parameters
+    ----------
+    plans, mass_properties, settings, thresholds, template
+        As for :func:`execute_plans`.
+    threads : int, optional
+        Threads of the simulation (:func:`execute_logs`).
+
+    Returns
+    -------
+    list of Execution or Outcome
+        The run of each plan, or its outcome alone when the log format refused it.
+    """
+    props = _props(mass_properties)
+    limit = (settings or RobotSettings()).torque_limit_nm
+    out: list[Execution | Outcome | None] = []
+    playable: list[tuple[HoapLog, str, FloatArray | None]] = []
+    slots: list[int] = []
+    for plan in plans:
+        try:
+            record, zmp = _plan_log(plan, template)
+        except ValueError as exc:
+            out.append(_refused(plan.name, str(exc), limit))
+            continue
+        slots.append(len(out))
+        out.append(None)
+        playable.append((record, plan.name, zmp))
+    for slot, run in zip(
+        slots, execute_logs(playable, props, settings, thresholds, threads), strict=True
+    ):
+        out[slot] = run
+    return [r for r in out if r is not None]
+
+
+def _refused(name: str, reason: str, limit: float) -> Outcome:
+    nan = float("nan")
+    return Outcome(
+        name=name,
+        outcome=f"outside joint range ({reason})",
+        stood=False,
+        liftoff_s=None,
+        cop_margin_m=None,
+        peak_torque_nm=nan,
+        peak_torque_joint="",
+        torque_limit_nm=limit,
+        zmp_cop_rmse_m=None,
+        zmp_cop_max_m=None,
+        final_com_z_m=nan,
+        final_trunk_pitch_deg=nan,
+        max_slip_m=nan,
+        max_sole_tilt_deg=nan,
+        seconds=0.0,
+    )
+
+
+def first_standing(
+    plans: Iterable[Plan],
+    mass_properties: MassProperties | str | Path | None = None,
+    settings: RobotSettings | None = None,
+    thresholds: OutcomeThresholds | None = None,
+) -> tuple[int | None, list[Outcome]]:
+    """Verification in full-body physics: the first plan (best first) that stands.
+
+    Parameters
+    ----------
+    plans : iterable of Plan
+        Candidates ordered from the best fitness down (e.g. a DE population), consumed lazily:
+        a generator that simulates each candidate's chain only when asked costs nothing beyond
+        the first plan that stands.
+    mass_properties, settings, thresholds
+        As for :func:`execute_plans`.
+
+    Returns
+    -------
+    index : int or None
+        Position of the first plan that stood, None when none did.
+    outcomes : list of Outcome
+        The outcomes of the plans tried (up to and including the one that stood).
+    """
+    props = _props(mass_properties)
+    tried: list[Outcome] = []
+    for i, plan in enumerate(plans):
+        tried.extend(execute_plans([plan], props, settings, thresholds))
+        if tried[-1].stood:
+            return i, tried
+    return None, tried
+
+
+@dataclass(frozen=True)
+class Replay:
+    """The recording replayed in physics against the force sensors.
+
+    Parameters
+    ----------
+    execution : Execution
+        The run.
+    zmp_measured : ndarray, shape (n,)
+        Mean sagittal ZMP of both feet's sensors (m).
+    zmp_measured_feet : ndarray, shape (n, 2)
+        Each foot's measured sagittal ZMP (m), (right, left).
+    liftoff_index : int
+        Lift-off of the measured ZMP (:func:`rewardlfd.hoap3.liftoff_index`).
+    cop_rmse_m, cop_max_m : float
+        Simulated minus measured ZMP after lift-off: RMSE and largest magnitude (m).
+    cop_bias_m : float
+        Mean of that difference (m).
+    chain_rmse_m : dict of str to float
+        RMSE of the 3-link chains' ZMP on the same samples (m), by chain name.
+    samples : int
+        Samples compared.
+    reference_com_z_m, reference_trunk_pitch_deg : float
+        The last row's posture from kinematics alone, feet flat (m, degrees).
+    chain_zmp : dict of str to ndarray
+        The chains' ZMP of every sample (m).
+    feet : dict of str to dict of str to float
+        ``right``, ``left``: each foot's simulated COP minus that foot's measured ZMP after
+        lift-off, ``rmse_m``, ``max_m``, ``mean_m`` (samples where the foot carries load).
+    decomposition : dict of str to dict of str to float
+        The difference split where it arises (after lift-off, ``rmse_m``/``max_m``/``mean_m``
+        each): ``static`` = the simulated COM's ground projection (relative to the mean ankle)
+        minus the measured ZMP, i.e. the mass distribution; ``dynamic`` = the simulated COP
+        minus that projection, i.e. the accelerations; ``chain_static:<name>`` = a chain's COM
+        minus the measured ZMP, for the chains given.
+    standing_com_x_m : dict of str to float
+        COM ahead of the ankles in the last row's posture, feet flat, from kinematics alone:
+        ``fullbody`` and each chain given (m); in static standing each is that model's ZMP.
+    seated_com_x_m : dict of str to float
+        The same in the first row's (seated) posture: behind the heel edge, the chair must carry
+        weight.
+    calibration : dict of str to dict
+        A diagnostic of the sensors, not of the model: ``both`` (mean of the feet against the
+        mean ZMP, with the chains on the same samples), ``right``, ``left``, each from
+        :func:`rewardlfd.fullbody.sensor_calibration` (``measured ≈ a + b · simulated`` fitted on
+        one half after lift-off, evaluated on the other, both ways). The model's number is the
+        raw one (``cop_rmse_m``, ``feet``).
+    """
+
+    execution: Execution
+    zmp_measured: FloatArray
+    zmp_measured_feet: FloatArray
+    liftoff_index: int
+    cop_rmse_m: float
+    cop_max_m: float
+    cop_bias_m: float
+    chain_rmse_m: dict[str, float]
+    samples: int
+    reference_com_z_m: float
+    reference_trunk_pitch_deg: float
+    chain_zmp: dict[str, FloatArray] = field(default_factory=dict)
+    feet: dict[str, dict[str, float]] = field(default_factory=dict)
+    decomposition: dict[str, dict[str, float]] = field(default_factory=dict)
+    standing_com_x_m: dict[str, float] = field(default_factory=dict)
+    seated_com_x_m: dict[str, float] = field(default_factory=dict)
+    calibration: dict[str, dict[str, Any]] = field(default_factory=dict)
+
+    def to_dict(self) -> dict[str, Any]:
+        """Headline numbers, JSON-ready.
+
+        Returns
+        -------
+        dict
+            RMSE, max, bias, chain RMSEs, outcome and final posture vs the recording, and
+            apart, ``sensor_calibration`` (:attr:`calibration`).
+        """
+        o = self.execution.outcome
+        return {
+            "log": self.execution.log.source,
+            "samples_after_liftoff": self.samples,
+            "liftoff_index": self.liftoff_index,
+            "cop_rmse_m": self.cop_rmse_m,
+            "cop_max_m": self.cop_max_m,
+            "cop_bias_m": self.cop_bias_m,
+            "cop_rmse_without_bias_m": math.sqrt(max(self.cop_rmse_m**2 - self.cop_bias_m**2, 0)),
+            "chain_rmse_m": self.chain_rmse_m,
+            "feet": self.feet,
+            "decomposition": self.decomposition,
+            "standing_com_x_m": self.standing_com_x_m,
+            "seated_com_x_m": self.seated_com_x_m,
+            "outcome": o.to_dict(),
+            "final_com_z_m": o.final_com_z_m,
+            "reference_com_z_m": self.reference_com_z_m,
+            "final_trunk_pitch_deg": o.final_trunk_pitch_deg,
+            "reference_trunk_pitch_deg": self.reference_trunk_pitch_deg,
+            "sensor_calibration": self.calibration,
+        }
+
+
+def _read_feet(left: Path, right: Path) -> FloatArray:
+    from rewardlfd.hoap3 import read_zmp
+
+    # read_zmp averages; reading each file against itself gives that foot alone.
+    return np.column_stack([read_zmp(right, right), read_zmp(left, left)])
+
+
+def replay_recording(
+    log: str | Path | None = None,
+    zmp_left: str | Path | None = None,
+    zmp_right: str | Path | None = None,
+    mass_properties: MassProperties | str | Path | None = None,
+    settings: RobotSettings | None = None,
+    chain_zmp: dict[str, FloatArray] | None = None,
+    chains: Mapping[str, Chain] | None = None,
+) -> Replay:
+    """Replay the real stand-up and compare the simulated sole COP with the measured ZMP.
+
+    Parameters
+    ----------
+    log, zmp_left, zmp_right : str or Path, optional
+        ``levantate.csv`` and the two foot ZMP files; default to the recordings' folder.
+    mass_properties : MassProperties or str or Path, optional
+        Defaults to the recordings' file.
+    settings : RobotSettings, optional
+        Model parameters.
+    chain_zmp : dict of str to ndarray, shape (n,), optional
+        3-link chains' ZMP of the recording (e.g. ``{"identified": ..., "table1": ...}`` from
+        :class:`rewardlfd.hoap3.Identification`); the Table 1 chain is computed when omitted.
+    chains : mapping of str to Chain, optional
+        3-link chains whose COM is compared too (:attr:`Replay.decomposition`,
+        :attr:`Replay.standing_com_x_m`); Table 1 when omitted.
+
+    Returns
+    -------
+    Replay
+        The comparison after lift-off and the outcome.
+    """
+    from rewardlfd.util.paths import hoap3_file
+
+    def pick(given: str | Path | None, name: str) -> Path:
+        found = Path(given) if given is not None else hoap3_file(name)
+        if found is None:
+            raise InputError(
+                None, name, "the HOAP-3 recording (set REWARDLFD_HOAP3_DIR)", "no such file"
+            )
+        return found
+
+    log_path = pick(log, "levantate.csv")
+    feet = _read_feet(pick(zmp_left, "ZMP_left_leg"), pick(zmp_right, "ZMP_right_leg"))
+    measured = feet.mean(axis=1)
+    record = read_log(log_path)
+    if len(measured) != len(record.t):
+        raise InputError(
+            zmp_right, "rows", f"{len(record.t)} samples as in {log_path}", str(len(measured))
+        )
+    if chain_zmp is None:
+        chain_zmp = {"table1": _table1_zmp(record)}
+    props = _props(mass_properties)
+    # The chain the plans are optimised on is compared with the simulated COP as for a plan.
+    first_chain = next(iter(chain_zmp.values()))
+    run = execute_log(record, props, settings, first_chain, name="levantate_replay")
+    lift = liftoff_index(measured)
+    sim = run.simulation
+    n = len(sim.t)
+    after = slice(lift, n)
+    diff = sim.cop_mean[after] - measured[after]
+    ok = np.isfinite(diff)
+    rmse = {
+        name: float(np.sqrt(np.mean((z[after][ok] - measured[after][ok]) ** 2)))
+        for name, z in chain_zmp.items()
+    }
+    feet_stats = {
+        foot: _difference(sim.cop[after, k] - feet[after, k]) for k, foot in enumerate(_FEET)
+    }
+    # The sensors' scale and offset, a diagnostic beside the raw numbers above.
+    calibration = {
+        "both": sensor_calibration(
+            sim.cop_mean[after],
+            measured[after],
+            {name: np.asarray(z, dtype=float)[:n][after] for name, z in chain_zmp.items()},
+            first_sample=lift,
+        )
+    }
+    for k, foot in enumerate(_FEET):
+        calibration[foot] = sensor_calibration(sim.cop[after, k], feet[after, k], first_sample=lift)
+    # COP = COM projection + the accelerations' share (the ZMP equation): split the difference.
+    com_x = sim.com[:, 0] - sim.ankle_xy[:, :, 0].mean(axis=1)
+    split = {
+        "static": _difference(com_x[after] - measured[after]),
+        "dynamic": _difference(sim.cop_mean[after] - com_x[after]),
+    }
+    if chains is None:
+        from rewardlfd.model import hoap3_table1
+
+        chains = {"table1": hoap3_table1()}
+    first, last = joint_values_from_counts(run.model.joints, record.raw[[0, -1]])
+    com, pitch = kinematic_pose(props, last, run.model.settings)
+    standing = {"fullbody": float(com[0])}
+    seated = {"fullbody": float(kinematic_pose(props, first, run.model.settings)[0][0])}
+    for name, chain in chains.items():
+        chain_com = _chain_com_x(chain, record.q)
+        split[f"chain_static:{name}"] = _difference(chain_com[after] - measured[after])
+        standing[name] = float(chain_com[-1])
+        seated[name] = float(chain_com[0])
+    return Replay(
+        execution=run,
+        zmp_measured=measured,
+        zmp_measured_feet=feet,
+        liftoff_index=lift,
+        cop_rmse_m=float(np.sqrt(np.mean(diff[ok] ** 2))),
+        cop_max_m=float(np.max(np.abs(diff[ok]))),
+        cop_bias_m=float(np.mean(diff[ok])),
+        chain_rmse_m=rmse,
+        samples=int(np.count_nonzero(ok)),
+        reference_com_z_m=float(com[2]),
+        reference_trunk_pitch_deg=math.degrees(pitch),
+        chain_zmp=dict(chain_zmp),
+        feet=feet_stats,
+        decomposition=split,
+        standing_com_x_m=standing,
+        seated_com_x_m=seated,
+        calibration=calibration,
+    )
+
+
+def _difference(diff: FloatArray) -> dict[str, float]:
+    """RMSE, largest magnitude and mean of a difference, over its finite samples (m)."""
+    d = np.asarray(diff, dtype=float)
+    d = d[np.isfinite(d)]
+    if not d.size:
+        nan = float("nan")
+        return {"rmse_m": nan, "max_m": nan, "mean_m": nan}
+    return {
+        "rmse_m": float(np.sqrt(np.mean(d**2))),
+        "max_m": float(np.max(np.abs(d))),
+        "mean_m": float(np.mean(d)),
+    }
+
+
+def _chain_com_x(chain: Chain, q: FloatArray) -> FloatArray:
+    """Horizontal COM of a 3-link chain ahead of the ankle (m), shape (n,)."""
+    x = chain.com_positions(q)[..., 0]
+    masses = np.asarray(chain.masses, dtype=float)
+    return np.asarray(x @ masses / masses.sum(), dtype=float)
+
+
+def _table1_zmp(record: HoapLog) -> FloatArray:
+    from rewardlfd.hoap3 import savgol_derivatives
+    from rewardlfd.model import hoap3_table1
+
+    qd, qdd = savgol_derivatives(record.q, record.period_s)
+    return np.asarray(hoap3_table1().zmp(record.q, qd, qdd), dtype=float)
+
+
+def replay_summary(
+    replay: Replay | None, outcomes: Sequence[Outcome], study_feasible: Sequence[bool] | None = None
+) -> dict[str, Any]:
+    """Build the ``summary.json`` block of the full-body execution.
+
+    Parameters
+    ----------
+    replay : Replay or None
+        The replay of the recording (None without the recordings).
+    outcomes : sequence of Outcome
+        Imitation, innovation, then the study's postures named ``posture_NN``.
+    study_feasible : sequence of bool, optional
+        The 3-link model's feasible flag of each study posture, in order.
+
+    Returns
+    -------
+    dict
+        ``replay``, ``plans`` (one dict per outcome), ``study`` (counts both ways) and
+        ``seconds_per_execution``.
+    """
+    study = [o for o in outcomes if o.name.startswith("posture_")]
+    block: dict[str, Any] = {
+        "model": "full-body HOAP-3 in MuJoCo from mass_properties.json",
+        "replay": None if replay is None else replay.to_dict(),
+        "plans": [o.to_dict() for o in outcomes],
+        "seconds_per_execution": (
+            float(np.mean([o.seconds for o in outcomes if o.seconds > 0]))
+            if any(o.seconds > 0 for o in outcomes)
+            else None
+        ),
+    }
+    if study:
+        stood = [o.stood for o in study]
+        entry: dict[str, Any] = {"n": len(study), "stood_fullbody": int(sum(stood))}
+        if study_feasible is not None:
+            feas = list(study_feasible)
+            entry["feasible_chain"] = int(sum(feas))
+            entry["feasible_both"] = int(sum(a and b for a, b in zip(feas, stood, strict=True)))
+            entry["chain_feasible_but_fell"] = [
+                o.name for o, f in zip(study, feas, strict=True) if f and not o.stood
+            ]
+        entry["failures"] = {o.name: o.outcome for o in study if not o.stood}
+        block["study"] = entry
+    return block

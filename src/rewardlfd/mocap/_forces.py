@@ -1,0 +1,413 @@
+"""Ground reaction forces: OpenSim ``.mot``/``.sto`` files and C3D force platforms.
+
+Readers
+-------
+- :func:`read_forces` reads an OpenSim storage file with OpenSim's own ``TimeSeriesTable``
+  (header up to ``endheader``, then ``time`` and the columns). A plate is every prefix ``P`` with
+  the columns ``P_vx P_vy P_vz`` (force on the body, N) and ``P_px P_py P_pz`` (centre of
+  pressure, m, lab frame), e.g. ``ground_force_1``; ``P_mx P_my P_mz`` (free moment, N·m) when
+  present. ``nRows``/``nColumns`` of the header are checked against the data.
+- :func:`read_c3d_forces` reads the force platforms of a C3D file through ezc3d's force-platform
+  extraction (forces in N, centre of pressure converted from the platform's units to m).
+
+Per trial
+---------
+:func:`ground_reaction` brings the plates onto the markers' time grid (same time base: used as
+is; another rate or offset covering the recording: linear interpolation, and the trial says so;
+not covering it: refused), matches plates to feet from the ankle markers and returns the vertical
+force of each foot and of both, and each foot's and the combined centre of pressure in the
+trial's ankle-relative sagittal coordinate (:class:`GroundReaction`).
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from rewardlfd.errors import InputError
+
+__all__ = [
+    "LOADED_N",
+    "ForcePlates",
+    "GroundReaction",
+    "ground_reaction",
+    "read_c3d_forces",
+    "read_forces",
+]
+
+Array = NDArray[np.float64]
+
+LOADED_N = 20.0
+"""A plate (foot) carrying less vertical force than this (N) is unloaded: its centre of pressure
+is undefined (NaN) there; 20 N is ten times the noise of a plate at rest."""
+
+_MATCH_DISTANCE_M = 0.25
+_PLATE_COLUMN = re.compile(r"^(?P<plate>.+)_(?P<kind>[vpm])(?P<axis>[xyz])$")
+_POSITION_UNITS = {"mm": 1e-3, "cm": 1e-2, "dm": 1e-1, "m": 1.0}
+
+
+@dataclass(frozen=True)
+class ForcePlates:
+    """Force plates of one recording, in the lab frame.
+
+    Parameters
+    ----------
+    file : str
+        The file they were read from.
+    names : tuple of str
+        Plate names (e.g. ``ground_force_1``), length k.
+    time : ndarray, shape (n,)
+        Sample times (s).
+    force : ndarray, shape (n, k, 3)
+        Ground reaction force on the body (N).
+    cop : ndarray, shape (n, k, 3)
+        Centre of pressure (m); NaN where the file has none.
+    """
+
+    file: str
+    names: tuple[str, ...]
+    time: Array
+    force: Array
+    cop: Array
+
+
+@dataclass(frozen=True)
+class GroundReaction:
+    """Vertical ground reaction and centre of pressure of one trial, per foot and combined.
+
+    Every array is on the trial's time grid (shape (n,)). Centres of pressure are the sagittal
+    ``x`` (forward, m) relative to the ankle like the chain (SPEC §1), NaN where the foot (or both
+    feet, for ``cop_x``) carry less than :data:`LOADED_N`. The combined centre of pressure is the
+    vertical-force-weighted mean of the feet's: with both plates in the floor plane it is the
+    measured counterpart of the chain's ZMP (16) whenever the chair carries no weight.
+
+    Parameters
+    ----------
+    file : str
+        The force file.
+    fz_right, fz_left, fz : ndarray, shape (n,)
+        Vertical force under the right foot, the left foot and both (N, up positive).
+    cop_x_right, cop_x_left, cop_x : ndarray, shape (n,)
+        Centre of pressure of each foot and of both (m, ankle-relative sagittal x).
+    plates : tuple of str
+        ``(right plate, left plate)`` names; one name twice when both feet share a plate
+        (then the per-foot arrays are NaN and only the totals are measured).
+    resampled : str
+        Empty when the force file shares the markers' time base, else what was done.
+    notes : tuple of str
+        What was done to the forces (resampling, a plate's sign flipped).
+    """
+
+    file: str
+    fz_right: Array
+    fz_left: Array
+    fz: Array
+    cop_x_right: Array
+    cop_x_left: Array
+    cop_x: Array
+    plates: tuple[str, str]
+    resampled: str = ""
+    notes: tuple[str, ...] = ()
+
+
+def _plates_from_columns(
+    path: Path, labels: list[str], data: Array
+) -> tuple[tuple[str, ...], Array, Array]:
+    groups: dict[str, dict[str, int]] = {}
+    for j, label in enumerate(labels):
+        match = _PLATE_COLUMN.match(label.strip())
+        if match:
+            groups.setdefault(match["plate"], {})[match["kind"] + match["axis"]] = j
+    wanted = ("vx", "vy", "vz", "px", "py", "pz")
+    names = tuple(name for name, cols in groups.items() if all(c in cols for c in wanted))
+    if not names:
+        raise InputError(
+            path,
+            "columns",
+            "force plates as <plate>_vx/vy/vz (N) and <plate>_px/py/pz (m) columns, e.g. "
+            "ground_force_1_vx",
+            ", ".join(labels[:12]) + (" ..." if len(labels) > 12 else ""),
+        )
+    force = np.stack([data[:, [groups[n][f"v{a}"] for a in "xyz"]] for n in names], axis=1)
+    cop = np.stack([data[:, [groups[n][f"p{a}"] for a in "xyz"]] for n in names], axis=1)
+    return names, force, cop
+
+
+def read_forces(path: str | Path) -> ForcePlates:
+    """Read the force plates of an OpenSim ``.mot``/``.sto`` file.
+
+    Parameters
+    ----------
+    path : str or Path
+        The storage file (forces in N, centre of pressure in m, lab frame).
+
+    Returns
+    -------
+    ForcePlates
+        Every plate of the file.
+
+    Raises
+    ------
+    InputError
+        The file is missing, empty or unreadable, ``nRows``/``nColumns`` of its header disagree
+        with the data, it has no plate columns, its time is not increasing, its values are not
+        finite, or its centres of pressure look like millimetres.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise InputError(path, "file", "an existing force file (.mot or .sto)", "no such file")
+    if path.stat().st_size == 0:
+        raise InputError(path, "file", "an OpenSim force file (.mot or .sto)", "an empty file")
+    from rewardlfd.mocap._trc import _first_line, _meta, _opensim
+
+    osim = _opensim()
+    try:
+        table = osim.TimeSeriesTable(str(path))
+    except Exception as exc:  # OpenSim raises RuntimeError for every bad file
+        raise InputError(
+            path, "force file", "a readable OpenSim storage file (.mot/.sto)", _first_line(exc)
+        ) from exc
+    n_rows, n_cols = int(table.getNumRows()), int(table.getNumColumns())
+    for key, read in (("nRows", n_rows), ("nColumns", n_cols + 1)):
+        announced = _meta(table, key)
+        if announced is not None and (not announced.isdigit() or int(announced) != read):
+            raise InputError(
+                path,
+                f"header {key}",
+                f"the {'rows' if key == 'nRows' else 'columns'} of the data",
+                f"{key} = {announced!r} but {read} (a truncated or edited file?)",
+            )
+    if n_rows < 2:
+        raise InputError(path, "data", "at least two samples", f"{n_rows}")
+    matrix = table.getMatrix()
+    data = np.array(matrix.to_numpy(), dtype=float, copy=True)
+    time = np.array(list(table.getIndependentColumn()), dtype=float)
+    if not (np.all(np.isfinite(time)) and np.all(np.diff(time) > 0)):
+        raise InputError(path, "time", "strictly increasing finite times (s)", "not increasing")
+    names, force, cop = _plates_from_columns(path, list(table.getColumnLabels()), data)
+    if not np.all(np.isfinite(force)):
+        bad = np.argwhere(~np.isfinite(force))[0]
+        raise InputError(
+            path,
+            f"{names[bad[1]]} force",
+            "finite forces (N)",
+            f"{force[tuple(bad)]} at t = {time[bad[0]]:.3f} s",
+        )
+    loaded = np.linalg.norm(force, axis=2) > LOADED_N
+    if loaded.any() and float(np.nanmedian(np.abs(cop[loaded]))) > 5.0:
+        raise InputError(
+            path,
+            "centre of pressure",
+            "coordinates in metres",
+            f"a median |p| of {float(np.nanmedian(np.abs(cop[loaded]))):.4g} (millimetres?)",
+        )
+    return ForcePlates(str(path), names, time, force, cop)
+
+
+def _has_analogs(path: Path) -> bool:
+    """Whether the C3D header announces analog channels (no analogs: no force platform)."""
+    with path.open("rb") as handle:
+        header = handle.read(6)
+    if len(header) < 6:
+        return True  # let ezc3d report the broken file
+    return header[4:6] != b"\x00\x00"
+
+
+def read_c3d_forces(path: str | Path) -> ForcePlates | None:
+    """Read the force platforms of a C3D file with ezc3d's force-platform extraction.
+
+    Parameters
+    ----------
+    path : str or Path
+        The C3D file.
+
+    Returns
+    -------
+    ForcePlates or None
+        Forces (N) and centres of pressure (m) at the analog rate, or ``None`` when the file
+        has no force platform.
+
+    Raises
+    ------
+    InputError
+        ezc3d cannot extract the platforms, or a platform's units are unknown.
+    """
+    import ezc3d
+
+    path = Path(path)
+    if not _has_analogs(path):
+        return None
+    try:
+        c3d: Any = ezc3d.c3d(str(path), extract_forceplat_data=True)
+    except Exception as exc:  # ezc3d raises OSError/RuntimeError/... for bad files
+        raise InputError(
+            path, "FORCE_PLATFORM", "force platforms ezc3d can extract", f"{exc}"
+        ) from exc
+    platforms = c3d["data"].get("platform", [])
+    if not platforms:
+        return None
+    rate = float(np.asarray(c3d["header"]["analogs"]["frame_rate"], dtype=float))
+    if not (np.isfinite(rate) and rate > 0):
+        raise InputError(path, "ANALOG:RATE", "a positive analog rate (Hz)", repr(rate))
+    forces, cops = [], []
+    for k, plate in enumerate(platforms):
+        unit = str(plate.get("unit_position", "mm")).strip().lower()
+        if unit not in _POSITION_UNITS:
+            raise InputError(
+                path, f"force platform {k + 1} position unit", "mm, cm, dm or m", repr(unit)
+            )
+        forces.append(np.asarray(plate["force"], dtype=float).T)
+        cops.append(np.asarray(plate["center_of_pressure"], dtype=float).T * _POSITION_UNITS[unit])
+    n = forces[0].shape[0]
+    first = int(c3d["header"]["points"].get("first_frame", 0))
+    point_rate = float(np.asarray(c3d["header"]["points"]["frame_rate"], dtype=float))
+    time = first / point_rate + np.arange(n) / rate
+    names = tuple(f"platform_{k + 1}" for k in range(len(platforms)))
+    return ForcePlates(str(path), names, time, np.stack(forces, axis=1), np.stack(cops, axis=1))
+
+
+def _on_grid(plates: ForcePlates, t: Array) -> tuple[Array, Array, str]:
+    """Plates on the markers' time grid ``t``: as is, interpolated, or refused."""
+    tf = plates.time
+    half = 0.5 * float(np.median(np.diff(t)))
+    if tf.size == t.size and np.all(np.abs(tf - t) < 1e-6 + 1e-3 * half):
+        return plates.force, plates.cop, ""
+    if tf[0] > t[0] + half or tf[-1] < t[-1] - half:
+        raise InputError(
+            plates.file,
+            "time",
+            f"forces covering the markers' {t[0]:.3f}-{t[-1]:.3f} s (or the same time base)",
+            f"{tf[0]:.3f}-{tf[-1]:.3f} s ({tf.size} samples); not resampled",
+        )
+    flat_f = plates.force.reshape(tf.size, -1)
+    flat_p = plates.cop.reshape(tf.size, -1)
+    force = np.stack([np.interp(t, tf, col) for col in flat_f.T], axis=1)
+    cop = np.stack([np.interp(t, tf, col) for col in flat_p.T], axis=1)
+    rate_f = 1.0 / float(np.median(np.diff(tf)))
+    note = (
+        f"forces resampled from {tf.size} samples at {rate_f:.4g} Hz onto the markers' "
+        f"{t.size} frames (linear interpolation)"
+    )
+    shape = (t.size, *plates.force.shape[1:])
+    return force.reshape(shape), cop.reshape(shape), note
+
+
+def ground_reaction(
+    plates: ForcePlates,
+    t: Array,
+    up: Array,
+    forward: Array,
+    origin: Array,
+    ankles: Array,
+) -> GroundReaction:
+    """Vertical force and centre of pressure per foot and combined, on the markers' grid.
+
+    Each loaded plate (more than :data:`LOADED_N` on at least a tenth of the samples) is matched
+    to the foot whose ankle marker is nearest (horizontally) to its mean loaded centre of pressure;
+    a plate nearer than 0.25 m to both ankles, and at least as near to their midpoint, carries
+    both feet. Unloaded plates (all zeros) are ignored. A plate whose vertical force only ever
+    points down gives the force on the plate (a common C3D convention) and is negated.
+
+    Parameters
+    ----------
+    plates : ForcePlates
+        The recording's plates.
+    t : ndarray, shape (n,)
+        The markers' time (s).
+    up, forward : ndarray, shape (3,)
+        Unit lab vectors of the vertical and of the progression direction.
+    origin : ndarray, shape (3,)
+        Lab position of the sagittal frame's origin (the median ankle), m.
+    ankles : ndarray, shape (2, 3)
+        Mean lab position of the right and left ankle markers (m).
+
+    Returns
+    -------
+    GroundReaction
+        On the grid ``t``.
+
+    Raises
+    ------
+    InputError
+        The forces do not cover the recording, no plate is loaded, or the loaded plates cannot
+        be matched to the two feet.
+    """
+    force, cop, note = _on_grid(plates, t)
+    fz_plate = force @ up  # (n, k)
+    notes = [note] if note else []
+    for k in range(fz_plate.shape[1]):
+        # C3D platforms often give the force the subject exerts on the plate: flip it
+        if (-fz_plate[:, k] > LOADED_N).mean() >= 0.1 and (fz_plate[:, k] > LOADED_N).mean() == 0:
+            fz_plate[:, k] *= -1.0
+            notes.append(
+                f"{plates.names[k]}: vertical force pointing down (the force on the plate): "
+                "taken with the opposite sign, as the reaction on the body"
+            )
+    loaded = fz_plate > LOADED_N
+    active = [k for k in range(fz_plate.shape[1]) if loaded[:, k].mean() >= 0.1]
+    if not active:
+        raise InputError(
+            plates.file,
+            "vertical force",
+            f"plates carrying more than {LOADED_N:g} N on a tenth of the samples",
+            "no plate loaded",
+        )
+
+    def horizontal(v: Array) -> Array:
+        return v - np.outer(v @ up, up) if v.ndim == 2 else v - (v @ up) * up
+
+    feet = horizontal(ankles)
+    middle = feet.mean(axis=0)
+    assignment: dict[str, list[int]] = {"right": [], "left": [], "both": []}
+    distances: list[str] = []
+    for k in active:
+        centre = horizontal(np.nanmean(cop[loaded[:, k], k], axis=0))
+        d = np.linalg.norm(feet - centre, axis=1)
+        d_mid = float(np.linalg.norm(middle - centre))
+        distances.append(
+            f"{plates.names[k]}: {100 * d[0]:.0f} cm from the right ankle, "
+            f"{100 * d[1]:.0f} cm from the left"
+        )
+        if max(d) < _MATCH_DISTANCE_M and d_mid <= min(d):
+            assignment["both"].append(k)
+        elif min(d) < _MATCH_DISTANCE_M:
+            assignment["right" if d[0] < d[1] else "left"].append(k)
+        else:
+            assignment.setdefault("none", []).append(k)
+    one_each = len(assignment["right"]) == 1 and len(assignment["left"]) == 1
+    shared = len(assignment["both"]) == 1 and not assignment["right"] and not assignment["left"]
+    if assignment.get("none") or not (one_each or shared) or (one_each and assignment["both"]):
+        raise InputError(
+            plates.file,
+            "force plates",
+            "one loaded plate under each foot (or one under both), within "
+            f"{100 * _MATCH_DISTANCE_M:.0f} cm of the ankle markers",
+            "; ".join(distances),
+        )
+    cop_x_plate = (cop - origin) @ forward  # (n, k)
+
+    def cop_of(ks: list[int]) -> tuple[Array, Array]:
+        fz = fz_plate[:, ks].sum(axis=1)
+        weighted = np.where(loaded[:, ks], fz_plate[:, ks] * cop_x_plate[:, ks], 0.0)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            x = np.where(fz > LOADED_N, weighted.sum(axis=1) / fz, np.nan)
+        return fz, x
+
+    nan = np.full(t.size, np.nan)
+    if one_each:
+        right, left = assignment["right"][0], assignment["left"][0]
+        fz_r, x_r = cop_of([right])
+        fz_l, x_l = cop_of([left])
+        fz, x = cop_of([right, left])
+        names = (plates.names[right], plates.names[left])
+    else:
+        k = assignment["both"][0]
+        fz, x = cop_of([k])
+        fz_r, x_r, fz_l, x_l = nan, nan, nan, nan
+        names = (plates.names[k], plates.names[k])
+    return GroundReaction(plates.file, fz_r, fz_l, fz, x_r, x_l, x, names, note, tuple(notes))

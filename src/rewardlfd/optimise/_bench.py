@@ -1,0 +1,463 @@
+"""Benchmark (SPEC §8): fitness evaluations per second of the engine and of a plain reference.
+
+Both compute the same imitation fitness (10) with the limit penalty, for the same candidates, on
+a motion of ``duration_s`` (default 3 s) with output at ``dt_s`` (1 kHz):
+
+* **engine** — the compiled kernel on a whole population per call (:mod:`._fast`), timed after
+  a warm-up call (so compilation is excluded; with ``cache=True`` it is a one-off per machine);
+* **previous kernel** — the kernel before the branch-free 16-lane blocks
+  (:mod:`._fast_previous`, kept for this comparison only), on the same candidates, timed in
+  alternating rounds with the engine so that both see the same load of a shared machine; each
+  rate is the median over the rounds, so that a burst of other work in one round does not set it;
+* **reference** — the straightforward implementation: per candidate,
+  :func:`scipy.integrate.solve_ivp` (RK45, ``rtol=1e-6``, ``atol=1e-8``) of the same PD closed
+  loop on :class:`rewardlfd.model.Chain`, sampled at 1 kHz, then ZMP, inverse dynamics, reward,
+  resampling, prediction and fitness with the numpy reference (:func:`._simulate.score_simulation`).
+
+All are measured in the same run, on all threads and on one thread; the ratio is engine /
+reference, the speed-up engine / previous kernel, and ``ns_per_step`` the time of one simulation
+step of one candidate on one thread. The reference's fitness values differ slightly (a different
+integrator), and the report states by how much; the previous kernel's agree to rounding.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from rewardlfd.constants import DIVERGED_VIOLATION, SMALL_ANGLE_RAD
+from rewardlfd.optimise._fitness import (
+    FitnessProblem,
+    HumanTemplate,
+    make_problem,
+    penalised_fitness,
+)
+from rewardlfd.optimise._settings import EngineSettings
+from rewardlfd.optimise._simulate import ChainSimulation, score_simulation
+from rewardlfd.optimise._spline import spline_reference
+
+__all__ = [
+    "BenchResult",
+    "CheckBenchResult",
+    "bench",
+    "bench_checks",
+    "reference_ivp_fitness",
+    "synthetic_template",
+]
+
+Array = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class BenchResult:
+    """Outcome of :func:`bench`.
+
+    The timed rates are medians over the alternating rounds (:attr:`rounds`).
+
+    Attributes
+    ----------
+    engine_evals_per_s : float
+        Fitness evaluations per second (wall clock) of the compiled engine on all threads.
+    engine_evals_per_s_per_core : float
+        Its evaluations per second of CPU time on all threads: per core, without the time the
+        threads spend descheduled by other work on a shared machine.
+    engine_evals_per_s_one_thread : float
+        The engine restricted to one thread, per second of wall clock.
+    engine_evals_per_s_per_core_one_thread : float
+        The engine on one thread, per second of CPU time (the per-core speed).
+    threads : int
+        Threads of the engine (numba).
+    engine_ns_per_step : float
+        CPU time of one simulation step of one candidate on one thread, ns.
+    previous_evals_per_s, previous_evals_per_s_per_core : float
+        The same for the previous kernel (:mod:`._fast_previous`) on all threads.
+    previous_evals_per_s_one_thread, previous_evals_per_s_per_core_one_thread : float
+        The previous kernel on one thread.
+    previous_ns_per_step : float
+        Its CPU time per step and candidate on one thread, ns.
+    speedup_one_thread, speedup_all_threads : float
+        Engine over previous kernel per core (CPU time), on one thread and on all threads.
+    population : int
+        Candidates per kernel call.
+    rounds : int
+        Alternating timing rounds per kernel and thread count.
+    reference_evals_per_s : float
+        Fitness evaluations per second of the ``solve_ivp`` reference.
+    ratio : float
+        ``engine_evals_per_s / reference_evals_per_s``.
+    engine_evaluations, reference_evaluations : int
+        Evaluations timed (the engine's on all threads, over all rounds).
+    engine_seconds, reference_seconds : float
+        Time measured, s (the engine's on all threads, over all rounds).
+    compile_seconds : float
+        First call of the kernel (compilation or loading from the cache), s.
+    duration_s, dt_s : float
+        The motion and its output step.
+    max_fitness_difference : float
+        Largest ``|engine - reference|`` fitness over the reference candidates (different
+        integrators: semi-implicit Euler vs RK45).
+    max_previous_difference : float
+        Largest ``|engine - previous kernel|`` fitness over the population (rounding only: the
+        kernels may reassociate sums differently).
+    """
+
+    engine_evals_per_s: float
+    engine_evals_per_s_per_core: float
+    engine_evals_per_s_one_thread: float
+    engine_evals_per_s_per_core_one_thread: float
+    threads: int
+    engine_ns_per_step: float
+    previous_evals_per_s: float
+    previous_evals_per_s_per_core: float
+    previous_evals_per_s_one_thread: float
+    previous_evals_per_s_per_core_one_thread: float
+    previous_ns_per_step: float
+    speedup_one_thread: float
+    speedup_all_threads: float
+    population: int
+    rounds: int
+    reference_evals_per_s: float
+    ratio: float
+    engine_evaluations: int
+    reference_evaluations: int
+    engine_seconds: float
+    reference_seconds: float
+    compile_seconds: float
+    duration_s: float
+    dt_s: float
+    max_fitness_difference: float
+    max_previous_difference: float
+
+    def as_dict(self) -> dict[str, Any]:
+        """Return the numbers as a JSON-ready dict (keys as the attributes)."""
+        return {k: getattr(self, k) for k in self.__dataclass_fields__}
+
+
+def synthetic_template(n_steps: int = 100, n_states: int = 35, seed: int = 0) -> HumanTemplate:
+    """Build a human-like RTPM from generated rising reward profiles (generated; for tests).
+
+    Parameters
+    ----------
+    n_steps : int
+        Steps of the profiles.
+    n_states : int
+        RTPM states.
+    seed : int
+        Seed of the profiles' noise.
+
+    Returns
+    -------
+    HumanTemplate
+        RTPM, edges and the generated profiles (60 of them).
+    """
+    from rewardlfd import markov
+
+    rng = np.random.default_rng(seed)
+    s = np.linspace(0.0, 1.0, n_steps)
+    walk = rng.normal(0.0, 0.003, (60, n_steps)).cumsum(axis=1)
+    profiles = np.clip(0.35 + 0.55 * s**1.5 + walk, 0.0, 1.0)
+    T, edges = markov.transition_matrix(profiles, n_states)
+    return HumanTemplate(T, edges, n_steps, profiles=profiles)
+
+
+def reference_ivp_fitness(problem: FitnessProblem, params: Array) -> float:
+    """Fitness of one candidate by per-candidate ``solve_ivp`` of the PD closed loop.
+
+    Parameters
+    ----------
+    problem : FitnessProblem
+        The prepared problem.
+    params : ndarray, shape (n_params,)
+        DE parameters.
+
+    Returns
+    -------
+    float
+        Penalised fitness.
+    """
+    from scipy.integrate import solve_ivp
+
+    s = problem.settings
+    chain = problem.chain
+    x = problem.candidates(params)[0]
+    n = s.n_samples
+    t = np.arange(n, dtype=np.float64) * float(s.dt_s)
+    duration = float(t[-1])
+    kp = np.asarray(s.kp, dtype=float)
+    kd = np.asarray(s.kd, dtype=float)
+    lim = np.asarray(problem.limits.torque_nm, dtype=float)
+    knots = (problem.q0, x[:3], problem.q_end, float(x[3]), duration)
+
+    def command(time_s: float | Array, q: Array, v: Array) -> Array:
+        qd, vd, _ = spline_reference(*knots, np.atleast_1d(time_s))
+        u: Array = kp * (qd - q) + kd * (vd - v)
+        if s.gravity_compensation:
+            u = u + chain.gravity_torques(q)
+        return u
+
+    def rhs(time_s: float, y: Array) -> Array:
+        q, v = y[:3], y[3:]
+        tau = np.clip(command(time_s, q, v)[0], -lim, lim)
+        return np.concatenate([v, chain.forward_dynamics(q, v, tau)])
+
+    y0 = np.concatenate([problem.q0, np.zeros(3)])
+    sol = solve_ivp(rhs, (0.0, duration), y0, t_eval=t, rtol=1e-6, atol=1e-8)
+    if sol.status != 0 or sol.y.shape[1] != n:
+        return float(penalised_fitness(np.nan, DIVERGED_VIOLATION, problem.bound))
+    q = sol.y[:3].T
+    v = sol.y[3:].T
+    # the engine's divergence rule: a link turning more than 0.05 rad in one output step
+    diverged = not bool(np.all(np.abs(np.cumsum(v, axis=1)) * s.dt_s < SMALL_ANGLE_RAD))
+    u = command(t, q, v)
+    a = chain.forward_dynamics(q, v, np.clip(u, -lim, lim))
+    qdes, vdes, _ = spline_reference(*knots, t)
+    sim = ChainSimulation(t, qdes, vdes, q, v, a, u, diverged)
+    return float(score_simulation(problem, sim).fitness)
+
+
+def _time_calls(call: Callable[[], object], seconds: float) -> tuple[int, float, float]:
+    """Call ``call()`` repeatedly for at least ``seconds``; return (calls, wall s, CPU s)."""
+    calls = 0
+    start = time.perf_counter()
+    cpu_start = time.process_time()
+    while True:
+        call()
+        calls += 1
+        elapsed = time.perf_counter() - start
+        if elapsed >= seconds:
+            return calls, elapsed, time.process_time() - cpu_start
+
+
+def _previous_kernel(problem: FitnessProblem, x: Array) -> Callable[[], Array]:
+    """Wrap the previous kernel on the candidates ``x`` (P, 4) as a call like the engine's."""
+    import numba
+
+    from rewardlfd.optimise._fast_previous import evaluate_population, previous_arguments
+
+    args = previous_arguments(problem.inputs)
+    out = np.empty((x.shape[0], 8))
+
+    def call() -> Array:
+        old = numba.set_parallel_chunksize(1)
+        try:
+            evaluate_population(x, *args, out)  # type: ignore[call-arg]
+        finally:
+            numba.set_parallel_chunksize(old)
+        return out
+
+    return call
+
+
+def _timings(
+    calls: dict[str, Callable[[], object]], seconds: float, threads: int, rounds: int
+) -> dict[tuple[str, int], list[tuple[int, float, float]]]:
+    """Time each call on ``threads`` and on 1 thread, in alternating rounds.
+
+    Every call runs ``seconds / rounds`` per round and thread count, so that all of them share
+    whatever else the machine is doing. Returns the (calls, wall s, CPU s) of every round per
+    (name, threads).
+    """
+    import numba
+
+    done: dict[tuple[str, int], list[tuple[int, float, float]]] = {
+        (name, n): [] for name in calls for n in (threads, 1)
+    }
+    for _ in range(rounds):
+        for n in (threads, 1):
+            numba.set_num_threads(n)
+            try:
+                for name, call in calls.items():
+                    done[name, n].append(_time_calls(call, seconds / rounds))
+            finally:
+                numba.set_num_threads(threads)
+    return done
+
+
+def bench(
+    settings: EngineSettings | None = None,
+    template: HumanTemplate | None = None,
+    population: int = 64,
+    engine_seconds: float = 2.0,
+    reference_candidates: int = 3,
+    seed: int = 0,
+    rounds: int = 5,
+) -> BenchResult:
+    """Measure the engine and the reference in the same run.
+
+    Parameters
+    ----------
+    settings : EngineSettings, optional
+        Default: the engine defaults with a 3 s motion at 1 kHz.
+    template : HumanTemplate, optional
+        Human RTPM; default :func:`synthetic_template` (generated; speed does not depend on it).
+    population : int
+        Candidates per kernel call.
+    engine_seconds : float
+        Minimum time each kernel is measured on all threads, and again on one thread, s.
+    reference_candidates : int
+        Candidates evaluated by the reference.
+    seed : int
+        Seed of the random candidates (uniform in the DE box).
+    rounds : int
+        Alternating rounds the timings are split into (medians over them).
+
+    Returns
+    -------
+    BenchResult
+        Evaluations per second, ratio and the details.
+    """
+    import numba
+
+    from rewardlfd.optimise._optimise import defaults
+
+    base = EngineSettings(duration_s=3.0) if settings is None else settings
+    # the paper's fitness (10): the previous kernel, timed beside, has no typicality term
+    base = base.model_copy(update={"imitation_fitness": "paper"})
+    s, chain, limits, q0, q_end = defaults(base, None, None, None, None)
+    tpl = synthetic_template() if template is None else template
+    problem = make_problem("imitation", tpl, s, chain, limits, q0, q_end)
+    rng = np.random.default_rng(seed)
+    lo = np.array([b[0] for b in problem.bounds])
+    hi = np.array([b[1] for b in problem.bounds])
+    pop = lo + (hi - lo) * rng.random((population, lo.size))
+    start = time.perf_counter()
+    first = problem.fitness(pop)
+    compile_s = time.perf_counter() - start
+    previous = _previous_kernel(problem, problem.candidates(pop))
+    previous_first = previous()[:, 0].copy()
+    threads = int(numba.get_num_threads())
+    timings = _timings(
+        {"engine": lambda: problem.fitness(pop), "previous": previous},
+        engine_seconds,
+        threads,
+        rounds,
+    )
+    wall = {
+        key: float(np.median([calls * population / w for calls, w, _ in done]))
+        for key, done in timings.items()
+    }
+    cpu = {
+        key: float(np.median([calls * population / c for calls, _, c in done]))
+        for key, done in timings.items()
+    }
+    engine_calls, engine_wall, _ = np.sum(timings["engine", threads], axis=0)
+    n_samples = s.n_samples
+    diffs = []
+    start = time.perf_counter()
+    for i in range(reference_candidates):
+        diffs.append(abs(reference_ivp_fitness(problem, pop[i]) - first[i]))
+    ref_elapsed = time.perf_counter() - start
+    ref_rate = reference_candidates / ref_elapsed
+    return BenchResult(
+        engine_evals_per_s=wall["engine", threads],
+        engine_evals_per_s_per_core=cpu["engine", threads],
+        engine_evals_per_s_one_thread=wall["engine", 1],
+        engine_evals_per_s_per_core_one_thread=cpu["engine", 1],
+        threads=threads,
+        engine_ns_per_step=1e9 / (cpu["engine", 1] * n_samples),
+        previous_evals_per_s=wall["previous", threads],
+        previous_evals_per_s_per_core=cpu["previous", threads],
+        previous_evals_per_s_one_thread=wall["previous", 1],
+        previous_evals_per_s_per_core_one_thread=cpu["previous", 1],
+        previous_ns_per_step=1e9 / (cpu["previous", 1] * n_samples),
+        speedup_one_thread=cpu["engine", 1] / cpu["previous", 1],
+        speedup_all_threads=cpu["engine", threads] / cpu["previous", threads],
+        population=population,
+        rounds=rounds,
+        reference_evals_per_s=ref_rate,
+        ratio=wall["engine", threads] / ref_rate,
+        engine_evaluations=int(engine_calls) * population,
+        reference_evaluations=reference_candidates,
+        engine_seconds=float(engine_wall),
+        reference_seconds=ref_elapsed,
+        compile_seconds=compile_s,
+        duration_s=float(s.n_samples - 1) * s.dt_s,
+        dt_s=s.dt_s,
+        max_fitness_difference=float(max(diffs)) if diffs else 0.0,
+        max_previous_difference=float(np.max(np.abs(previous_first - first))),
+    )
+
+
+@dataclass(frozen=True)
+class CheckBenchResult:
+    """Outcome of :func:`bench_checks`: the study's reference checks one by one and batched.
+
+    Attributes
+    ----------
+    candidates : int
+        Imitations checked (one per posture pair).
+    one_by_one_seconds : float
+        :func:`._simulate.evaluate_reference` called for each candidate in turn, s.
+    batched_seconds : float
+        One :func:`._simulate.evaluate_reference_batch` call on all of them, s.
+    speedup : float
+        ``one_by_one_seconds / batched_seconds``.
+    identical : bool
+        Every trajectory and fitness of the batch equals the one-by-one result bit for bit.
+    """
+
+    candidates: int
+    one_by_one_seconds: float
+    batched_seconds: float
+    speedup: float
+    identical: bool
+
+    def as_dict(self) -> dict[str, Any]:
+        """Return the numbers as a JSON-ready dict (keys as the attributes)."""
+        return {k: getattr(self, k) for k in self.__dataclass_fields__}
+
+
+def bench_checks(
+    pairs: int = 35, template: HumanTemplate | None = None, seed: int = 0
+) -> CheckBenchResult:
+    """Time the posture study's reference checks one by one and batched, in the same run.
+
+    The candidates are those of a study (Sec. 6.4): ``pairs`` posture pairs drawn as
+    :func:`._study.posture_study` draws them, each with a via point drawn in its DE box.
+
+    Parameters
+    ----------
+    pairs : int
+        Posture pairs (the default study has 35).
+    template : HumanTemplate, optional
+        Human RTPM; default :func:`synthetic_template` (generated; speed does not depend on it).
+    seed : int
+        Seed of the postures and via points.
+
+    Returns
+    -------
+    CheckBenchResult
+        Both times, their ratio, and whether the results are identical.
+    """
+    from rewardlfd.optimise._optimise import defaults
+    from rewardlfd.optimise._simulate import evaluate_reference, evaluate_reference_batch
+    from rewardlfd.optimise._study import draw_postures
+
+    base = EngineSettings(study_pairs=pairs)
+    s, chain, limits, q0, q_end = defaults(base, None, None, None, None)
+    tpl = synthetic_template() if template is None else template
+    rng = np.random.default_rng(seed)
+    drawn, _ = draw_postures(chain, limits, s, q0, q_end, rng)
+    problems = [make_problem("imitation", tpl, s, chain, limits, a, b) for a, b in drawn]
+    lo = np.array([[b[0] for b in p.bounds] for p in problems])
+    hi = np.array([[b[1] for b in p.bounds] for p in problems])
+    params = lo + (hi - lo) * rng.random(lo.shape)
+    start = time.perf_counter()
+    alone = [evaluate_reference(p, x) for p, x in zip(problems, params, strict=True)]
+    one_by_one = time.perf_counter() - start
+    start = time.perf_counter()
+    batch = evaluate_reference_batch(problems, params)
+    batched = time.perf_counter() - start
+    identical = all(
+        np.array_equal(a.simulation.q, b.simulation.q, equal_nan=True)
+        and np.array_equal(a.resampled, b.resampled, equal_nan=True)
+        and a.fitness == b.fitness
+        and a.margins == b.margins
+        for a, b in zip(alone, batch, strict=True)
+    )
+    return CheckBenchResult(len(problems), one_by_one, batched, one_by_one / batched, identical)

@@ -1,0 +1,344 @@
+"""Generality (Sec. 6.4): imitation from many postures, the robot RTPM and its comparison.
+
+Posture pairs are drawn uniformly within ``± study_spread_rad`` of the nominal seated and standing
+postures and accepted when
+
+* the initial posture can be held within the torque limits: every static torque ``|G(q0)|`` is
+  below ``(1 - study_static_margin)`` times its limit (Sec. 6.3: "the initial posture is selected
+  to not surpass the maximum torque");
+* the final posture is statically stable: the COM lies over the support with at least
+  ``study_static_margin`` of the support length to spare, and it can be held within the torque
+  limits;
+* both are inside the joint ranges and the hip of the final posture is higher than that of the
+  initial one by at least twice the lift-off rise (so that lift-off is defined).
+
+Each pair is imitated (Alg. 2) and the imitations are checked together by the reference path
+(:func:`rewardlfd.optimise._simulate.evaluate_reference_batch`) — or, with ``[engine] verify =
+"fullbody"``, each kept as the best member of its final population that also stands in full-body
+physics (:func:`rewardlfd.optimise.verified_result`); the resampled reward profiles of
+the feasible imitations are counted into the robot RTPM with the human RTPM's bins, and the two
+are compared by (35), (36) and a permutation test over trials
+(:func:`rewardlfd.markov.permutation_test_result`).
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from rewardlfd.constants import PAPER_HUMAN_ROBOT_E, PAPER_HUMAN_ROBOT_PE_PERCENT
+from rewardlfd.optimise._fitness import FitnessProblem, HumanTemplate, make_problem
+from rewardlfd.optimise._optimise import (
+    MotionResult,
+    Search,
+    checked_result,
+    defaults,
+    search,
+    verified_result,
+)
+from rewardlfd.optimise._settings import EngineSettings
+from rewardlfd.optimise._simulate import evaluate_reference_batch
+
+if TYPE_CHECKING:
+    from rewardlfd.model import Chain, RobotLimits
+
+__all__ = ["StudyResult", "draw_postures", "posture_study"]
+
+Array = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class StudyResult:
+    """Outcome of :func:`posture_study`.
+
+    Attributes
+    ----------
+    pairs : ndarray, shape (n_pairs, 2, 3)
+        Accepted (initial, final) postures, rad.
+    results : tuple of MotionResult
+        The imitation of each pair.
+    feasible : ndarray of bool, shape (n_pairs,)
+        Whether each imitation satisfies every limit (reference check).
+    robot_profiles : ndarray, shape (n_feasible, N)
+        Resampled reward profiles of the feasible imitations.
+    T_robot : ndarray, shape (S, S)
+        Robot RTPM with the human bins.
+    T_human : ndarray, shape (S, S)
+        Human RTPM.
+    edges : ndarray, shape (S + 1,)
+        The common bins.
+    e : float
+        RMS difference (35).
+    pe : float
+        ``e / S`` (36), a fraction (the paper prints percent).
+    e_common : float or None
+        (35) over the rows of the states both the humans and the robot visit (unvisited rows
+        are self-loops by decision, so rows only one side visits weigh heavily in ``e``); None
+        without human profiles.
+    p_value : float or None
+        Permutation test of "same RTPM" (None without human profiles).
+    n_permutations : int
+        Relabellings of the test.
+    attempts : int
+        Posture pairs drawn to accept ``n_pairs``.
+    evaluations : int
+        Fitness evaluations of all imitations.
+    seconds : float
+        Wall time, s.
+    check_seconds : float
+        Wall time of the reference check of all imitations (one batch), s.
+    """
+
+    pairs: Array
+    results: tuple[MotionResult, ...]
+    feasible: NDArray[np.bool_]
+    robot_profiles: Array
+    T_robot: Array
+    T_human: Array
+    edges: Array
+    e: float
+    pe: float
+    e_common: float | None
+    p_value: float | None
+    n_permutations: int
+    attempts: int
+    evaluations: int
+    seconds: float
+    check_seconds: float
+
+    @property
+    def n_feasible(self) -> int:
+        """Number of feasible imitations."""
+        return int(np.count_nonzero(self.feasible))
+
+    def summary(self) -> dict[str, Any]:
+        """JSON-ready numbers, with the paper's values beside ours."""
+        return {
+            "n_pairs": int(self.pairs.shape[0]),
+            "n_feasible": self.n_feasible,
+            "attempts": self.attempts,
+            "e": self.e,
+            "pe": self.pe,
+            "pe_percent": 100.0 * self.pe,
+            "e_common_states": self.e_common,
+            "p_value": self.p_value,
+            "n_permutations": self.n_permutations,
+            "paper_e": PAPER_HUMAN_ROBOT_E,
+            "paper_pe_percent": PAPER_HUMAN_ROBOT_PE_PERCENT,
+            "mean_reward": [float(r.mean_reward) for r in self.results],
+            "evaluations": self.evaluations,
+            "seconds": self.seconds,
+        }
+
+
+def _acceptable(
+    chain: Chain, limits: RobotLimits, settings: EngineSettings, q0: Array, q1: Array
+) -> bool:
+    lim = np.asarray(limits.torque_nm)
+    keep = 1.0 - settings.study_static_margin
+    jmin = np.asarray(limits.joint_min_rad)
+    jmax = np.asarray(limits.joint_max_rad)
+    if np.any(q0 < jmin) or np.any(q0 > jmax) or np.any(q1 < jmin) or np.any(q1 > jmax):
+        return False
+    if np.any(np.abs(chain.gravity_torques(q0)) > keep * lim):
+        return False
+    if np.any(np.abs(chain.gravity_torques(q1)) > keep * lim):
+        return False
+    lo, hi = limits.zmp_m
+    pad = settings.study_static_margin * (hi - lo)
+    com_x = float(chain.whole_body_com(q1)[0])
+    if not lo + pad <= com_x <= hi - pad:
+        return False
+    hip = chain.joint_positions(np.stack([q0, q1]))[:, 2, 1]
+    return bool(hip[1] - hip[0] >= 2.0 * settings.liftoff_rise_m)
+
+
+def draw_postures(
+    chain: Chain,
+    limits: RobotLimits,
+    settings: EngineSettings,
+    q0: Array,
+    q_end: Array,
+    rng: np.random.Generator,
+) -> tuple[Array, int]:
+    """Draw ``settings.study_pairs`` acceptable (initial, final) posture pairs.
+
+    Parameters
+    ----------
+    chain : rewardlfd.model.Chain
+        The robot's chain.
+    limits : rewardlfd.model.RobotLimits
+        Its limits.
+    settings : EngineSettings
+        ``study_pairs``, ``study_spread_rad``, ``study_static_margin``.
+    q0, q_end : ndarray, shape (3,)
+        Nominal initial and final posture, rad.
+    rng : numpy.random.Generator
+        Source of the draws.
+
+    Returns
+    -------
+    pairs : ndarray, shape (study_pairs, 2, 3)
+        Postures, rad.
+    attempts : int
+        Number of draws.
+
+    Raises
+    ------
+    ValueError
+        If fewer than ``study_pairs`` pairs are found in ``1000 × study_pairs`` draws.
+    """
+    spread = settings.study_spread_rad
+    pairs: list[Array] = []
+    attempts = 0
+    while len(pairs) < settings.study_pairs:
+        if attempts >= 1000 * settings.study_pairs:
+            raise ValueError(
+                f"only {len(pairs)} acceptable posture pairs in {attempts} draws within "
+                f"±{spread} rad of the nominal postures; widen or narrow study_spread_rad"
+            )
+        attempts += 1
+        a = q0 + rng.uniform(-spread, spread, 3)
+        b = q_end + rng.uniform(-spread, spread, 3)
+        if _acceptable(chain, limits, settings, a, b):
+            pairs.append(np.stack([a, b]))
+    return np.asarray(pairs), attempts
+
+
+def search_task(problem: FitnessProblem, maxiter: int) -> Search:
+    """Search one posture pair on one thread (a task of the study on a worker).
+
+    Parameters
+    ----------
+    problem : FitnessProblem
+        The pair's imitation problem.
+    maxiter : int
+        DE generations.
+
+    Returns
+    -------
+    Search
+        What differential evolution found.
+    """
+    import numba
+
+    numba.set_num_threads(1)  # the workers share the cores
+    return search(problem, maxiter)
+
+
+def posture_study(
+    template: HumanTemplate,
+    settings: EngineSettings | None = None,
+    chain: Chain | None = None,
+    limits: RobotLimits | None = None,
+    q0: Array | None = None,
+    q_end: Array | None = None,
+    progress: Callable[[int, int], None] | None = None,
+    map_tasks: Callable[..., list[Any]] | None = None,
+) -> StudyResult:
+    """Imitate from many posture pairs and compare the robot RTPM with the human one (Sec. 6.4).
+
+    Parameters
+    ----------
+    template : HumanTemplate
+        Human RTPM (with its resampled profiles for the permutation test).
+    settings : EngineSettings, optional
+        ``study_*``, ``n_permutations``, ``seed`` and the DE parameters.
+    chain, limits : optional
+        Robot chain and limits (defaults: Table 1 and the HOAP-3 limits).
+    q0, q_end : ndarray, shape (3,), optional
+        Nominal postures (default: the HOAP-3's).
+    progress : callable, optional
+        Called as ``progress(done, total)`` after each imitation (e.g. to update a status line).
+    map_tasks : callable, optional
+        Runs the searches as tasks: ``map_tasks(fn, items, *shared, progress=...)`` returns
+        ``fn(item, *shared)`` for every item (an exception where one failed), e.g.
+        :func:`rewardlfd.app.sweep.map_tasks` on a ``dask.distributed`` cluster; default one after
+        the other in this process. Every search is seeded by ``settings.seed``, so where it runs
+        does not change its result.
+
+    Returns
+    -------
+    StudyResult
+        Postures, imitations, robot RTPM, ``e``, ``Pe`` and the p-value.
+    """
+    from rewardlfd import markov
+
+    start = time.perf_counter()
+    s, c, lim, a, b = defaults(settings, chain, limits, q0, q_end)
+    rng = np.random.default_rng([s.seed, 64])
+    pairs, attempts = draw_postures(c, lim, s, a, b, rng)
+    problems = [make_problem("imitation", template, s, c, lim, pair[0], pair[1]) for pair in pairs]
+    found: list[Search] = []
+    if map_tasks is None:
+        for problem in problems:
+            found.append(search(problem, s.study_maxiter))
+            if progress is not None:
+                progress(len(found), len(pairs))
+    else:
+        done = map_tasks(search_task, problems, s.study_maxiter, progress=progress)
+        failed = [r for r in done if isinstance(r, BaseException)]
+        if failed:
+            raise failed[0]
+        found = list(done)
+    if s.verify == "fullbody":
+        # each imitation: the best member of its final population that stands in physics
+        check_start = time.perf_counter()
+        results = tuple(verified_result(p, f) for p, f in zip(problems, found, strict=True))
+        check_seconds = time.perf_counter() - check_start
+    else:
+        # the independent check of every imitation, all simulated together
+        check_start = time.perf_counter()
+        checks = evaluate_reference_batch(problems, np.stack([f.best for f in found]))
+        check_seconds = time.perf_counter() - check_start
+        results = tuple(
+            checked_result(problem, f, ev, check_seconds / len(found))
+            for problem, f, ev in zip(problems, found, checks, strict=True)
+        )
+    feasible = np.array([r.feasible for r in results], dtype=bool)
+    if not feasible.any():
+        raise ValueError("no feasible imitation among the posture pairs; no robot RTPM")
+    profiles = np.stack([r.resampled for r, ok in zip(results, feasible, strict=True) if ok])
+    edges = template.edges
+    T_robot = markov.normalise_counts(markov.transition_counts(profiles, edges))
+    e = markov.rtpm_error(template.T, T_robot)
+    pe = markov.probability_error(e, template.n_states)
+    p_value: float | None = None
+    e_common: float | None = None
+    if template.profiles is not None:
+        robot_rows = markov.transition_counts(profiles, edges).sum(axis=1) > 0
+        human_rows = markov.transition_counts(template.profiles, edges).sum(axis=1) > 0
+        both = robot_rows & human_rows
+        if both.any():
+            e_common = markov.rtpm_error(template.T[both], T_robot[both])
+        p_value = markov.permutation_test_result(
+            template.profiles,
+            profiles,
+            template.n_states,
+            bounds=(float(edges[0]), float(edges[-1])),
+            n_permutations=s.n_permutations,
+            rng=np.random.default_rng([s.seed, 65]),
+        ).p_value
+    return StudyResult(
+        pairs=pairs,
+        results=results,
+        feasible=feasible,
+        robot_profiles=profiles,
+        T_robot=T_robot,
+        T_human=template.T,
+        edges=edges,
+        e=e,
+        pe=pe,
+        e_common=e_common,
+        p_value=p_value,
+        n_permutations=s.n_permutations,
+        attempts=attempts,
+        evaluations=sum(r.evaluations for r in results),
+        seconds=time.perf_counter() - start,
+        check_seconds=check_seconds,
+    )

@@ -1,0 +1,370 @@
+"""Stage results cached on disk without pickle: arrays in ``.npz``, structure in JSON.
+
+A result is a tree of frozen dataclasses, pydantic models, arrays, tuples, lists, dicts and
+scalars. :func:`dump` writes it as one ``.npz`` file (arrays stored natively, the tree as a JSON
+string); :func:`load` rebuilds it. A cache file names the classes of its nodes, and only the
+project's own result types listed in :func:`allowed_classes` are ever rebuilt (through their
+constructors, with the file's fields): any other name is refused, so a cache file can never run
+code. :func:`cached` also checks that what it loaded is of the type the stage produces; an
+unreadable, foreign or mismatching entry is discarded, reported and recomputed.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import json
+import math
+import shutil
+import zipfile
+from collections.abc import Callable
+from functools import cache
+from pathlib import Path
+from typing import Any, TypeVar
+
+import numpy as np
+from pydantic import BaseModel, ValidationError
+
+from rewardlfd.util.io import atomic_open
+
+__all__ = [
+    "CacheError",
+    "allowed_classes",
+    "cache_key",
+    "cached",
+    "dump",
+    "load",
+    "lookup",
+    "store",
+]
+
+T = TypeVar("T")
+_FORMAT = 1
+
+
+class CacheError(ValueError):
+    """A cache file that cannot be used: unreadable, of another format, or naming a foreign type."""
+
+
+@cache
+def allowed_classes() -> dict[str, type]:
+    """Return the only classes a cache file may name, keyed ``"module:qualname"``.
+
+    Returns
+    -------
+    dict of str to type
+        The result dataclasses and settings models of the cached stages (ingest, RTPM,
+        identification, imitation, innovation, study) and of what they contain.
+    """
+    from rewardlfd import hoap3, human, markov, model, reward
+    from rewardlfd import human as behaviour
+    from rewardlfd import mocap as demos
+    from rewardlfd import optimise as engine
+
+    classes: tuple[type, ...] = (
+        demos.DemoSet,
+        demos.Trial,
+        demos.Excluded,
+        demos.Participant,
+        demos.Kinematics,
+        demos.MotionEvents,
+        demos.DemoSettings,
+        demos.GroundReaction,
+        behaviour.BehaviourResult,
+        behaviour.HumanSignals,
+        behaviour.RtpmModel,
+        behaviour.GroupComparison,
+        behaviour.SensitivityRow,
+        behaviour.RtpmSettings,
+        human.CopRow,
+        human.CopErrors,
+        human.HumanSettings,
+        markov.PermutationResult,
+        reward.RewardSpec,
+        hoap3.Identification,
+        hoap3.ParameterDeterminacy,
+        hoap3.IdentifySettings,
+        model.Chain,
+        model.RobotLimits,
+        engine.MotionResult,
+        engine.ChainSimulation,
+        engine.Margins,
+        engine.Evaluation,
+        engine.StudyResult,
+        engine.HumanTemplate,
+        engine.EngineSettings,
+    )
+    return {_ref(cls): cls for cls in classes}
+
+
+def _ref(cls: type) -> str:
+    return f"{cls.__module__}:{cls.__qualname__}"
+
+
+def _allowed(obj: Any) -> str:
+    ref = _ref(type(obj))
+    if allowed_classes().get(ref) is not type(obj):
+        raise TypeError(f"cannot cache a {ref}: it is not an allowed class")
+    return ref
+
+
+def _encode(obj: Any, arrays: dict[str, np.ndarray]) -> Any:
+    if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
+        ref = _allowed(obj)
+        fields = {
+            f.name: _encode(getattr(obj, f.name), arrays) for f in dataclasses.fields(obj) if f.init
+        }
+        return {"__dc__": ref, "fields": fields}
+    if isinstance(obj, BaseModel):
+        return {"__pm__": _allowed(obj), "data": obj.model_dump()}
+    if isinstance(obj, np.ndarray):
+        if obj.dtype == object:
+            raise TypeError("object arrays cannot be cached")
+        name = f"a{len(arrays)}"
+        arrays[name] = obj
+        return {"__nd__": name}
+    if isinstance(obj, np.generic):
+        return _encode(obj.item(), arrays)
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return {"__float__": repr(obj)}
+    if obj is None or isinstance(obj, bool | int | float | str):
+        return obj
+    if isinstance(obj, Path):
+        return {"__path__": str(obj)}
+    if isinstance(obj, tuple):
+        return {"__tuple__": [_encode(v, arrays) for v in obj]}
+    if isinstance(obj, list):
+        return [_encode(v, arrays) for v in obj]
+    if isinstance(obj, dict):
+        return {"__dict__": [[_encode(k, arrays), _encode(v, arrays)] for k, v in obj.items()]}
+    raise TypeError(f"cannot cache a value of type {type(obj).__name__}")
+
+
+def _class(ref: Any, kind: str) -> type:
+    cls = allowed_classes().get(ref) if isinstance(ref, str) else None
+    if cls is None:
+        raise CacheError(f"cache names {ref!r}, which is not one of the project's result types")
+    is_model = issubclass(cls, BaseModel)
+    if (kind == "__pm__") != is_model:
+        raise CacheError(f"cache stores {ref} as the wrong kind of node ({kind})")
+    return cls
+
+
+_FLOATS = ("inf", "-inf", "nan")
+
+
+def _decode(tree: Any, arrays: Any) -> Any:
+    if isinstance(tree, list):
+        return [_decode(v, arrays) for v in tree]
+    if not isinstance(tree, dict):
+        return tree
+    if "__dc__" in tree:
+        cls = _class(tree["__dc__"], "__dc__")
+        fields = tree.get("fields")
+        if not isinstance(fields, dict):
+            raise CacheError(f"cache node {tree['__dc__']} has no fields")
+        return cls(**{str(k): _decode(v, arrays) for k, v in fields.items()})
+    if "__pm__" in tree:
+        return _class(tree["__pm__"], "__pm__").model_validate(tree.get("data"))  # type: ignore[attr-defined]
+    if "__nd__" in tree:
+        return np.array(arrays[tree["__nd__"]])
+    if "__float__" in tree:
+        if tree["__float__"] not in _FLOATS:
+            raise CacheError(f"cache holds a non-finite float {tree['__float__']!r}")
+        return float(tree["__float__"])
+    if "__path__" in tree:
+        return Path(tree["__path__"])
+    if "__tuple__" in tree:
+        return tuple(_decode(v, arrays) for v in tree["__tuple__"])
+    if "__dict__" in tree:
+        return {_decode(k, arrays): _decode(v, arrays) for k, v in tree["__dict__"]}
+    raise CacheError(f"unknown node in cache tree: {sorted(tree)}")
+
+
+def dump(obj: Any, path: str | Path) -> Path:
+    """Write a result tree to ``path`` (``.npz``) atomically.
+
+    Parameters
+    ----------
+    obj : object
+        Dataclasses and pydantic models of :func:`allowed_classes`, arrays, containers and
+        scalars.
+    path : str or Path
+        Destination file.
+
+    Returns
+    -------
+    Path
+        The written file.
+
+    Raises
+    ------
+    TypeError
+        For a value that cannot be cached (a class outside :func:`allowed_classes`, an object
+        array, ...): what could not be read back is not written.
+    """
+    arrays: dict[str, np.ndarray] = {}
+    tree = _encode(obj, arrays)
+    header = json.dumps({"format": _FORMAT, "tree": tree})
+    with atomic_open(path, "wb") as handle:
+        np.savez(handle, __tree__=np.array(header), **arrays)  # type: ignore[arg-type]
+    return Path(path)
+
+
+def load(path: str | Path) -> Any:
+    """Read a result tree written by :func:`dump`.
+
+    Parameters
+    ----------
+    path : str or Path
+        The ``.npz`` file.
+
+    Returns
+    -------
+    object
+        The rebuilt result.
+
+    Raises
+    ------
+    CacheError
+        If the file cannot be read, is of another format, or names a class that is not one of
+        :func:`allowed_classes` (nothing else is ever imported or called).
+    """
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            header = json.loads(str(data["__tree__"]))
+            if not isinstance(header, dict) or header.get("format") != _FORMAT:
+                raise CacheError(f"not a rewardlfd cache file of format {_FORMAT}")
+            return _decode(header["tree"], data)
+    except CacheError as exc:
+        raise CacheError(f"{path}: {exc}") from None
+    except (
+        OSError,
+        EOFError,
+        zipfile.BadZipFile,
+        ValueError,
+        KeyError,
+        TypeError,
+        AttributeError,
+        IndexError,
+        RecursionError,
+        ValidationError,
+    ) as exc:
+        raise CacheError(f"{path}: unreadable cache file ({type(exc).__name__}: {exc})") from None
+
+
+def cache_key(*parts: Any) -> str:
+    """Return a stable hash of JSON-serialisable inputs (settings, upstream keys, fingerprints)."""
+    text = json.dumps(parts, sort_keys=True, default=str)
+    return hashlib.sha256(text.encode("utf-8")).hexdigest()[:20]
+
+
+def _discard(path: Path) -> None:
+    if path.is_dir() and not path.is_symlink():
+        shutil.rmtree(path)
+    else:
+        path.unlink(missing_ok=True)
+
+
+def lookup(
+    folder: Path | None,
+    stage: str,
+    key: str,
+    expected: type | None = None,
+    *,
+    refresh: bool = False,
+    note: Callable[[str], None] | None = None,
+) -> tuple[bool, Any]:
+    """Return ``(True, result)`` for a usable cache entry of a stage, else ``(False, None)``.
+
+    An entry that cannot be read or holds another type is reported through ``note``; the next
+    :func:`store` of that stage and key replaces it. Parameters as for :func:`cached`.
+    """
+    if folder is None or refresh:
+        return False, None
+    path = folder / f"{stage}-{key}.npz"
+    if not path.is_file():
+        return False, None
+    try:
+        result = load(path)
+        if expected is not None and not isinstance(result, expected):
+            raise CacheError(
+                f"{path}: holds a {type(result).__name__}, the {stage} stage produces a "
+                f"{expected.__name__}"
+            )
+        return True, result
+    except CacheError as exc:
+        if note is not None:
+            note(f"discarded the cached {stage} result and recomputed it: {exc}")
+    return False, None
+
+
+def store(
+    folder: Path | None,
+    stage: str,
+    key: str,
+    result: Any,
+    *,
+    note: Callable[[str], None] | None = None,
+) -> None:
+    """Write a stage's result as its cache entry for ``key``, replacing whatever was there.
+
+    A result of a type :func:`dump` cannot write is left uncached with a note (the run goes on).
+    Parameters as for :func:`cached`.
+    """
+    if folder is None:
+        return
+    path = folder / f"{stage}-{key}.npz"
+    if path.exists() or path.is_symlink():
+        _discard(path)
+    try:
+        dump(result, path)
+    except TypeError as exc:  # a type the allow-list lacks: the run goes on without the entry
+        if note is not None:
+            note(f"the {stage} result was not cached: {exc}")
+
+
+def cached(
+    folder: Path | None,
+    stage: str,
+    key: str,
+    compute: Callable[[], T],
+    expected: type | None = None,
+    *,
+    refresh: bool = False,
+    note: Callable[[str], None] | None = None,
+) -> tuple[T, bool]:
+    """Return the cached result of a stage for ``key``, computing and storing it when absent.
+
+    Parameters
+    ----------
+    folder : Path or None
+        Cache folder; ``None`` disables caching.
+    stage : str
+        Stage name (part of the file name).
+    key : str
+        :func:`cache_key` of everything the result depends on.
+    compute : callable
+        Produces the result when it is not cached.
+    expected : type, optional
+        The type of the stage's result; a cached entry of another type is discarded.
+    refresh : bool, optional
+        Ignore the cached entry: recompute and overwrite it (``rewardlfd run --no-cache``).
+    note : callable, optional
+        Receives one line saying why an entry was discarded (or a result could not be cached).
+
+    Returns
+    -------
+    result : object
+        The stage's result.
+    hit : bool
+        Whether it came from the cache.
+    """
+    if folder is None:
+        return compute(), False
+    hit, result = lookup(folder, stage, key, expected, refresh=refresh, note=note)
+    if hit:
+        return result, True
+    result = compute()
+    store(folder, stage, key, result, note=note)
+    return result, False
