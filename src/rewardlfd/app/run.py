@@ -57,6 +57,7 @@ from typing import TYPE_CHECKING, Any, TypeVar
 from rewardlfd import __version__
 from rewardlfd.app.config import RunConfig, check_config, config_toml
 from rewardlfd.errors import InputError
+from rewardlfd.app.cached_types import ALLOWED
 from rewardlfd.util import cache
 from rewardlfd.util.cache import cache_key
 
@@ -281,6 +282,7 @@ class _Stages:
                 key or "",
                 lambda: compute(update),
                 expected,
+                allowed=ALLOWED,
                 refresh=self.refresh,
                 note=self._note,
             )
@@ -298,8 +300,15 @@ class _Stages:
     ) -> _Started:
         """Start stage ``name`` as a job unless its result is cached; :meth:`finish` it later."""
         folder = None if key is None else self.cache_dir
-        hit, result = cache.lookup(folder, name, key or "", expected, refresh=self.refresh,
-                                   note=self._note)  # fmt: skip
+        hit, result = cache.lookup(
+            folder,
+            name,
+            key or "",
+            expected,
+            allowed=ALLOWED,
+            refresh=self.refresh,
+            note=self._note,
+        )
         if hit:
             return _Started(name, None, None, result, hit=True)
         return _Started(name, key, jobs.submit(fn, *args))
@@ -312,8 +321,14 @@ class _Stages:
             else:
                 result = started.job.result()
                 if started.key is not None:
-                    cache.store(self.cache_dir, started.name, started.key, result,
-                                note=self._note)  # fmt: skip
+                    cache.store(
+                        self.cache_dir,
+                        started.name,
+                        started.key,
+                        result,
+                        allowed=ALLOWED,
+                        note=self._note,
+                    )
             self.log.cache_hits[started.name] = started.hit
         return result
 

@@ -3,7 +3,7 @@
 A result is a tree of frozen dataclasses, pydantic models, arrays, tuples, lists, dicts and
 scalars. :func:`dump` writes it as one ``.npz`` file (arrays stored natively, the tree as a JSON
 string); :func:`load` rebuilds it. A cache file names the classes of its nodes, and only the
-project's own result types listed in :func:`allowed_classes` are ever rebuilt (through their
+result types in the caller's allow-list (:data:`Allowed`) are ever rebuilt (through their
 constructors, with the file's fields): any other name is refused, so a cache file can never run
 code. :func:`cached` also checks that what it loaded is of the type the stage produces; an
 unreadable, foreign or mismatching entry is discarded, reported and recomputed.
@@ -17,8 +17,7 @@ import json
 import math
 import shutil
 import zipfile
-from collections.abc import Callable
-from functools import cache
+from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any, TypeVar
 
@@ -29,7 +28,8 @@ from rewardlfd.util.io import atomic_open
 
 __all__ = [
     "CacheError",
-    "allowed_classes",
+    "Allowed",
+    "class_key",
     "cache_key",
     "cached",
     "dump",
@@ -39,6 +39,8 @@ __all__ = [
 ]
 
 T = TypeVar("T")
+Allowed = Mapping[str, type]
+"""The only classes a cache file may name, keyed ``"module:qualname"`` (:func:`class_key`)."""
 _FORMAT = 1
 
 
@@ -46,77 +48,29 @@ class CacheError(ValueError):
     """A cache file that cannot be used: unreadable, of another format, or naming a foreign type."""
 
 
-@cache
-def allowed_classes() -> dict[str, type]:
-    """Return the only classes a cache file may name, keyed ``"module:qualname"``.
-
-    Returns
-    -------
-    dict of str to type
-        The result dataclasses and settings models of the cached stages (ingest, RTPM,
-        identification, imitation, innovation, study) and of what they contain.
-    """
-    from rewardlfd import hoap3, human, markov, model, reward
-    from rewardlfd import human as behaviour
-    from rewardlfd import mocap as demos
-    from rewardlfd import optimise as engine
-
-    classes: tuple[type, ...] = (
-        demos.DemoSet,
-        demos.Trial,
-        demos.Excluded,
-        demos.Participant,
-        demos.Kinematics,
-        demos.MotionEvents,
-        demos.DemoSettings,
-        demos.GroundReaction,
-        behaviour.BehaviourResult,
-        behaviour.HumanSignals,
-        behaviour.RtpmModel,
-        behaviour.GroupComparison,
-        behaviour.SensitivityRow,
-        behaviour.RtpmSettings,
-        human.CopRow,
-        human.CopErrors,
-        human.HumanSettings,
-        markov.PermutationResult,
-        reward.RewardSpec,
-        hoap3.Identification,
-        hoap3.ParameterDeterminacy,
-        hoap3.IdentifySettings,
-        model.Chain,
-        model.RobotLimits,
-        engine.MotionResult,
-        engine.ChainSimulation,
-        engine.Margins,
-        engine.Evaluation,
-        engine.StudyResult,
-        engine.HumanTemplate,
-        engine.EngineSettings,
-    )
-    return {_ref(cls): cls for cls in classes}
-
-
-def _ref(cls: type) -> str:
+def class_key(cls: type) -> str:
+    """Return the key of ``cls`` in an :data:`Allowed` mapping, ``"module:qualname"``."""
     return f"{cls.__module__}:{cls.__qualname__}"
 
 
-def _allowed(obj: Any) -> str:
-    ref = _ref(type(obj))
-    if allowed_classes().get(ref) is not type(obj):
+def _allowed(obj: Any, allowed: Allowed) -> str:
+    ref = class_key(type(obj))
+    if allowed.get(ref) is not type(obj):
         raise TypeError(f"cannot cache a {ref}: it is not an allowed class")
     return ref
 
 
-def _encode(obj: Any, arrays: dict[str, np.ndarray]) -> Any:
+def _encode(obj: Any, arrays: dict[str, np.ndarray], allowed: Allowed) -> Any:
     if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
-        ref = _allowed(obj)
+        ref = _allowed(obj, allowed)
         fields = {
-            f.name: _encode(getattr(obj, f.name), arrays) for f in dataclasses.fields(obj) if f.init
+            f.name: _encode(getattr(obj, f.name), arrays, allowed)
+            for f in dataclasses.fields(obj)
+            if f.init
         }
         return {"__dc__": ref, "fields": fields}
     if isinstance(obj, BaseModel):
-        return {"__pm__": _allowed(obj), "data": obj.model_dump()}
+        return {"__pm__": _allowed(obj, allowed), "data": obj.model_dump()}
     if isinstance(obj, np.ndarray):
         if obj.dtype == object:
             raise TypeError("object arrays cannot be cached")
@@ -124,7 +78,7 @@ def _encode(obj: Any, arrays: dict[str, np.ndarray]) -> Any:
         arrays[name] = obj
         return {"__nd__": name}
     if isinstance(obj, np.generic):
-        return _encode(obj.item(), arrays)
+        return _encode(obj.item(), arrays, allowed)
     if isinstance(obj, float) and not math.isfinite(obj):
         return {"__float__": repr(obj)}
     if obj is None or isinstance(obj, bool | int | float | str):
@@ -132,16 +86,20 @@ def _encode(obj: Any, arrays: dict[str, np.ndarray]) -> Any:
     if isinstance(obj, Path):
         return {"__path__": str(obj)}
     if isinstance(obj, tuple):
-        return {"__tuple__": [_encode(v, arrays) for v in obj]}
+        return {"__tuple__": [_encode(v, arrays, allowed) for v in obj]}
     if isinstance(obj, list):
-        return [_encode(v, arrays) for v in obj]
+        return [_encode(v, arrays, allowed) for v in obj]
     if isinstance(obj, dict):
-        return {"__dict__": [[_encode(k, arrays), _encode(v, arrays)] for k, v in obj.items()]}
+        return {
+            "__dict__": [
+                [_encode(k, arrays, allowed), _encode(v, arrays, allowed)] for k, v in obj.items()
+            ]
+        }
     raise TypeError(f"cannot cache a value of type {type(obj).__name__}")
 
 
-def _class(ref: Any, kind: str) -> type:
-    cls = allowed_classes().get(ref) if isinstance(ref, str) else None
+def _class(ref: Any, kind: str, allowed: Allowed) -> type:
+    cls = allowed.get(ref) if isinstance(ref, str) else None
     if cls is None:
         raise CacheError(f"cache names {ref!r}, which is not one of the project's result types")
     is_model = issubclass(cls, BaseModel)
@@ -153,19 +111,20 @@ def _class(ref: Any, kind: str) -> type:
 _FLOATS = ("inf", "-inf", "nan")
 
 
-def _decode(tree: Any, arrays: Any) -> Any:
+def _decode(tree: Any, arrays: Any, allowed: Allowed) -> Any:
     if isinstance(tree, list):
-        return [_decode(v, arrays) for v in tree]
+        return [_decode(v, arrays, allowed) for v in tree]
     if not isinstance(tree, dict):
         return tree
     if "__dc__" in tree:
-        cls = _class(tree["__dc__"], "__dc__")
+        cls = _class(tree["__dc__"], "__dc__", allowed)
         fields = tree.get("fields")
         if not isinstance(fields, dict):
             raise CacheError(f"cache node {tree['__dc__']} has no fields")
-        return cls(**{str(k): _decode(v, arrays) for k, v in fields.items()})
+        return cls(**{str(k): _decode(v, arrays, allowed) for k, v in fields.items()})
     if "__pm__" in tree:
-        return _class(tree["__pm__"], "__pm__").model_validate(tree.get("data"))  # type: ignore[attr-defined]
+        model = _class(tree["__pm__"], "__pm__", allowed)
+        return model.model_validate(tree.get("data"))  # type: ignore[attr-defined]
     if "__nd__" in tree:
         return np.array(arrays[tree["__nd__"]])
     if "__float__" in tree:
@@ -175,22 +134,25 @@ def _decode(tree: Any, arrays: Any) -> Any:
     if "__path__" in tree:
         return Path(tree["__path__"])
     if "__tuple__" in tree:
-        return tuple(_decode(v, arrays) for v in tree["__tuple__"])
+        return tuple(_decode(v, arrays, allowed) for v in tree["__tuple__"])
     if "__dict__" in tree:
-        return {_decode(k, arrays): _decode(v, arrays) for k, v in tree["__dict__"]}
+        return {
+            _decode(k, arrays, allowed): _decode(v, arrays, allowed) for k, v in tree["__dict__"]
+        }
     raise CacheError(f"unknown node in cache tree: {sorted(tree)}")
 
 
-def dump(obj: Any, path: str | Path) -> Path:
+def dump(obj: Any, path: str | Path, allowed: Allowed) -> Path:
     """Write a result tree to ``path`` (``.npz``) atomically.
 
     Parameters
     ----------
     obj : object
-        Dataclasses and pydantic models of :func:`allowed_classes`, arrays, containers and
-        scalars.
+        Dataclasses and pydantic models of ``allowed``, arrays, containers and scalars.
     path : str or Path
         Destination file.
+    allowed : Allowed
+        The classes a cache file may name.
 
     Returns
     -------
@@ -200,24 +162,26 @@ def dump(obj: Any, path: str | Path) -> Path:
     Raises
     ------
     TypeError
-        For a value that cannot be cached (a class outside :func:`allowed_classes`, an object
+        For a value that cannot be cached (a class outside ``allowed``, an object
         array, ...): what could not be read back is not written.
     """
     arrays: dict[str, np.ndarray] = {}
-    tree = _encode(obj, arrays)
+    tree = _encode(obj, arrays, allowed)
     header = json.dumps({"format": _FORMAT, "tree": tree})
     with atomic_open(path, "wb") as handle:
         np.savez(handle, __tree__=np.array(header), **arrays)  # type: ignore[arg-type]
     return Path(path)
 
 
-def load(path: str | Path) -> Any:
+def load(path: str | Path, allowed: Allowed) -> Any:
     """Read a result tree written by :func:`dump`.
 
     Parameters
     ----------
     path : str or Path
         The ``.npz`` file.
+    allowed : Allowed
+        The only classes it may name.
 
     Returns
     -------
@@ -227,15 +191,15 @@ def load(path: str | Path) -> Any:
     Raises
     ------
     CacheError
-        If the file cannot be read, is of another format, or names a class that is not one of
-        :func:`allowed_classes` (nothing else is ever imported or called).
+        If the file cannot be read, is of another format, or names a class that is not in
+        ``allowed`` (nothing else is ever imported or called).
     """
     try:
         with np.load(path, allow_pickle=False) as data:
             header = json.loads(str(data["__tree__"]))
             if not isinstance(header, dict) or header.get("format") != _FORMAT:
                 raise CacheError(f"not a rewardlfd cache file of format {_FORMAT}")
-            return _decode(header["tree"], data)
+            return _decode(header["tree"], data, allowed)
     except CacheError as exc:
         raise CacheError(f"{path}: {exc}") from None
     except (
@@ -272,6 +236,7 @@ def lookup(
     key: str,
     expected: type | None = None,
     *,
+    allowed: Allowed,
     refresh: bool = False,
     note: Callable[[str], None] | None = None,
 ) -> tuple[bool, Any]:
@@ -286,7 +251,7 @@ def lookup(
     if not path.is_file():
         return False, None
     try:
-        result = load(path)
+        result = load(path, allowed)
         if expected is not None and not isinstance(result, expected):
             raise CacheError(
                 f"{path}: holds a {type(result).__name__}, the {stage} stage produces a "
@@ -305,6 +270,7 @@ def store(
     key: str,
     result: Any,
     *,
+    allowed: Allowed,
     note: Callable[[str], None] | None = None,
 ) -> None:
     """Write a stage's result as its cache entry for ``key``, replacing whatever was there.
@@ -318,7 +284,7 @@ def store(
     if path.exists() or path.is_symlink():
         _discard(path)
     try:
-        dump(result, path)
+        dump(result, path, allowed)
     except TypeError as exc:  # a type the allow-list lacks: the run goes on without the entry
         if note is not None:
             note(f"the {stage} result was not cached: {exc}")
@@ -331,6 +297,7 @@ def cached(
     compute: Callable[[], T],
     expected: type | None = None,
     *,
+    allowed: Allowed,
     refresh: bool = False,
     note: Callable[[str], None] | None = None,
 ) -> tuple[T, bool]:
@@ -348,6 +315,8 @@ def cached(
         Produces the result when it is not cached.
     expected : type, optional
         The type of the stage's result; a cached entry of another type is discarded.
+    allowed : Allowed
+        The classes a cache file may name (the caller's result types).
     refresh : bool, optional
         Ignore the cached entry: recompute and overwrite it (``rewardlfd run --no-cache``).
     note : callable, optional
@@ -362,9 +331,9 @@ def cached(
     """
     if folder is None:
         return compute(), False
-    hit, result = lookup(folder, stage, key, expected, refresh=refresh, note=note)
+    hit, result = lookup(folder, stage, key, expected, allowed=allowed, refresh=refresh, note=note)
     if hit:
         return result, True
     result = compute()
-    store(folder, stage, key, result, note=note)
+    store(folder, stage, key, result, allowed=allowed, note=note)
     return result, False
