@@ -8,8 +8,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from rewardlfd.model import Chain, hoap3_limits
 from rewardlfd.app.cached_types import ALLOWED
+from rewardlfd.model import Chain, hoap3_limits
 from rewardlfd.util.cache import CacheError, cache_key, cached, dump, load
 
 

@@ -91,7 +91,7 @@ def test_angles_of_a_missing_file(tmp_path, capsys):
 
 
 def test_commands_reading_demonstrations_take_config_and_data(tmp_path, monkeypatch, capsys):
-    import rewardlfd.optimise as engine
+    import rewardlfd.app.motions as motions
     from rewardlfd.cli import build_parser
 
     parser = build_parser()
@@ -113,7 +113,7 @@ def test_commands_reading_demonstrations_take_config_and_data(tmp_path, monkeypa
         seen.update(folder=folder, demo_settings=demo_settings)
         raise SystemExit(7)
 
-    monkeypatch.setattr(engine, "human_template", fake_template)
+    monkeypatch.setattr(motions, "human_template", fake_template)
     with pytest.raises(SystemExit):
         main(["imitate", "--out", str(tmp_path / "o"), "--data", "D", "--config", str(config)])
     assert str(seen["folder"]) == "D"

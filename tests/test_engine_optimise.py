@@ -8,10 +8,10 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from rewardlfd.app.motions import HumanSource
 from rewardlfd.optimise import (
     CSV_COLUMNS,
     EngineSettings,
-    HumanSource,
     bench,
     imitate,
     innovate,

@@ -11,6 +11,7 @@ import pytest
 
 from rewardlfd import human as behaviour
 from rewardlfd.app.config import load_config
+from rewardlfd.app.motions import human_template
 from rewardlfd.cli import main
 from rewardlfd.errors import InputError
 from rewardlfd.mocap import (
@@ -20,7 +21,7 @@ from rewardlfd.mocap import (
     read_c3d,
     write_c3d,
 )
-from rewardlfd.optimise import HumanTemplate, human_template, imitate
+from rewardlfd.optimise import HumanTemplate, imitate
 
 # Settings that the old copy of the recipe ignored: peak torques from seat-off on, and a lab
 # whose marker names are not the default ones.

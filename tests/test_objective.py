@@ -10,6 +10,7 @@ import pytest
 
 from rewardlfd import evaluation as ob
 from rewardlfd import markov
+from rewardlfd.app.validation import validate_folder
 from rewardlfd.cli import main
 from rewardlfd.model import human_chain
 
@@ -241,7 +242,7 @@ def test_real_recordings(opencap_folder: Path) -> None:
     from rewardlfd.mocap import DemoSettings
 
     config = RunConfig(demos=DemoSettings(marker_set="opencap"))
-    v = ob.validate_folder(opencap_folder, config, ob.ObjectiveSettings(horizons=(1, "open_loop")))
+    v = validate_folder(opencap_folder, config, ob.ObjectiveSettings(horizons=(1, "open_loop")))
     assert not v.generated
     assert [f.participant for f in v.folds] == [2, 4]
     assert v.n_trials >= 8  # five rises each, at most one rejected per recording here

@@ -323,7 +323,7 @@ def test_batched_simulations_are_the_ones_stepped_alone(recording, props) -> Non
 
 def test_a_plan_written_by_the_tool_brings_its_3_link_zmp(tmp_path: Path, recording) -> None:
     """``NAME_hoap3.csv`` with the engine's ``NAME.csv`` beside it: the chain's ZMP is compared."""
-    from rewardlfd.fullbody import execution_record
+    from rewardlfd.app.execute import execution_record
     from rewardlfd.hoap3 import write_log
     from rewardlfd.optimise import CSV_COLUMNS
 

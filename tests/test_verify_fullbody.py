@@ -7,6 +7,8 @@ from pathlib import Path
 import pytest
 
 from rewardlfd import optimise as engine
+from rewardlfd.app.verify import fullbody_verifier
+from rewardlfd.errors import InputError
 
 
 def test_verified_imitation_stands_in_full_body_physics(
@@ -18,7 +20,7 @@ def test_verified_imitation_stands_in_full_body_physics(
     monkeypatch.setenv("REWARDLFD_HOAP3_DIR", str(hoap3_data))
     template = engine.synthetic_template()
     settings = engine.EngineSettings(popsize=4, maxiter=3, verify="fullbody", verify_candidates=6)
-    result = engine.imitate(template, settings)
+    result = engine.imitate(template, settings, verify=fullbody_verifier(settings))
     assert result.verification.startswith("full-body: ")
     if "stood" in result.verification and "none of" not in result.verification:
         # the kept member is within the 3-link limits and stands when executed again
@@ -34,7 +36,6 @@ def test_verified_imitation_stands_in_full_body_physics(
 def test_the_run_configurations_hoap3_folder_is_the_one_verified(tmp_path: Path) -> None:
     """``[robot] hoap3_dir`` is where the check looks: a folder without mass properties fails."""
     from rewardlfd.app.config import config_toml, load_config
-    from rewardlfd.errors import InputError
 
     folder = tmp_path / "hoap3"
     folder.mkdir()
@@ -53,12 +54,19 @@ def test_the_run_configurations_hoap3_folder_is_the_one_verified(tmp_path: Path)
     assert load_config(again).engine.verify_hoap3_dir == str(folder)
     # The search finds the configured folder, not the recordings elsewhere on the machine.
     with pytest.raises(InputError, match=rf"{folder}.*engine\.verify.*mass_properties\.json"):
-        engine.imitate(engine.synthetic_template(), config.engine)
+        fullbody_verifier(config.engine)
+
+
+def test_the_optimiser_refuses_a_fullbody_check_it_is_not_given() -> None:
+    """The optimiser knows no robot: verify = "fullbody" without a verifier is an error."""
+    settings = engine.EngineSettings(popsize=4, maxiter=1, verify="fullbody")
+    with pytest.raises(InputError, match=r"engine\.verify.*full-body verifier"):
+        engine.imitate(engine.synthetic_template(), settings)
+    assert fullbody_verifier(settings.model_copy(update={"verify": "chain"})) is None
 
 
 def test_two_hoap3_folders_are_refused(tmp_path: Path) -> None:
     from rewardlfd.app.config import load_config
-    from rewardlfd.errors import InputError
 
     path = tmp_path / "run.toml"
     path.write_text(
@@ -80,7 +88,9 @@ def test_the_posture_study_verifies_each_imitation(
         popsize=4, study_maxiter=2, study_pairs=2, n_permutations=10, verify="fullbody",
         verify_candidates=3,
     )  # fmt: skip
-    study = engine.posture_study(engine.synthetic_template(), settings)
+    study = engine.posture_study(
+        engine.synthetic_template(), settings, verify=fullbody_verifier(settings)
+    )
     assert len(study.results) == 2
     assert all(r.verification.startswith("full-body: ") for r in study.results)
     plain = engine.posture_study(

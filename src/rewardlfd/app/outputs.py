@@ -21,6 +21,7 @@ from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Protocol
 
+from rewardlfd.app.motions import HumanSource
 from rewardlfd.util.io import atomic_write_json, atomic_write_text, figure_formats, json_ready
 
 if TYPE_CHECKING:
@@ -288,7 +289,7 @@ def write_all(
     summary["cache"] = dict(cache_hits)
 
     traj = out / "trajectories"
-    provenance = engine.HumanSource.from_behaviour(human).provenance()
+    provenance = HumanSource.from_behaviour(human).provenance()
     written += engine.write_motion(imitation, traj, "imitation", provenance)
     written += engine.write_motion(innovation, traj, "innovation", provenance)
 

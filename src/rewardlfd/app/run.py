@@ -55,9 +55,10 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any, TypeVar
 
 from rewardlfd import __version__
-from rewardlfd.app.config import RunConfig, check_config, config_toml
-from rewardlfd.errors import InputError
 from rewardlfd.app.cached_types import ALLOWED
+from rewardlfd.app.config import RunConfig, check_config, config_toml
+from rewardlfd.app.verify import fullbody_verifier
+from rewardlfd.errors import InputError
 from rewardlfd.util import cache
 from rewardlfd.util.cache import cache_key
 
@@ -531,14 +532,18 @@ def _stages_with(
         "imitation",
         "imitation (differential evolution)",
         robot_key,
-        lambda _: engine.imitate(template, config.engine, chain, limits),
+        lambda _: engine.imitate(
+            template, config.engine, chain, limits, verify=fullbody_verifier(config.engine)
+        ),
         engine.MotionResult,
     )
     innovation = stages.run(
         "innovation",
         "innovation (differential evolution)",
         robot_key,
-        lambda _: engine.innovate(imitation, template, config.engine),
+        lambda _: engine.innovate(
+            imitation, template, config.engine, verify=fullbody_verifier(config.engine)
+        ),
         engine.MotionResult,
     )
     figures.animation(demo_set.trials[0], demo_set.generated, imitation, innovation)
@@ -558,6 +563,7 @@ def _stages_with(
             limits,
             progress=lambda done, total: update(f"imitation {done} of {total}"),
             map_tasks=study_tasks,
+            verify=fullbody_verifier(config.engine),
         ),
         engine.StudyResult,
     )
@@ -676,6 +682,7 @@ def _objective_stage(
         innovation,
         config.front,
         config.baselines,
+        verify=fullbody_verifier(config.engine),
     )
     return validation, comparison
 

@@ -43,6 +43,8 @@ from typing import TYPE_CHECKING, Any, Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
 
+from rewardlfd.app.motions import human_template
+from rewardlfd.app.verify import fullbody_verifier
 from rewardlfd.errors import InputError
 from rewardlfd.util.io import atomic_write_json, atomic_write_text
 
@@ -348,17 +350,32 @@ def run_cell(
         "q_end_rad": [float(v) for v in q1],
     }
     motions: dict[str, MotionResult] = {}
+    verify = fullbody_verifier(s)
     if "imitation" in cell.methods or "innovation" in cell.methods:
         motions["imitation"] = engine.imitate(
-            context.template, s, context.chain, context.limits, q0, q1, maxiter=maxiter
+            context.template,
+            s,
+            context.chain,
+            context.limits,
+            q0,
+            q1,
+            maxiter=maxiter,
+            verify=verify,
         )
     if "innovation" in cell.methods:
         motions["innovation"] = engine.innovate(
-            motions["imitation"], context.template, s, maxiter=maxiter
+            motions["imitation"], context.template, s, maxiter=maxiter, verify=verify
         )
     if "combined" in cell.methods:
         motions["combined"] = engine.combine(
-            context.template, s, context.chain, context.limits, q0, q1, maxiter=maxiter
+            context.template,
+            s,
+            context.chain,
+            context.limits,
+            q0,
+            q1,
+            maxiter=maxiter,
+            verify=verify,
         )
     for name, result in motions.items():
         row.update(_motion_row(name, result))
@@ -552,7 +569,6 @@ def _contexts(
 ) -> tuple[dict[str, _Context], dict[str, str]]:
     """Build the human RTPM and the robot of every distinct setting; map cell id → context key."""
     from rewardlfd import mocap as demos
-    from rewardlfd import optimise as engine
     from rewardlfd.app.config import with_seed
 
     templates: dict[str, tuple[Any, bool]] = {}
@@ -575,7 +591,7 @@ def _contexts(
                 folder = demos.default_dataset(
                     config.data.cache_dir or None, seed=config.data.generator_seed
                 )
-            human = engine.human_template(folder, config.rtpm)
+            human = human_template(folder, config.rtpm)
             templates[human_part] = (human.template, human.generated)
         if robot_part not in robots:
             robots[robot_part] = _robot_chain(config)

@@ -8,7 +8,8 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
-    from rewardlfd.optimise import EngineSettings, HumanSource
+    from rewardlfd.app.motions import HumanSource
+    from rewardlfd.optimise import EngineSettings
 
 __all__ = ["register"]
 
@@ -105,8 +106,8 @@ def _print(args: argparse.Namespace, payload: dict[str, Any], lines: list[str]) 
 
 def _human(args: argparse.Namespace) -> HumanSource:
     from rewardlfd.app.config import load_config
+    from rewardlfd.app.motions import human_template
     from rewardlfd.mocap import default_dataset
-    from rewardlfd.optimise import human_template
     from rewardlfd.util.outdir import check_output_dir
 
     check_output_dir(args.out, "--out")  # before any work
@@ -118,7 +119,8 @@ def _human(args: argparse.Namespace) -> HumanSource:
 
 
 def _imitate(args: argparse.Namespace) -> int:
-    from rewardlfd.optimise import motion_summary, run_imitation
+    from rewardlfd.app.motions import run_imitation
+    from rewardlfd.optimise import motion_summary
 
     human = _human(args)
     result = run_imitation(args.out, human, _settings(args))
@@ -133,7 +135,8 @@ def _imitate(args: argparse.Namespace) -> int:
 
 
 def _innovate(args: argparse.Namespace) -> int:
-    from rewardlfd.optimise import motion_summary, run_innovation
+    from rewardlfd.app.motions import run_innovation
+    from rewardlfd.optimise import motion_summary
     from rewardlfd.report.fig_robot import save_robot_figures
 
     human = _human(args)
@@ -154,13 +157,20 @@ def _innovate(args: argparse.Namespace) -> int:
 
 
 def _study(args: argparse.Namespace) -> int:
+    from rewardlfd.app.motions import write_study
     from rewardlfd.app.sweep import study_tasks
-    from rewardlfd.optimise import posture_study, write_study
+    from rewardlfd.app.verify import fullbody_verifier
+    from rewardlfd.optimise import posture_study
     from rewardlfd.report.fig_robot import save_study_figure
 
     human = _human(args)
     settings = _settings(args)
-    result = posture_study(human.template, settings, map_tasks=study_tasks(settings))
+    result = posture_study(
+        human.template,
+        settings,
+        map_tasks=study_tasks(settings),
+        verify=fullbody_verifier(settings),
+    )
     data = write_study(result, args.out, human)
     save_study_figure(result, args.out, human.generated)
     common = data["e_common_states"]

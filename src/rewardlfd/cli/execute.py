@@ -163,7 +163,7 @@ def _text(results: list[dict[str, Any]]) -> str:
 
 def run(args: argparse.Namespace) -> int:
     """Execute every log; print a table or JSON; write results under ``args.out``."""
-    from rewardlfd.fullbody import execution_record
+    from rewardlfd.app.execute import execution_record
     from rewardlfd.util.io import atomic_write_json, json_ready
     from rewardlfd.util.outdir import check_output_dir
 

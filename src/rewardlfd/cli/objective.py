@@ -93,12 +93,13 @@ def _text(data: dict[str, Any]) -> str:
 
 
 def _check(args: argparse.Namespace) -> int:
-    from rewardlfd import evaluation as objective
     from rewardlfd.app.config import load_config
+    from rewardlfd.app.validation import validate_folder
     from rewardlfd.cli import settings_from_options
+    from rewardlfd.evaluation import ObjectiveSettings, validation_summary
 
     config = load_config(args.config)
-    settings = settings_from_options(objective.ObjectiveSettings, {"fitness": args.fitness})
-    data = objective.validation_summary(objective.validate_folder(args.data, config, settings))
+    settings = settings_from_options(ObjectiveSettings, {"fitness": args.fitness})
+    data = validation_summary(validate_folder(args.data, config, settings))
     print(json.dumps(data, indent=2) if args.json else _text(data))
     return 0

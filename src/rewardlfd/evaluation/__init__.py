@@ -45,7 +45,6 @@ from rewardlfd.evaluation._objective import (
     ObjectiveValidation,
     fitness_scores,
     hold_then_stand,
-    imitation_liftoffs,
     linear_interpolation,
     minimum_jerk,
     motion_profiles,
@@ -54,7 +53,6 @@ from rewardlfd.evaluation._objective import (
     seat_off_index,
     signal_trials,
     time_scaled,
-    validate_folder,
     validate_objective,
     validation_summary,
 )
@@ -83,7 +81,6 @@ __all__ = [
     "human_mean_trajectory",
     "imitation_error",
     "imitation_innovation_front",
-    "imitation_liftoffs",
     "linear_interpolation",
     "minimum_jerk",
     "motion_profiles",
@@ -97,7 +94,6 @@ __all__ = [
     "signal_trials",
     "time_scaled",
     "time_to_standing",
-    "validate_folder",
     "validate_objective",
     "validation_summary",
 ]

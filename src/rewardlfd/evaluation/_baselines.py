@@ -43,7 +43,7 @@ if TYPE_CHECKING:
     from rewardlfd.evaluation._front import FrontSettings
     from rewardlfd.model import Chain, RobotLimits
     from rewardlfd.optimise._fitness import FitnessProblem, HumanTemplate
-    from rewardlfd.optimise._optimise import MotionResult
+    from rewardlfd.optimise._optimise import MotionResult, Verifier
     from rewardlfd.optimise._settings import EngineSettings
     from rewardlfd.optimise._simulate import Evaluation, Margins
 
@@ -647,6 +647,7 @@ def compare_methods(
     innovation: MotionResult,
     front_settings: FrontSettings | None = None,
     baseline_settings: BaselineSettings | None = None,
+    verify: Verifier | None = None,
 ) -> MethodComparison:
     """Sweep the front of (14) and build the baselines table for a run's imitation/innovation.
 
@@ -668,6 +669,8 @@ def compare_methods(
         Values of ρ and the DE budget of each.
     baseline_settings : BaselineSettings, optional
         Parameters of the baselines.
+    verify : Verifier, optional
+        The full-body check of the front's motions, with ``settings.verify = "fullbody"``.
 
     Returns
     -------
@@ -680,7 +683,9 @@ def compare_methods(
 
     start = time.perf_counter()
     q0, q_end = imitation.q0, imitation.q_end
-    front = imitation_innovation_front(template, settings, chain, limits, q0, q_end, front_settings)
+    front = imitation_innovation_front(
+        template, settings, chain, limits, q0, q_end, front_settings, verify=verify
+    )
     rows = baseline_rows(
         trajectories, template, settings, chain, limits, q0, q_end, imitation, innovation,
         front.reward_only, baseline_settings,

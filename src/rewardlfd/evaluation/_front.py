@@ -31,7 +31,7 @@ from rewardlfd.optimise._fitness import typicality_of
 if TYPE_CHECKING:
     from rewardlfd.model import Chain, RobotLimits
     from rewardlfd.optimise._fitness import HumanTemplate
-    from rewardlfd.optimise._optimise import MotionResult
+    from rewardlfd.optimise._optimise import MotionResult, Verifier
     from rewardlfd.optimise._settings import EngineSettings
 
 Array = NDArray[np.float64]
@@ -251,6 +251,7 @@ def imitation_innovation_front(
     q0: ArrayLike,
     q_end: ArrayLike,
     front_settings: FrontSettings | None = None,
+    verify: Verifier | None = None,
 ) -> FrontResult:
     """Optimise the combined fitness (14) at every ``ρ`` of the settings.
 
@@ -268,6 +269,8 @@ def imitation_innovation_front(
         Start and end postures, rad.
     front_settings : FrontSettings, optional
         Values of ``ρ`` and the DE budget of each run.
+    verify : Verifier, optional
+        The full-body check, with ``settings.verify = "fullbody"``.
 
     Returns
     -------
@@ -287,7 +290,7 @@ def imitation_innovation_front(
             s = settings_at_rho(settings, rho, popsize=fs.popsize, maxiter=fs.maxiter)
             problem = make_problem("combined", template, s, chain, limits, q0, q_end)
             x0: Array | None = None if previous is None else _seed(problem, previous)
-            results.append(optimise(problem, x0=x0))
+            results.append(optimise(problem, x0=x0, verify=verify))
             previous = results[-1].q_via
     else:
         problems: list[Any] = []

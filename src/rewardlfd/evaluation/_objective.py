@@ -54,7 +54,6 @@ from __future__ import annotations
 import dataclasses
 import time
 from dataclasses import dataclass
-from pathlib import Path
 from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
@@ -78,7 +77,6 @@ __all__ = [
     "ObjectiveValidation",
     "fitness_scores",
     "hold_then_stand",
-    "imitation_liftoffs",
     "linear_interpolation",
     "minimum_jerk",
     "motion_profiles",
@@ -87,7 +85,6 @@ __all__ = [
     "seat_off_index",
     "signal_trials",
     "time_scaled",
-    "validate_folder",
     "validate_objective",
     "validation_summary",
 ]
@@ -787,85 +784,6 @@ def validate_objective(
     )
 
 
-def validate_folder(
-    folder: str | Path | None = None,
-    config: Any = None,
-    settings: ObjectiveSettings | None = None,
-) -> ObjectiveValidation:
-    """Load demonstrations and validate the objective on them (``rewardlfd objective check``).
-
-    Parameters
-    ----------
-    folder : str or Path, optional
-        Demonstrations folder (:func:`rewardlfd.mocap.load_demonstrations`); default the
-        configuration's ``data.folder``, else the generated default dataset.
-    config : rewardlfd.app.config.RunConfig, optional
-        Demonstration processing, RTPM and data settings (default configuration).
-    settings : ObjectiveSettings, optional
-        Horizons, motions and fitness form.
-
-    Returns
-    -------
-    ObjectiveValidation
-        As :func:`validate_objective`.
-    """
-    from rewardlfd.app.config import RunConfig
-    from rewardlfd.mocap import default_dataset, load_demonstrations
-
-    cfg = RunConfig() if config is None else config
-    if folder is not None:
-        path = Path(folder)
-    elif cfg.data.folder:
-        path = Path(cfg.data.folder)
-    else:
-        path = default_dataset(cfg.data.cache_dir or None, seed=cfg.data.generator_seed)
-    demos = load_demonstrations(path, cfg.demos)
-    return validate_objective(
-        demos, cfg.rtpm, cfg.objective if settings is None else settings, cfg.human, cfg.engine
-    )
-
-
-def imitation_liftoffs(
-    template: Any,
-    settings: Any,
-    chain: Any,
-    limits: Any,
-    horizons: tuple[Horizon, ...],
-    q0: ArrayLike | None = None,
-    q_end: ArrayLike | None = None,
-) -> dict[Horizon, float]:
-    """Lift-off of the robot's imitation at each horizon, as a fraction of its duration.
-
-    Parameters
-    ----------
-    template : rewardlfd.optimise.HumanTemplate
-        Human RTPM.
-    settings : rewardlfd.optimise.EngineSettings
-        Engine parameters (``horizon`` is replaced).
-    chain : rewardlfd.model.Chain
-        Robot chain.
-    limits : rewardlfd.model.RobotLimits
-        Robot limits.
-    horizons : tuple of (int or "open_loop")
-        Horizons to imitate at.
-    q0, q_end : array-like, shape (3,), optional
-        Start and end postures (default the HOAP-3's).
-
-    Returns
-    -------
-    dict
-        ``{horizon: lift-off time / duration}`` (NaN where the hip never rises).
-    """
-    from rewardlfd.optimise import imitate
-
-    out: dict[Horizon, float] = {}
-    for h in horizons:
-        s = type(settings)(**{**settings.model_dump(), "horizon": h})
-        result = imitate(template, s, chain, limits, q0, q_end)
-        out[h] = float(result.liftoff_s / (result.t[-1] - result.t[0]))
-    return out
-
-
 def recommend_horizon(
     validation: ObjectiveValidation, liftoff_fraction: dict[Horizon, float] | None = None
 ) -> Horizon:
@@ -876,8 +794,8 @@ def recommend_horizon(
     validation : ObjectiveValidation
         The validation (on the generated default data for the default).
     liftoff_fraction : dict, optional
-        The robot imitation's lift-off over its duration at each horizon
-        (:func:`imitation_liftoffs`); among the horizons with the fewest non-human motions
+        The robot imitation's lift-off over its duration at each horizon; among the horizons
+        with the fewest non-human motions
         better than the median human, those whose lift-off lies within the humans' seat-off
         range are preferred (a hold-then-stand imitation is what the validation guards against).
 
@@ -912,7 +830,7 @@ def validation_summary(
     validation : ObjectiveValidation
         The result.
     liftoff_fraction : dict, optional
-        The robot imitation's lift-off fraction per horizon (:func:`imitation_liftoffs`), used
+        The robot imitation's lift-off fraction per horizon, used
         by the recommendation and listed per row.
 
     Returns

@@ -36,8 +36,8 @@ from rewardlfd.fullbody._execute import (
     replay_recording,
     replay_summary,
     run_plans,
+    table1_zmp,
 )
-from rewardlfd.fullbody._files import execution_record, plan_zmp
 from rewardlfd.fullbody._mass import LinkInertial, MassProperties, read_mass_properties
 from rewardlfd.fullbody._model import RobotModel, RobotSettings, build_model, kinematic_pose
 from rewardlfd.fullbody._run import FullBodyResult, execute_run, plan_from_motion
@@ -64,12 +64,10 @@ __all__ = [
     "execute_logs",
     "execute_plans",
     "execute_run",
-    "execution_record",
     "first_standing",
     "hoap3_tree",
     "kinematic_pose",
     "plan_from_motion",
-    "plan_zmp",
     "read_mass_properties",
     "replay_recording",
     "replay_summary",
@@ -77,4 +75,5 @@ __all__ = [
     "sensor_calibration",
     "simulate",
     "simulate_batch",
+    "table1_zmp",
 ]

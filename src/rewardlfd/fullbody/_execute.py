@@ -64,6 +64,7 @@ __all__ = [
     "replay_recording",
     "replay_summary",
     "run_plans",
+    "table1_zmp",
 ]
 
 FloatArray = NDArray[np.float64]
@@ -775,7 +776,7 @@ def replay_recording(
             zmp_right, "rows", f"{len(record.t)} samples as in {log_path}", str(len(measured))
         )
     if chain_zmp is None:
-        chain_zmp = {"table1": _table1_zmp(record)}
+        chain_zmp = {"table1": table1_zmp(record)}
     props = _props(mass_properties)
     # The chain the plans are optimised on is compared with the simulated COP as for a plan.
     first_chain = next(iter(chain_zmp.values()))
@@ -865,7 +866,19 @@ def _chain_com_x(chain: Chain, q: FloatArray) -> FloatArray:
     return np.asarray(x @ masses / masses.sum(), dtype=float)
 
 
-def _table1_zmp(record: HoapLog) -> FloatArray:
+def table1_zmp(record: HoapLog) -> FloatArray:
+    """Return the 3-link ZMP (16) of the paper's Table 1 chain along a log, m (shape (n,)).
+
+    Parameters
+    ----------
+    record : rewardlfd.hoap3.HoapLog
+        The joint log.
+
+    Returns
+    -------
+    ndarray, shape (n,)
+        The chain's ZMP at the log's samples.
+    """
     from rewardlfd.hoap3 import savgol_derivatives
     from rewardlfd.model import hoap3_table1
 

@@ -39,6 +39,8 @@ from rewardlfd.optimise._fitness import (
 )
 from rewardlfd.optimise._optimise import (
     MotionResult,
+    Verdict,
+    Verifier,
     combine,
     default_postures,
     defaults,
@@ -49,17 +51,7 @@ from rewardlfd.optimise._optimise import (
     optimise,
     verified_result,
 )
-from rewardlfd.optimise._outputs import (
-    CSV_COLUMNS,
-    HumanSource,
-    human_template,
-    load_motion,
-    motion_table,
-    run_imitation,
-    run_innovation,
-    write_motion,
-    write_study,
-)
+from rewardlfd.optimise._outputs import CSV_COLUMNS, load_motion, motion_table, write_motion
 from rewardlfd.optimise._settings import EngineSettings
 from rewardlfd.optimise._simulate import (
     ChainSimulation,
@@ -82,12 +74,13 @@ __all__ = [
     "EngineSettings",
     "Evaluation",
     "FitnessProblem",
-    "HumanSource",
     "HumanTemplate",
     "KernelInputs",
     "Margins",
     "MotionResult",
     "StudyResult",
+    "Verdict",
+    "Verifier",
     "bench",
     "bench_checks",
     "chain_constants",
@@ -96,7 +89,6 @@ __all__ = [
     "defaults",
     "evaluate_reference",
     "evaluate_reference_batch",
-    "human_template",
     "imitate",
     "innovate",
     "load_motion",
@@ -107,8 +99,6 @@ __all__ = [
     "optimise",
     "penalised_fitness",
     "posture_study",
-    "run_imitation",
-    "run_innovation",
     "simulate_reference",
     "spline_coefficients",
     "spline_evaluate",
@@ -119,5 +109,4 @@ __all__ = [
     "typicality_term",
     "verified_result",
     "write_motion",
-    "write_study",
 ]

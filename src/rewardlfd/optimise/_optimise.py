@@ -12,15 +12,22 @@ from __future__ import annotations
 
 import dataclasses
 import time
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from rewardlfd.errors import InputError
 from rewardlfd.optimise._fitness import FitnessProblem, HumanTemplate, make_problem
 from rewardlfd.optimise._settings import EngineSettings
-from rewardlfd.optimise._simulate import Evaluation, Margins, evaluate_reference
+from rewardlfd.optimise._simulate import (
+    Evaluation,
+    Margins,
+    evaluate_reference,
+    evaluate_reference_batch,
+)
 
 if TYPE_CHECKING:
     from rewardlfd.model import Chain, RobotLimits
@@ -28,6 +35,8 @@ if TYPE_CHECKING:
 __all__ = [
     "MotionResult",
     "Search",
+    "Verdict",
+    "Verifier",
     "checked_result",
     "combine",
     "default_postures",
@@ -42,6 +51,22 @@ __all__ = [
 ]
 
 Array = NDArray[np.float64]
+
+
+class Verdict(Protocol):
+    """What a verifier says of one plan it tried: the plan's name and its outcome in words."""
+
+    name: str
+    outcome: str
+
+
+Verifier = Callable[[Sequence[tuple[str, "MotionResult"]]], tuple[int | None, Sequence[Verdict]]]
+"""Checks named plans in order until one passes: ``verify(plans) -> (index or None, tried)``.
+
+``[engine] verify = "fullbody"`` needs one (the application layer builds it from the full-body
+robot, :func:`rewardlfd.app.verify.fullbody_verifier`); the optimiser itself knows no robot
+beyond its chain.
+"""
 
 
 @dataclass(frozen=True)
@@ -288,6 +313,7 @@ def optimise(
     problem: FitnessProblem,
     maxiter: int | None = None,
     x0: ArrayLike | None = None,
+    verify: Verifier | None = None,
 ) -> MotionResult:
     """Minimise a prepared fitness by differential evolution and check the best candidate.
 
@@ -297,6 +323,8 @@ def optimise(
     ----------
     problem, maxiter, x0
         As for :func:`search`.
+    verify : Verifier, optional
+        With ``settings.verify = "fullbody"``: the full-body check (:func:`verified_result`).
 
     Returns
     -------
@@ -305,19 +333,22 @@ def optimise(
     """
     found = search(problem, maxiter, x0)
     if problem.settings.verify == "fullbody":
-        return verified_result(problem, found)
+        return verified_result(problem, found, verify)
     start = time.perf_counter()
     ev = evaluate_reference(problem, found.best)
     return checked_result(problem, found, ev, time.perf_counter() - start)
 
 
-def verified_result(problem: FitnessProblem, found: Search) -> MotionResult:
-    """Keep the best member of the final DE population that stands in full-body physics.
+def verified_result(
+    problem: FitnessProblem, found: Search, verify: Verifier | None
+) -> MotionResult:
+    """Keep the best member of the final DE population that passes the full-body check.
 
     ``[engine] verify = "fullbody"``: the members of the final population, best fitness first
     (at most ``settings.verify_candidates``, the best candidate first of all), are checked by
-    the reference path, and those within every limit of the 3-link model are executed on the
-    full-body HOAP-3 in MuJoCo (:func:`rewardlfd.fullbody.first_standing`) until one stands; that
+    the reference path, and those within every limit of the 3-link model are given, in that
+    order, to ``verify`` (the application layer's full-body HOAP-3 in MuJoCo,
+    :func:`rewardlfd.app.verify.fullbody_verifier`), which executes them until one stands; that
     one is returned. When none stands the best candidate is returned and says so in
     ``verification``.
 
@@ -327,6 +358,8 @@ def verified_result(problem: FitnessProblem, found: Search) -> MotionResult:
         The problem searched.
     found : Search
         From :func:`search`, with its final population.
+    verify : Verifier or None
+        The full-body check.
 
     Returns
     -------
@@ -337,24 +370,17 @@ def verified_result(problem: FitnessProblem, found: Search) -> MotionResult:
     Raises
     ------
     InputError
-        When the HOAP-3 mass properties (``mass_properties.json``) are not found in
-        ``settings.verify_hoap3_dir`` (a run's ``[robot] hoap3_dir``), or by the usual search
-        when it is empty.
+        When ``verify`` is None (nothing to check the plans with).
     """
-    from rewardlfd import fullbody as robot
-    from rewardlfd.errors import InputError
-    from rewardlfd.hoap3 import find_recordings
-    from rewardlfd.optimise._simulate import evaluate_reference_batch
-
-    start = time.perf_counter()
-    folder, rec = find_recordings(problem.settings.verify_hoap3_dir or None)
-    if rec is None or rec.mass_properties is None:
+    if verify is None:
         raise InputError(
-            folder,
+            "settings",
             "engine.verify",
-            "the HOAP-3 recordings with mass_properties.json for the full-body check "
-            "([robot] hoap3_dir, REWARDLFD_HOAP3_DIR or ../shared/data/hoap3)",
+            'a full-body verifier with verify = "fullbody" '
+            "(rewardlfd.app.verify.fullbody_verifier)",
+            "none",
         )
+    start = time.perf_counter()
     members = [found.best]
     if found.population is not None and found.population_fitness is not None:
         order = np.argsort(found.population_fitness, kind="stable")
@@ -367,8 +393,7 @@ def verified_result(problem: FitnessProblem, found: Search) -> MotionResult:
     checks = evaluate_reference_batch([problem] * len(candidates), np.stack(candidates))
     results = [checked_result(problem, found, ev, 0.0) for ev in checks]
     feasible = [i for i, r in enumerate(results) if r.feasible]
-    plans = (robot.plan_from_motion(f"member {i + 1}", results[i]) for i in feasible)
-    stood, tried = robot.first_standing(plans, rec.mass_properties)
+    stood, tried = verify([(f"member {i + 1}", results[i]) for i in feasible])
     seconds = time.perf_counter() - start
     if stood is None:
         kept = results[0]
@@ -501,6 +526,7 @@ def imitate(
     q0: ArrayLike | None = None,
     q_end: ArrayLike | None = None,
     maxiter: int | None = None,
+    verify: Verifier | None = None,
 ) -> MotionResult:
     """Imitation (Alg. 2): the via point whose reward evolves as the human RTPM predicts (10).
 
@@ -519,6 +545,8 @@ def imitate(
         Initial and final posture (rad); default the HOAP-3's seated and standing postures.
     maxiter : int, optional
         DE generations; default ``settings.maxiter``.
+    verify : Verifier, optional
+        The full-body check, with ``settings.verify = "fullbody"`` (:func:`verified_result`).
 
     Returns
     -------
@@ -540,7 +568,7 @@ def imitate(
     (True, <class 'bool'>)
     """
     s, c, lim, a, b = defaults(settings, chain, limits, q0, q_end)
-    return optimise(make_problem("imitation", template, s, c, lim, a, b), maxiter)
+    return optimise(make_problem("imitation", template, s, c, lim, a, b), maxiter, verify=verify)
 
 
 def innovate(
@@ -548,6 +576,7 @@ def innovate(
     template: HumanTemplate,
     settings: EngineSettings | None = None,
     maxiter: int | None = None,
+    verify: Verifier | None = None,
 ) -> MotionResult:
     """Innovation (Alg. 3): perturb the imitation via point by ``Δq`` to raise the reward (12).
 
@@ -565,6 +594,8 @@ def innovate(
         Engine parameters (``delta_q_rad``, ``mu``).
     maxiter : int, optional
         DE generations; default ``settings.maxiter``.
+    verify : Verifier, optional
+        As for :func:`imitate`.
 
     Returns
     -------
@@ -584,7 +615,7 @@ def innovate(
         base_t_via=imitation.t_via,
         r_ref=imitation.resampled,
     )
-    return optimise(problem, maxiter, x0=np.zeros(3))
+    return optimise(problem, maxiter, x0=np.zeros(3), verify=verify)
 
 
 def combine(
@@ -595,6 +626,7 @@ def combine(
     q0: ArrayLike | None = None,
     q_end: ArrayLike | None = None,
     maxiter: int | None = None,
+    verify: Verifier | None = None,
 ) -> MotionResult:
     """Imitation and innovation together (14), weighted by ``settings.rho``.
 
@@ -604,7 +636,7 @@ def combine(
         The human RTPM.
     settings : EngineSettings, optional
         Engine parameters (``rho``, ``reward_floor``).
-    chain, limits, q0, q_end, maxiter
+    chain, limits, q0, q_end, maxiter, verify
         As for :func:`imitate`.
 
     Returns
@@ -613,7 +645,7 @@ def combine(
         The trajectory, checked by the reference path.
     """
     s, c, lim, a, b = defaults(settings, chain, limits, q0, q_end)
-    return optimise(make_problem("combined", template, s, c, lim, a, b), maxiter)
+    return optimise(make_problem("combined", template, s, c, lim, a, b), maxiter, verify=verify)
 
 
 def motion_summary(result: MotionResult) -> dict[str, Any]:

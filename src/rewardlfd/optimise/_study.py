@@ -36,6 +36,7 @@ from rewardlfd.optimise._fitness import FitnessProblem, HumanTemplate, make_prob
 from rewardlfd.optimise._optimise import (
     MotionResult,
     Search,
+    Verifier,
     checked_result,
     defaults,
     search,
@@ -240,6 +241,7 @@ def posture_study(
     q_end: Array | None = None,
     progress: Callable[[int, int], None] | None = None,
     map_tasks: Callable[..., list[Any]] | None = None,
+    verify: Verifier | None = None,
 ) -> StudyResult:
     """Imitate from many posture pairs and compare the robot RTPM with the human one (Sec. 6.4).
 
@@ -261,6 +263,9 @@ def posture_study(
         :func:`rewardlfd.app.sweep.map_tasks` on a ``dask.distributed`` cluster; default one after
         the other in this process. Every search is seeded by ``settings.seed``, so where it runs
         does not change its result.
+    verify : Verifier, optional
+        The full-body check, with ``settings.verify = "fullbody"``
+        (:func:`rewardlfd.optimise.verified_result`).
 
     Returns
     -------
@@ -289,7 +294,7 @@ def posture_study(
     if s.verify == "fullbody":
         # each imitation: the best member of its final population that stands in physics
         check_start = time.perf_counter()
-        results = tuple(verified_result(p, f) for p, f in zip(problems, found, strict=True))
+        results = tuple(verified_result(p, f, verify) for p, f in zip(problems, found, strict=True))
         check_seconds = time.perf_counter() - check_start
     else:
         # the independent check of every imitation, all simulated together

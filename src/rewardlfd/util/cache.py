@@ -27,11 +27,11 @@ from pydantic import BaseModel, ValidationError
 from rewardlfd.util.io import atomic_open
 
 __all__ = [
-    "CacheError",
     "Allowed",
-    "class_key",
+    "CacheError",
     "cache_key",
     "cached",
+    "class_key",
     "dump",
     "load",
     "lookup",
