@@ -25,10 +25,12 @@ from rewardlfd.errors import InputError
 from rewardlfd.evaluation import ObjectiveSettings
 from rewardlfd.evaluation._baselines import BaselineSettings
 from rewardlfd.evaluation._front import FrontSettings
-from rewardlfd.hoap3 import IdentifySettings
+from rewardlfd.hoap3 import SEATED_Q, STANDING_Q, IdentifySettings
 from rewardlfd.human import HumanSettings, RtpmSettings
 from rewardlfd.mocap import DemoSettings
+from rewardlfd.model import hoap3_table1
 from rewardlfd.optimise import EngineSettings
+from rewardlfd.optimise._fitness import check_gains
 
 __all__ = [
     "DataConfig",
@@ -273,10 +275,6 @@ def check_config(config: RunConfig, path: str | Path | None = None) -> RunConfig
         value lies outside the range of the setting it varies; the participants table is not a
         plain file name; a marker label is empty.
     """
-    from rewardlfd.hoap3 import SEATED_Q, STANDING_Q
-    from rewardlfd.model import hoap3_table1
-    from rewardlfd.optimise._fitness import check_gains
-
     engine = config.engine
     if engine.verify_hoap3_dir and engine.verify_hoap3_dir != config.robot.hoap3_dir:
         raise InputError(

@@ -13,6 +13,17 @@ import time
 from pathlib import Path
 from typing import Any
 
+from rewardlfd.app.config import load_config
+from rewardlfd.cli import cop
+from rewardlfd.mocap import (
+    generate_dataset,
+    read_recording,
+    sagittal_kinematics,
+    scan_demonstrations,
+)
+from rewardlfd.util.io import write_table
+from rewardlfd.util.outdir import check_output_file
+
 __all__ = ["add_config_option", "demo_settings", "register"]
 
 _GENERATED_NOTE = "GENERATED data (synthesised by rewardlfd, not recorded from people)"
@@ -72,8 +83,6 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
     add_config_option(angles)
     angles.set_defaults(handler=_angles)
 
-    from rewardlfd.cli import cop
-
     cop.register(sub)
 
 
@@ -90,13 +99,10 @@ def add_config_option(parser: argparse.ArgumentParser) -> None:
 
 def demo_settings(args: argparse.Namespace) -> Any:
     """Return the :class:`~rewardlfd.mocap.DemoSettings` of ``--config`` (defaults without it)."""
-    from rewardlfd.app.config import load_config
-
     return load_config(args.config).demos
 
 
 def _generate(args: argparse.Namespace) -> int:
-    from rewardlfd.mocap import generate_dataset
 
     start = time.perf_counter()
     out = generate_dataset(
@@ -113,7 +119,6 @@ def _generate(args: argparse.Namespace) -> int:
 
 
 def _check(args: argparse.Namespace) -> int:
-    from rewardlfd.mocap import scan_demonstrations
 
     demos = scan_demonstrations(args.folder, demo_settings(args))
     rows: list[dict[str, Any]] = []
@@ -185,10 +190,6 @@ def _check(args: argparse.Namespace) -> int:
 
 def _angles(args: argparse.Namespace) -> int:
     import numpy as np
-
-    from rewardlfd.mocap import read_recording, sagittal_kinematics
-    from rewardlfd.util.io import write_table
-    from rewardlfd.util.outdir import check_output_file
 
     check_output_file(args.out, "--out")
     settings = demo_settings(args)

@@ -8,6 +8,10 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from rewardlfd.app.execute import execution_record
+from rewardlfd.util.io import atomic_write_json, json_ready
+from rewardlfd.util.outdir import check_output_dir
+
 __all__ = ["register"]
 
 
@@ -163,10 +167,6 @@ def _text(results: list[dict[str, Any]]) -> str:
 
 def run(args: argparse.Namespace) -> int:
     """Execute every log; print a table or JSON; write results under ``args.out``."""
-    from rewardlfd.app.execute import execution_record
-    from rewardlfd.util.io import atomic_write_json, json_ready
-    from rewardlfd.util.outdir import check_output_dir
-
     if args.out is not None:
         check_output_dir(args.out, "--out")  # before any work
     results = []

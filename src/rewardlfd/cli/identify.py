@@ -8,6 +8,13 @@ import sys
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from rewardlfd.cli import settings_from_options
+from rewardlfd.errors import InputError
+from rewardlfd.hoap3 import IdentifySettings, identify_hoap3
+from rewardlfd.report.fig_identify import save_identification_figure
+from rewardlfd.util.io import atomic_write_json, json_ready
+from rewardlfd.util.outdir import check_output_dir
+
 if TYPE_CHECKING:
     from rewardlfd.hoap3 import IdentifySettings
 
@@ -68,8 +75,6 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
 
 
 def _settings(args: argparse.Namespace) -> IdentifySettings:
-    from rewardlfd.cli import settings_from_options
-    from rewardlfd.hoap3 import IdentifySettings
 
     given = {
         "mass_scale": args.mass_scale,
@@ -168,11 +173,6 @@ def _text(d: dict[str, Any]) -> str:
 
 def run(args: argparse.Namespace) -> int:
     """Identify the chain; print a summary or JSON; write results under ``args.out``."""
-    from rewardlfd.errors import InputError
-    from rewardlfd.hoap3 import identify_hoap3
-    from rewardlfd.util.io import atomic_write_json, json_ready
-    from rewardlfd.util.outdir import check_output_dir
-
     settings = _settings(args)
     props = args.mass_properties
     if props is not None and not props.is_file():
@@ -182,8 +182,6 @@ def run(args: argparse.Namespace) -> int:
     result = identify_hoap3(args.log, args.zmp_left, args.zmp_right, settings, props)
     data = json_ready(result.to_dict())
     if out is not None:
-        from rewardlfd.report.fig_identify import save_identification_figure
-
         # the numbers first: a failing figure must not lose the result of the fit
         atomic_write_json(out / "identification.json", data)
         save_identification_figure(result, out)

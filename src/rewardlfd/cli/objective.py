@@ -7,6 +7,11 @@ import json
 from pathlib import Path
 from typing import Any
 
+from rewardlfd.app.config import load_config
+from rewardlfd.app.validation import validate_folder
+from rewardlfd.cli import settings_from_options
+from rewardlfd.evaluation import MOTION_KINDS, ObjectiveSettings, validation_summary
+
 __all__ = ["register"]
 
 
@@ -55,7 +60,6 @@ def _horizon(h: Any) -> str:
 
 
 def _text(data: dict[str, Any]) -> str:
-    from rewardlfd.evaluation import MOTION_KINDS
 
     kind = data["demonstrations"].upper()
     lines = [
@@ -93,10 +97,6 @@ def _text(data: dict[str, Any]) -> str:
 
 
 def _check(args: argparse.Namespace) -> int:
-    from rewardlfd.app.config import load_config
-    from rewardlfd.app.validation import validate_folder
-    from rewardlfd.cli import settings_from_options
-    from rewardlfd.evaluation import ObjectiveSettings, validation_summary
 
     config = load_config(args.config)
     settings = settings_from_options(ObjectiveSettings, {"fitness": args.fitness})

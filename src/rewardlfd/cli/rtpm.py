@@ -8,6 +8,14 @@ import sys
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from rewardlfd.app.config import load_config
+from rewardlfd.cli import settings_from_options
+from rewardlfd.cli.demos import add_config_option
+from rewardlfd.human import RtpmSettings, behaviour_summary, human_behaviour_from_folder
+from rewardlfd.report.fig_human import save_human_figures
+from rewardlfd.util.io import atomic_write_json, write_table
+from rewardlfd.util.outdir import check_output_dir
+
 if TYPE_CHECKING:
     from rewardlfd.human import HumanSettings, RtpmSettings
     from rewardlfd.mocap import DemoSettings
@@ -26,7 +34,6 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
             "compare the two participant groups of the paper's Appendix A with a permutation test."
         ),
     )
-    from rewardlfd.cli.demos import add_config_option
 
     parser.add_argument("folder", metavar="DIR", type=Path, help="demonstrations folder")
     add_config_option(parser)
@@ -62,10 +69,6 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
 
 def _settings(args: argparse.Namespace) -> tuple[RtpmSettings, DemoSettings, HumanSettings]:
     """Return the behaviour settings (``--config``, then the options), demo and human settings."""
-    from rewardlfd.app.config import load_config
-    from rewardlfd.cli import settings_from_options
-    from rewardlfd.human import RtpmSettings
-
     config = load_config(args.config)
     options = {
         "n_states": args.n_states,
@@ -134,18 +137,12 @@ def _text(data: dict[str, Any]) -> str:
 
 def run(args: argparse.Namespace) -> int:
     """Run the stage on ``args.folder``; print a summary; write results under ``args.out``."""
-    from rewardlfd.human import behaviour_summary, human_behaviour_from_folder
-    from rewardlfd.util.io import atomic_write_json
-    from rewardlfd.util.outdir import check_output_dir
-
     if args.out is not None:
         check_output_dir(args.out, "--out")  # before any work
     settings, demo_settings, human = _settings(args)
     result = human_behaviour_from_folder(args.folder, settings, demo_settings, human)
     data = behaviour_summary(result, include_matrices=True)
     if args.out is not None:
-        from rewardlfd.report.fig_human import save_human_figures
-
         out = Path(args.out)
         save_human_figures(result, out)
         atomic_write_json(out / "rtpm_summary.json", data)
@@ -162,8 +159,6 @@ def run(args: argparse.Namespace) -> int:
 def _write_rtpm_tables(result: Any, out: Path, source: str) -> None:
     """``rtpm.csv`` (row: state at k, column: state at k + 1) and ``rtpm_states.csv`` (bins)."""
     import numpy as np
-
-    from rewardlfd.util.io import write_table
 
     model = result.rtpm
     edges = np.asarray(model.edges, dtype=float)

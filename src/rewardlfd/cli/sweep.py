@@ -7,6 +7,9 @@ import json
 from pathlib import Path
 from typing import Any
 
+from rewardlfd.app.sweep import load_sweep_config, scaling, sweep
+from rewardlfd.errors import InputError
+
 __all__ = ["register"]
 
 
@@ -40,8 +43,6 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
 
 
 def _sweep(args: argparse.Namespace) -> int:
-    from rewardlfd.app.sweep import load_sweep_config, scaling, sweep
-    from rewardlfd.errors import InputError
 
     if args.workers is not None and args.workers < 1:
         raise InputError(None, "--workers", "a positive number of workers", str(args.workers))

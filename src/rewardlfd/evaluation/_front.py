@@ -26,7 +26,9 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from pydantic import BaseModel, ConfigDict, Field, field_validator
 
-from rewardlfd.optimise._fitness import typicality_of
+from rewardlfd.optimise._fitness import make_problem, typicality_of, typicality_term
+from rewardlfd.optimise._optimise import checked_result, optimise, search
+from rewardlfd.optimise._simulate import evaluate_reference_batch
 
 if TYPE_CHECKING:
     from rewardlfd.model import Chain, RobotLimits
@@ -277,10 +279,6 @@ def imitation_innovation_front(
     FrontResult
         One checked motion per ``ρ``.
     """
-    from rewardlfd.optimise._fitness import make_problem
-    from rewardlfd.optimise._optimise import checked_result, optimise, search
-    from rewardlfd.optimise._simulate import evaluate_reference_batch
-
     fs = FrontSettings() if front_settings is None else front_settings
     start = time.perf_counter()
     results: list[MotionResult] = []
@@ -312,8 +310,6 @@ def imitation_innovation_front(
         ]
     typical = None
     if settings.imitation_fitness == "paper+typicality":
-        from rewardlfd.optimise._fitness import typicality_term
-
         typical = typicality_term(template, settings)
     points = tuple(
         FrontPoint(

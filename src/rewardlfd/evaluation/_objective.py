@@ -60,7 +60,10 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from pydantic import BaseModel, ConfigDict, Field, field_validator
 
-from rewardlfd.human import HumanSettings
+from rewardlfd import markov
+from rewardlfd.human import HumanSettings, RtpmSettings, build_rtpm, human_signals, reward_profiles
+from rewardlfd.mocap import time_normalise
+from rewardlfd.optimise import EngineSettings, HumanTemplate, typicality_term
 from rewardlfd.optimise._settings import check_horizon
 
 if TYPE_CHECKING:
@@ -369,9 +372,6 @@ def motion_profiles(
         Per kind of :data:`MOTION_KINDS`, one profile per trial of the participant, in the order
         of ``signals``.
     """
-    from rewardlfd.human import reward_profiles
-    from rewardlfd.mocap import time_normalise
-
     if len(trials) != signals.n_trials:
         raise ValueError(f"{len(trials)} trials given for {signals.n_trials} rows of signals")
     rows = np.flatnonzero(signals.participants == participant)
@@ -433,8 +433,6 @@ def signal_trials(demos: Any, signals: HumanSignals) -> tuple[Any, ...]:
     """
     from dataclasses import replace
 
-    from rewardlfd.human import human_signals
-
     trials = tuple(demos.trials)
     if len(trials) != signals.n_trials:
         kept = []
@@ -493,8 +491,6 @@ def fitness_scores(
     ndarray, shape (m,)
         Fitness of each profile (lower is better).
     """
-    from rewardlfd import markov
-
     if form not in FITNESS_FORMS:
         raise ValueError(f"fitness form must be one of {FITNESS_FORMS}, got {form!r}")
     r = np.atleast_2d(np.asarray(resampled, dtype=float))
@@ -713,10 +709,6 @@ def validate_objective(
     ValueError
         Fewer than two participants.
     """
-    from rewardlfd import markov
-    from rewardlfd.human import RtpmSettings, build_rtpm, human_signals, reward_profiles
-    from rewardlfd.optimise import EngineSettings, HumanTemplate, typicality_term
-
     start = time.perf_counter()
     rs = RtpmSettings() if rtpm_settings is None else rtpm_settings
     st = ObjectiveSettings() if settings is None else settings

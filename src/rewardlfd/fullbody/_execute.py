@@ -44,7 +44,17 @@ from rewardlfd.fullbody._model import (
 )
 from rewardlfd.fullbody._simulate import PhysicsRun, simulate_batch
 from rewardlfd.fullbody._tree import LEG_RANGES_DEG
-from rewardlfd.hoap3 import LOG_PERIOD_S, HoapLog, liftoff_index, log_from_angles, read_log
+from rewardlfd.hoap3 import (
+    LOG_PERIOD_S,
+    HoapLog,
+    liftoff_index,
+    log_from_angles,
+    read_log,
+    read_zmp,
+    savgol_derivatives,
+)
+from rewardlfd.model import hoap3_table1
+from rewardlfd.util.paths import hoap3_file
 
 if TYPE_CHECKING:
     from rewardlfd.model import Chain
@@ -371,8 +381,6 @@ def _props(mass_properties: MassProperties | str | Path | None) -> MassPropertie
     if isinstance(mass_properties, MassProperties):
         return mass_properties
     if mass_properties is None:
-        from rewardlfd.util.paths import hoap3_file
-
         found = hoap3_file("mass_properties.json")
         if found is None:
             raise InputError(
@@ -720,7 +728,6 @@ class Replay:
 
 
 def _read_feet(left: Path, right: Path) -> FloatArray:
-    from rewardlfd.hoap3 import read_zmp
 
     # read_zmp averages; reading each file against itself gives that foot alone.
     return np.column_stack([read_zmp(right, right), read_zmp(left, left)])
@@ -757,7 +764,6 @@ def replay_recording(
     Replay
         The comparison after lift-off and the outcome.
     """
-    from rewardlfd.util.paths import hoap3_file
 
     def pick(given: str | Path | None, name: str) -> Path:
         found = Path(given) if given is not None else hoap3_file(name)
@@ -812,8 +818,6 @@ def replay_recording(
         "dynamic": _difference(sim.cop_mean[after] - com_x[after]),
     }
     if chains is None:
-        from rewardlfd.model import hoap3_table1
-
         chains = {"table1": hoap3_table1()}
     first, last = joint_values_from_counts(run.model.joints, record.raw[[0, -1]])
     com, pitch = kinematic_pose(props, last, run.model.settings)
@@ -879,9 +883,6 @@ def table1_zmp(record: HoapLog) -> FloatArray:
     ndarray, shape (n,)
         The chain's ZMP at the log's samples.
     """
-    from rewardlfd.hoap3 import savgol_derivatives
-    from rewardlfd.model import hoap3_table1
-
     qd, qdd = savgol_derivatives(record.q, record.period_s)
     return np.asarray(hoap3_table1().zmp(record.q, qd, qdd), dtype=float)
 

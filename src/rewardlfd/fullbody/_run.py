@@ -23,6 +23,7 @@ from rewardlfd.fullbody._execute import (
 )
 from rewardlfd.fullbody._mass import MassProperties
 from rewardlfd.fullbody._model import RobotSettings
+from rewardlfd.hoap3 import read_log
 
 if TYPE_CHECKING:
     from rewardlfd.model import Chain
@@ -223,8 +224,6 @@ def execute_run(
     replay = None
     template = None
     if recordings is not None and (recordings / "levantate.csv").is_file():
-        from rewardlfd.hoap3 import read_log
-
         replay = replay_recording(
             recordings / "levantate.csv",
             recordings / "ZMP_left_leg",

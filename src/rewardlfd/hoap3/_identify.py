@@ -63,6 +63,7 @@ from rewardlfd.hoap3._determinacy import ParameterDeterminacy, determinacy, iden
 from rewardlfd.hoap3._dynamics import FitProblem, mass_scale_deviation, masses_from_search
 from rewardlfd.hoap3._log import read_log, read_zmp
 from rewardlfd.model import GRAVITY, Chain, hoap3_table1
+from rewardlfd.util.paths import HOAP3_ENV, hoap3_file
 
 __all__ = [
     "HOAP3_ZMP_LIMITS_M",
@@ -721,7 +722,6 @@ def identify_hoap3(
     InputError
         If a file is missing or malformed, or the log and ZMP lengths differ.
     """
-    from rewardlfd.util.paths import HOAP3_ENV, hoap3_file
 
     def pick(given: str | Path | None, name: str) -> Path:
         if given is not None:

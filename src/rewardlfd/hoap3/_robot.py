@@ -14,6 +14,7 @@ from rewardlfd.hoap3._identify import (
     robot_mass_kg,
 )
 from rewardlfd.model import Chain, RobotLimits, hoap3_limits, hoap3_table1
+from rewardlfd.util.paths import HOAP3_ENV, hoap3_dir
 
 __all__ = ["Recordings", "RobotChain", "find_recordings", "robot_chain"]
 
@@ -76,8 +77,6 @@ def find_recordings(folder: str | Path | None = None) -> tuple[Path | None, Reco
     recordings : Recordings or None
         The recordings, when the folder holds the joint log ``levantate.csv``.
     """
-    from rewardlfd.util.paths import hoap3_dir
-
     root = Path(folder) if folder else hoap3_dir()
     if root is None or not (root / "levantate.csv").is_file():
         return root, None
@@ -139,8 +138,6 @@ def robot_chain(
     RobotChain
         The chain, its limits (:func:`rewardlfd.model.hoap3_limits`) and its origin.
     """
-    from rewardlfd.util.paths import HOAP3_ENV
-
     note = None
     if identification is None:
         note = (

@@ -57,6 +57,7 @@ from rewardlfd.human._segments import (
     trial_cop_rows,
     trial_zmp_models,
 )
+from rewardlfd.mocap import load_demonstrations, time_normalise
 from rewardlfd.reward import RewardSpec, total_reward
 
 if TYPE_CHECKING:
@@ -436,8 +437,6 @@ class BehaviourResult:
 
 def _hold_final(arrays: Sequence[Array]) -> Array:
     """Time-normalise (n_i, k) arrays to the longest by holding the final row (Sec. 5.5)."""
-    from rewardlfd.mocap import time_normalise
-
     return np.asarray(time_normalise(list(arrays)), dtype=float)
 
 
@@ -986,8 +985,6 @@ def human_behaviour_from_folder(
     BehaviourResult
         As :func:`human_behaviour`.
     """
-    from rewardlfd.mocap import load_demonstrations
-
     return human_behaviour(load_demonstrations(folder, demo_settings), settings, human)
 
 

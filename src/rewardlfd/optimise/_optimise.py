@@ -20,6 +20,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from rewardlfd.errors import InputError
+from rewardlfd.hoap3 import SEATED_Q, STANDING_Q
+from rewardlfd.model import hoap3_limits, hoap3_table1
 from rewardlfd.optimise._fitness import FitnessProblem, HumanTemplate, make_problem
 from rewardlfd.optimise._settings import EngineSettings
 from rewardlfd.optimise._simulate import (
@@ -169,8 +171,6 @@ class MotionResult:
 
 def default_postures() -> tuple[Array, Array]:
     """HOAP-3 seated and standing postures (first and last rows of its log), rad, shape (3,)."""
-    from rewardlfd.hoap3 import SEATED_Q, STANDING_Q
-
     return np.array(SEATED_Q, dtype=float), np.array(STANDING_Q, dtype=float)
 
 
@@ -203,8 +203,6 @@ def defaults(
     q0, q_end : ndarray, shape (3,)
         Postures, rad.
     """
-    from rewardlfd.model import hoap3_limits, hoap3_table1
-
     seated, standing = default_postures() if q0 is None or q_end is None else (None, None)
     return (
         EngineSettings() if settings is None else settings,

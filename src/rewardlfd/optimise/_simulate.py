@@ -32,6 +32,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from rewardlfd import markov
 from rewardlfd.constants import (
     DIVERGED_VIOLATION,
     NO_SUPPORT_VIOLATION,
@@ -40,6 +41,7 @@ from rewardlfd.constants import (
 )
 from rewardlfd.optimise._fitness import FitnessProblem, penalised_fitness, typicality_of
 from rewardlfd.optimise._spline import spline_reference
+from rewardlfd.reward import total_reward
 
 if TYPE_CHECKING:
     from rewardlfd.model import Chain, RobotLimits
@@ -431,9 +433,6 @@ def score_simulation(problem: FitnessProblem, sim: ChainSimulation) -> Evaluatio
     Evaluation
         Motion, ZMP, torques, rewards, fitness and margins.
     """
-    from rewardlfd import markov
-    from rewardlfd.reward import total_reward
-
     settings = problem.settings
     chain = problem.chain
     limits = problem.limits

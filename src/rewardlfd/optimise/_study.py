@@ -31,6 +31,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import NDArray
 
+from rewardlfd import markov
 from rewardlfd.constants import PAPER_HUMAN_ROBOT_E, PAPER_HUMAN_ROBOT_PE_PERCENT
 from rewardlfd.optimise._fitness import FitnessProblem, HumanTemplate, make_problem
 from rewardlfd.optimise._optimise import (
@@ -272,8 +273,6 @@ def posture_study(
     StudyResult
         Postures, imitations, robot RTPM, ``e``, ``Pe`` and the p-value.
     """
-    from rewardlfd import markov
-
     start = time.perf_counter()
     s, c, lim, a, b = defaults(settings, chain, limits, q0, q_end)
     rng = np.random.default_rng([s.seed, 64])

@@ -12,6 +12,9 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import NDArray
 
+from rewardlfd.fullbody._gl import import_mujoco
+from rewardlfd.util.io import atomic_open, save_figure
+
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
@@ -117,13 +120,10 @@ def save_replay_figure(replay: Replay, out_dir: str | Path) -> list[Path]:
     list of Path
         The files.
     """
-    from rewardlfd.util.io import save_figure
-
     return save_figure(fig_replay_cop(replay), out_dir, REPLAY_FIGURE)
 
 
 def _render(execution: Execution, samples: NDArray[np.int64], size: tuple[int, int]) -> Any:
-    from rewardlfd.fullbody._gl import import_mujoco
 
     mujoco = import_mujoco()
     m = execution.model.compile()
@@ -148,8 +148,6 @@ def _draw(execution: Execution, samples: NDArray[np.int64], size: tuple[int, int
     """Draw the robot from its geometry in side view: every capsule and box of the model."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
-
-    from rewardlfd.fullbody._gl import import_mujoco
 
     mujoco = import_mujoco()
     m = execution.model.compile()
@@ -236,8 +234,6 @@ def save_frames(execution: Execution, out_dir: str | Path, name: str) -> Path:
         The PNG.
     """
     from PIL import Image
-
-    from rewardlfd.util.io import atomic_open
 
     image, _ = frames_image(execution)
     path = Path(out_dir) / f"{FRAMES_PREFIX}{name}.png"

@@ -15,6 +15,9 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import ArrayLike
 
+from rewardlfd.reward import QUARTIC_HALFWAY_REWARD, gaussian_reward, polynomial_reward
+from rewardlfd.util.io import save_figure as save_all
+
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
     from matplotlib.figure import Figure
@@ -170,8 +173,6 @@ def fig_reward_functions() -> Figure:
     matplotlib.figure.Figure
         The figure.
     """
-    from rewardlfd.reward import QUARTIC_HALFWAY_REWARD, gaussian_reward, polynomial_reward
-
     lo, med, hi = -1.0, 0.0, 1.0
     x = np.linspace(-1.3, 1.3, 1001)
     fig = _figure(6.0, 4.0)
@@ -325,8 +326,6 @@ def save_human_figures(
         The files written.
     """
     from functools import partial
-
-    from rewardlfd.util.io import save_figure as save_all
 
     save_figure = partial(save_all, formats=formats)
     s = result.signals

@@ -14,6 +14,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import ArrayLike
 
+from rewardlfd.util.io import save_figure
+
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
@@ -101,8 +103,6 @@ def save_identification_figure(
     list of Path
         The written files.
     """
-    from rewardlfd.util.io import save_figure
-
     fig = fig_zmp_identification(
         result.t,
         result.zmp_measured,

@@ -21,6 +21,10 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from rewardlfd import evaluation as objective
+from rewardlfd.evaluation import MOTION_KINDS, recommend_horizon
+from rewardlfd.util.io import save_figure
+
 if TYPE_CHECKING:
     from rewardlfd.evaluation import ObjectiveValidation
     from rewardlfd.evaluation._baselines import BaselineRow
@@ -63,8 +67,6 @@ def _horizon_label(h: Any) -> str:
 
 def _horizon_of(validation: Any, horizon: Any) -> Any:
     """Return the run's horizon if the validation scored it, else the validation's choice."""
-    from rewardlfd.evaluation import recommend_horizon
-
     if horizon is not None and any(r.horizon == horizon for r in validation.rows):
         return horizon
     return recommend_horizon(validation)
@@ -239,8 +241,6 @@ def save_objective_figures(
     list of (Path, str)
         PNG path and caption of each figure.
     """
-    from rewardlfd.util.io import save_figure
-
     out = Path(out_dir)
     names = ", ".join(
         f"{k} ({'generated' if v.generated else 'recorded'})" for k, v in validations.items()
@@ -305,8 +305,6 @@ def objective_summary(
         (rows), ``front`` (``rows``, ``monotonicity``, ``popsize``, ``maxiter``,
         ``evaluations``), ``headline``.
     """
-    from rewardlfd import evaluation as objective
-
     return {
         "validation": {k: objective.validation_summary(v) for k, v in validations.items()},
         "baselines": [row.summary() for row in baselines],
@@ -346,8 +344,6 @@ def objective_tables(
     list of (str, list of str, list of list of str)
         Heading, column names and formatted rows (the form ``render_report(tables=...)`` takes).
     """
-    from rewardlfd.evaluation import MOTION_KINDS
-
     out: list[tuple[str, list[str], list[list[str]]]] = []
     for name, v in validations.items():
         kind = "GENERATED" if v.generated else "recorded"

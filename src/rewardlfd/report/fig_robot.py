@@ -15,6 +15,9 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import ArrayLike
 
+from rewardlfd.report.fig_human import fig_rtpm_pair
+from rewardlfd.util.io import save_figure
+
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
     from matplotlib.figure import Figure
@@ -211,8 +214,6 @@ def fig16_rtpm_human_robot(
     matplotlib.figure.Figure
         Two heat maps.
     """
-    from rewardlfd.report.fig_human import fig_rtpm_pair
-
     label = "generated" if generated else "recorded"
     p = "n/a" if p_value is None else f"{p_value:.3f}"
     return fig_rtpm_pair(
@@ -254,7 +255,6 @@ def save_robot_figures(
     import matplotlib
 
     matplotlib.use("Agg")
-    from rewardlfd.util.io import save_figure
 
     written: list[Path] = []
     for name, make in (
@@ -296,7 +296,6 @@ def save_study_figure(
     import matplotlib
 
     matplotlib.use("Agg")
-    from rewardlfd.util.io import save_figure
 
     fig = fig16_rtpm_human_robot(
         study.T_human, study.T_robot, study.edges, study.e, study.pe, study.p_value, generated
