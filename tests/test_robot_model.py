@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import hashlib
 import json
 from pathlib import Path
 
@@ -17,7 +18,7 @@ from rewardlfd.fullbody import (
     read_mass_properties,
 )
 from rewardlfd.fullbody._mass import LIMB_LINKS, REQUIRED_LENGTHS
-from rewardlfd.fullbody._model import joint_values_from_counts
+from rewardlfd.fullbody._model import PAD_NAMES, joint_values_from_counts
 from rewardlfd.hoap3 import ROBOT_MASS_KG, read_log
 
 mujoco = pytest.importorskip("mujoco", reason="MuJoCo is a dependency: pip install -e .")
@@ -194,6 +195,76 @@ def test_trunk_carries_body_and_head_in_their_own_frames(props, log) -> None:
     assert np.all(np.linalg.eigvalsh(inertia) > 0)
     m = build_model(props, log.raw[0]).compile()
     assert m.body("trunk").mass[0] == pytest.approx(mass)
+
+
+# SHA-256 of ``build_model(props, log.raw[0]).xml`` (UTF-8) for the default settings, with
+# ``props`` and ``log`` read from the shared ``mass_properties.json`` and ``levantate.csv``. It
+# was computed with the single-function ElementTree build of the MJCF and checked equal after
+# that build was split into one function per part (same bytes for the first, middle and last
+# rows and for non-default settings). Numbers are written to 9 significant digits, so another
+# NumPy or BLAS could in principle move a last digit: if only this assertion fails, compare the
+# XML before suspecting the build.
+DEFAULT_SEATED_XML_SHA256 = "7669d150a8ef842b0ab3a8f3f57ebc070fbeb02c8fcf14a252081c265285b2e2"
+
+
+def test_default_mjcf_is_unchanged(props, log) -> None:
+    xml = build_model(props, log.raw[0]).xml
+    assert hashlib.sha256(xml.encode()).hexdigest() == DEFAULT_SEATED_XML_SHA256
+
+
+@pytest.mark.parametrize(
+    "settings",
+    [
+        RobotSettings(),
+        RobotSettings(kp_nm_per_rad=60.0, kv_nms_per_rad=0.0, armature_kgm2=0.0, friction=0.7),
+        RobotSettings(sole_x_m=(-0.03, 0.07), pad_radius_m=0.003, seat_depth_m=0.12),
+    ],
+)
+@pytest.mark.parametrize("row", [0, -1])
+def test_mjcf_parts_are_all_there(hoap3_data: Path, props, log, settings, row: int) -> None:
+    """Names and counts of bodies, joints, servos and sensors; the file's mass; it compiles."""
+    model = build_model(props, log.raw[row], settings)
+    m = model.compile()
+    names = [j.name for j in model.joints]
+    assert len(names) == len(set(names)) == 20
+
+    def named(kind: str, n: int) -> list[str]:
+        return [mujoco.mj_id2name(m, kind, i) for i in range(n)]
+
+    assert named(mujoco.mjtObj.mjOBJ_BODY, m.nbody) == ["world", "trunk", *names]
+    assert named(mujoco.mjtObj.mjOBJ_JOINT, m.njnt) == ["root", *names]
+    assert named(mujoco.mjtObj.mjOBJ_ACTUATOR, m.nu) == names
+    assert [mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_JOINT, j) for j in m.actuator_trnid[:, 0]] == (
+        names
+    )
+    feet = ("right", "left")
+    pads = [f"{f}_{p}" for f in feet for p in PAD_NAMES]
+    assert named(mujoco.mjtObj.mjOBJ_SENSOR, m.nsensor) == [
+        *pads,
+        *(f"{n}_torque" for n in names),
+        "seat",
+        "com",
+        "trunk_quat",
+        *(f"{f}_foot_{what}" for f in feet for what in ("pos", "quat")),
+    ]
+    geoms = [g for g in named(mujoco.mjtObj.mjOBJ_GEOM, m.ngeom) if g]
+    assert sorted(geoms) == sorted(["floor", "chair", "seat_contact", *pads])
+    # Nothing else collides: the floor, the chair, the seat contact and the pads.
+    touching = {
+        mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, g) for g in np.flatnonzero(m.geom_contype)
+    }
+    assert touching == {"floor", "chair", "seat_contact", *pads}
+    # The bodies carry exactly the links of the file, mass by mass.
+    data = json.loads((hoap3_data / "mass_properties.json").read_text(encoding="utf-8"))
+    file_mass = sum(link["mass"] for links in data["links"].values() for link in links)
+    assert float(np.sum(m.body_mass)) == pytest.approx(file_mass, rel=1e-12)
+    assert model.mass == pytest.approx(file_mass, rel=1e-12)
+    assert m.opt.timestep == settings.timestep_s
+    assert np.all(m.actuator_gainprm[:, 0] == settings.kp_nm_per_rad)
+    d = mujoco.MjData(m)
+    d.qpos[:] = model.initial_qpos
+    mujoco.mj_forward(m, d)
+    assert np.all(np.isfinite(d.sensordata))
 
 
 def test_settings_refuse_nonsense() -> None:

@@ -359,6 +359,329 @@ _SEAT_HALF = np.array([0.025, 0.05, 0.005])
 _LINK_RADIUS = 0.012
 
 
+@dataclass(frozen=True)
+class _Layout:
+    """Where the parts of the model go: the upright zero pose and the seated placement.
+
+    ``base_r0, base_p0`` place the trunk upright with every joint at zero (the bodies' frames
+    are built in it), ``upright`` holds every link's world pose there; ``base_r, base_p`` place
+    the trunk in the seated posture ``values`` with both soles flat on the floor. ``seat_local``
+    is the seat contact's centre in the trunk frame.
+    """
+
+    joints: tuple[JointSpec, ...]
+    lengths: dict[str, float]
+    values: FloatArray
+    pads: dict[str, FloatArray]
+    base_r0: FloatArray
+    base_p0: FloatArray
+    upright: dict[str, tuple[FloatArray, FloatArray]]
+    base_r: FloatArray
+    base_p: FloatArray
+    hips: FloatArray
+    seat_local: FloatArray
+
+    @property
+    def seat_axes(self) -> FloatArray:
+        """The world's axes in trunk coordinates (as columns), upright."""
+        return self.base_r0.T
+
+
+def _layout(props: MassProperties, first_row: FloatArray, settings: RobotSettings) -> _Layout:
+    """Lay out the upright zero posture and the seated posture of the first row."""
+    lengths = props.lengths
+    joints = hoap3_tree(lengths)
+    values = seated_values(joints, first_row)
+    pads = _pads_local(joints, lengths, settings)
+    base_r0, base_p0 = _upright_base(lengths)
+    upright = _forward(joints, np.zeros(len(joints)), base_r0, base_p0)
+    hips = np.mean([upright[f"{f}_leg_hip_pitch"][1] for f in _FEET], axis=0)
+    seat_local = base_r0.T @ (hips + _SEAT_OFFSET - base_p0)
+    base_r, base_p = _place(joints, lengths, values, pads, settings.pad_radius_m)
+    return _Layout(
+        joints, lengths, values, pads, base_r0, base_p0, upright, base_r, base_p, hips, seat_local
+    )
+
+
+def _friction(settings: RobotSettings) -> str:
+    """Return the sliding, torsional and rolling friction of soles, seat and floor."""
+    return f"{settings.friction:.9g} 0.005 0.0001"
+
+
+def _add_options(root: ET.Element, settings: RobotSettings) -> None:
+    """Add the compiler settings, the integrator and the offscreen buffer."""
+    ET.SubElement(root, "compiler", angle="radian", inertiafromgeom="false", autolimits="true")
+    ET.SubElement(
+        root,
+        "option",
+        timestep=f"{settings.timestep_s:.9g}",
+        integrator="implicitfast",
+        cone="elliptic",
+    )
+    visual = ET.SubElement(root, "visual")
+    ET.SubElement(visual, "global", offwidth="640", offheight="480")
+
+
+def _add_floor(root: ET.Element, settings: RobotSettings) -> ET.Element:
+    """Add the floor's material and the world body with a light and the floor; return it."""
+    asset = ET.SubElement(root, "asset")
+    ET.SubElement(
+        asset,
+        "texture",
+        name="grid",
+        type="2d",
+        builtin="checker",
+        width="256",
+        height="256",
+        rgb1=".85 .85 .85",
+        rgb2=".7 .7 .7",
+    )
+    ET.SubElement(asset, "material", name="grid", texture="grid", texrepeat="8 8")
+    world = ET.SubElement(root, "worldbody")
+    ET.SubElement(world, "light", pos="0.3 -0.5 1.2", dir="-0.3 0.5 -1", directional="true")
+    ET.SubElement(
+        world,
+        "geom",
+        name="floor",
+        type="plane",
+        size="1 1 0.05",
+        material="grid",
+        contype="1",
+        conaffinity="1",
+        friction=_friction(settings),
+    )
+    return world
+
+
+def _add_chair(world: ET.Element, lay: _Layout, settings: RobotSettings) -> float:
+    """Add the chair, its top under the seated seat contact; return the top's height (m)."""
+    seat_now = lay.base_r @ lay.seat_local + lay.base_p
+    corners = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)])
+    corner_world = (lay.base_r @ lay.seat_axes @ (corners * _SEAT_HALF).T).T + seat_now
+    seat_top = float(corner_world[:, 2].min())
+    front = float(corner_world[:, 0].max())
+    chair_half = np.array([settings.seat_depth_m / 2, 0.1, seat_top / 2])
+    ET.SubElement(
+        world,
+        "geom",
+        name="chair",
+        type="box",
+        size=_fmt(chair_half),
+        pos=_fmt([front - chair_half[0], seat_now[1], seat_top / 2]),
+        contype="2",
+        conaffinity="2",
+        friction=_friction(settings),
+        rgba=".55 .35 .2 1",
+    )
+    return seat_top
+
+
+def _add_trunk(
+    world: ET.Element, props: MassProperties, lay: _Layout, settings: RobotSettings
+) -> ET.Element:
+    """Add the floating trunk: inertia, torso and head shapes, seat contact and sensor site."""
+    trunk = ET.SubElement(
+        world, "body", name="trunk", pos=_fmt(lay.base_p0), quat=_fmt(_quat(lay.base_r0))
+    )
+    ET.SubElement(trunk, "freejoint", name="root")
+    _inertial(trunk, *_trunk_inertial(props))
+    world_axes = _fmt(np.concatenate([lay.seat_axes[:, 0], lay.seat_axes[:, 1]]))
+    shoulders = np.mean([lay.upright[f"{f}_arm_1"][1] for f in _FEET], axis=0)
+    torso_mid = (lay.hips + shoulders) / 2 + np.array([0.0, 0.0, 0.02])
+    ET.SubElement(
+        trunk,
+        "geom",
+        type="box",
+        contype="0",
+        conaffinity="0",
+        rgba=".8 .8 .85 1",
+        pos=_fmt(lay.base_r0.T @ (torso_mid - lay.base_p0)),
+        xyaxes=world_axes,
+        size=_fmt([0.04, 0.07, (shoulders[2] - lay.hips[2]) / 2 + 0.02]),
+    )
+    head = shoulders + np.array([lay.lengths["HEAD_LINK2"], 0.0, lay.lengths["HEAD_LINK1"]])
+    ET.SubElement(
+        trunk,
+        "geom",
+        type="sphere",
+        size="0.045",
+        contype="0",
+        conaffinity="0",
+        pos=_fmt(lay.base_r0.T @ (head - lay.base_p0)),
+        rgba=".8 .8 .85 1",
+    )
+    ET.SubElement(
+        trunk,
+        "geom",
+        name="seat_contact",
+        type="box",
+        size=_fmt(_SEAT_HALF),
+        pos=_fmt(lay.seat_local),
+        xyaxes=world_axes,
+        contype="2",
+        conaffinity="0",
+        friction=_friction(settings),
+        rgba=".3 .3 .3 1",
+    )
+    ET.SubElement(
+        trunk,
+        "site",
+        name="seat_sensor",
+        type="box",
+        size=_fmt(_SEAT_HALF + 0.003),
+        pos=_fmt(lay.seat_local),
+        xyaxes=world_axes,
+        rgba="0 0 0 0",
+    )
+    return trunk
+
+
+def _is_foot(j: JointSpec) -> bool:
+    """Tell whether a hinge moves the ankle-roll link, which carries the sole."""
+    return j.limb.endswith("leg") and j.index == 5
+
+
+def _add_capsule(body: ET.Element, start: Any, end: Any) -> None:
+    """Add a link's visual capsule (no contact) between two points of its frame."""
+    ET.SubElement(
+        body,
+        "geom",
+        type="capsule",
+        size=f"{_LINK_RADIUS}",
+        fromto=_fmt(np.concatenate([start, end])),
+        contype="0",
+        conaffinity="0",
+        rgba=".75 .75 .8 1",
+    )
+
+
+def _add_link(
+    parent: ET.Element, j: JointSpec, props: MassProperties, settings: RobotSettings
+) -> ET.Element:
+    """Add the body of one leg or arm link in its DH frame, with its hinge and inertia."""
+    body = ET.SubElement(
+        parent,
+        "body",
+        name=j.name,
+        pos=_fmt(j.offset),
+        xyaxes=_fmt(np.concatenate([j.rotation[0], j.rotation[1]])),
+    )
+    attrs = {
+        "name": j.name,
+        "type": "hinge",
+        "axis": "0 0 1",
+        "armature": f"{settings.armature_kgm2:.9g}",
+    }
+    rng = j.range_rad
+    if rng is not None:
+        attrs["range"] = _fmt(rng)
+    ET.SubElement(body, "joint", attrs)
+    link = props.links[j.limb][j.index]
+    _inertial(body, link.mass, link.com, link.inertia)
+    return body
+
+
+def _add_foot(body: ET.Element, j: JointSpec, lay: _Layout, settings: RobotSettings) -> None:
+    """Add the sole box, the ankle capsule and the four pads (contact spheres, sensor sites)."""
+    foot = j.limb.split("_")[0]
+    fwd, left, up = _foot_axes(lay.joints, lay.lengths)[foot]
+    lo, hi = settings.sole_x_m
+    ankle = lay.lengths["LEG_LINK4"]
+    ET.SubElement(
+        body,
+        "geom",
+        type="box",
+        contype="0",
+        conaffinity="0",
+        rgba=".35 .35 .45 1",
+        pos=_fmt(fwd * (lo + hi) / 2 + up * (-ankle + 0.004)),
+        xyaxes=_fmt(np.concatenate([fwd, left])),
+        size=_fmt([(hi - lo) / 2, settings.sole_half_width_m, 0.004]),
+    )
+    _add_capsule(body, np.zeros(3), -up * ankle)
+    for name, centre in zip(PAD_NAMES, lay.pads[foot], strict=True):
+        ET.SubElement(
+            body,
+            "geom",
+            name=f"{foot}_{name}",
+            type="sphere",
+            size=f"{settings.pad_radius_m:.9g}",
+            pos=_fmt(centre),
+            contype="1",
+            conaffinity="0",
+            friction=_friction(settings),
+            rgba=".9 .2 .2 1",
+        )
+        ET.SubElement(
+            body,
+            "site",
+            name=f"{foot}_{name}_sensor",
+            type="sphere",
+            size=f"{2 * settings.pad_radius_m:.9g}",
+            pos=_fmt(centre),
+            rgba="0 0 0 0",
+        )
+
+
+def _add_limbs(
+    trunk: ET.Element, props: MassProperties, lay: _Layout, settings: RobotSettings
+) -> None:
+    """Add the legs and arms under the trunk, link by link, with their shapes and the feet."""
+    children: dict[str, list[JointSpec]] = {}
+    for j in lay.joints:
+        children.setdefault(j.parent or "trunk", []).append(j)
+    elements = {"trunk": trunk}
+    for j in lay.joints:
+        body = _add_link(elements[j.parent or "trunk"], j, props, settings)
+        for child in children.get(j.name, []):
+            if np.linalg.norm(child.offset) > 0:
+                _add_capsule(body, np.zeros(3), child.offset)
+        if j.limb.endswith("arm") and j.index == 3:
+            _add_capsule(body, [0, 0, 0], [0, lay.lengths["ARM_LINK3"], 0])
+        if _is_foot(j):
+            _add_foot(body, j, lay, settings)
+        elements[j.name] = body
+
+
+def _add_actuators(
+    root: ET.Element, joints: tuple[JointSpec, ...], settings: RobotSettings
+) -> None:
+    """Add a position servo on every hinge, its torque saturated at the motor limit."""
+    actuators = ET.SubElement(root, "actuator")
+    limit = settings.torque_limit_nm
+    for j in joints:
+        ET.SubElement(
+            actuators,
+            "position",
+            name=j.name,
+            joint=j.name,
+            kp=f"{settings.kp_nm_per_rad:.9g}",
+            kv=f"{settings.kv_nms_per_rad:.9g}",
+            forcerange=_fmt([-limit, limit]),
+        )
+
+
+def _add_sensors(root: ET.Element, joints: tuple[JointSpec, ...]) -> None:
+    """Add the sensors: pad and seat touch, servo torques, COM, trunk and foot poses."""
+    sensors = ET.SubElement(root, "sensor")
+    for foot in (j.limb.split("_")[0] for j in joints if _is_foot(j)):
+        for name in PAD_NAMES:
+            ET.SubElement(sensors, "touch", name=f"{foot}_{name}", site=f"{foot}_{name}_sensor")
+    for j in joints:
+        ET.SubElement(sensors, "actuatorfrc", name=f"{j.name}_torque", actuator=j.name)
+    ET.SubElement(sensors, "touch", name="seat", site="seat_sensor")
+    ET.SubElement(sensors, "subtreecom", name="com", body="trunk")
+    ET.SubElement(sensors, "framequat", name="trunk_quat", objtype="xbody", objname="trunk")
+    for foot in _FEET:
+        sole_link = f"{foot}_leg_ankle_roll"
+        ET.SubElement(
+            sensors, "framepos", name=f"{foot}_foot_pos", objtype="xbody", objname=sole_link
+        )
+        ET.SubElement(
+            sensors, "framequat", name=f"{foot}_foot_quat", objtype="xbody", objname=sole_link
+        )
+
+
 def build_model(
     props: MassProperties, first_row: FloatArray, settings: RobotSettings | None = None
 ) -> RobotModel:
@@ -380,260 +703,22 @@ def build_model(
         The MJCF and its bookkeeping; ``.compile()`` gives the ``mujoco.MjModel``.
     """
     settings = settings or RobotSettings()
-    lengths = props.lengths
-    joints = hoap3_tree(lengths)
-    values = seated_values(joints, first_row)
-    pads = _pads_local(joints, lengths, settings)
-    base_r0, base_p0 = _upright_base(lengths)
-    upright = _forward(joints, np.zeros(len(joints)), base_r0, base_p0)
-
+    lay = _layout(props, first_row, settings)
     root = ET.Element("mujoco", model="hoap3")
-    ET.SubElement(root, "compiler", angle="radian", inertiafromgeom="false", autolimits="true")
-    ET.SubElement(
-        root,
-        "option",
-        timestep=f"{settings.timestep_s:.9g}",
-        integrator="implicitfast",
-        cone="elliptic",
-    )
-    visual = ET.SubElement(root, "visual")
-    ET.SubElement(visual, "global", offwidth="640", offheight="480")
-    asset = ET.SubElement(root, "asset")
-    ET.SubElement(
-        asset,
-        "texture",
-        name="grid",
-        type="2d",
-        builtin="checker",
-        width="256",
-        height="256",
-        rgb1=".85 .85 .85",
-        rgb2=".7 .7 .7",
-    )
-    ET.SubElement(asset, "material", name="grid", texture="grid", texrepeat="8 8")
-    world = ET.SubElement(root, "worldbody")
-    ET.SubElement(world, "light", pos="0.3 -0.5 1.2", dir="-0.3 0.5 -1", directional="true")
-    friction = f"{settings.friction:.9g} 0.005 0.0001"
-    ET.SubElement(
-        world,
-        "geom",
-        name="floor",
-        type="plane",
-        size="1 1 0.05",
-        material="grid",
-        contype="1",
-        conaffinity="1",
-        friction=friction,
-    )
-
-    # Seat contact in the trunk frame, and the chair under it in the seated placement.
-    hips = np.mean([upright[f"{f}_leg_hip_pitch"][1] for f in _FEET], axis=0)
-    seat_world = hips + _SEAT_OFFSET
-    seat_local = base_r0.T @ (seat_world - base_p0)
-    seat_axes = base_r0.T  # the world's axes in trunk coordinates
-    base_r, base_p = _place(joints, lengths, values, pads, settings.pad_radius_m)
-    seat_now = base_r @ seat_local + base_p
-    corners = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)])
-    corner_world = (base_r @ seat_axes @ (corners * _SEAT_HALF).T).T + seat_now
-    seat_top = float(corner_world[:, 2].min())
-    front = float(corner_world[:, 0].max())
-    chair_half = np.array([settings.seat_depth_m / 2, 0.1, seat_top / 2])
-    ET.SubElement(
-        world,
-        "geom",
-        name="chair",
-        type="box",
-        size=_fmt(chair_half),
-        pos=_fmt([front - chair_half[0], seat_now[1], seat_top / 2]),
-        contype="2",
-        conaffinity="2",
-        friction=friction,
-        rgba=".55 .35 .2 1",
-    )
-
-    trunk = ET.SubElement(world, "body", name="trunk", pos=_fmt(base_p0), quat=_fmt(_quat(base_r0)))
-    ET.SubElement(trunk, "freejoint", name="root")
-    _inertial(trunk, *_trunk_inertial(props))
-    shoulders = np.mean([upright[f"{f}_arm_1"][1] for f in _FEET], axis=0)
-    torso_mid = (hips + shoulders) / 2 + np.array([0.0, 0.0, 0.02])
-    ET.SubElement(
-        trunk,
-        "geom",
-        type="box",
-        contype="0",
-        conaffinity="0",
-        rgba=".8 .8 .85 1",
-        pos=_fmt(base_r0.T @ (torso_mid - base_p0)),
-        xyaxes=_fmt(np.concatenate([seat_axes[:, 0], seat_axes[:, 1]])),
-        size=_fmt([0.04, 0.07, (shoulders[2] - hips[2]) / 2 + 0.02]),
-    )
-    head = shoulders + np.array([lengths["HEAD_LINK2"], 0.0, lengths["HEAD_LINK1"]])
-    ET.SubElement(
-        trunk,
-        "geom",
-        type="sphere",
-        size="0.045",
-        contype="0",
-        conaffinity="0",
-        pos=_fmt(base_r0.T @ (head - base_p0)),
-        rgba=".8 .8 .85 1",
-    )
-    ET.SubElement(
-        trunk,
-        "geom",
-        name="seat_contact",
-        type="box",
-        size=_fmt(_SEAT_HALF),
-        pos=_fmt(seat_local),
-        xyaxes=_fmt(np.concatenate([seat_axes[:, 0], seat_axes[:, 1]])),
-        contype="2",
-        conaffinity="0",
-        friction=friction,
-        rgba=".3 .3 .3 1",
-    )
-    ET.SubElement(
-        trunk,
-        "site",
-        name="seat_sensor",
-        type="box",
-        size=_fmt(_SEAT_HALF + 0.003),
-        pos=_fmt(seat_local),
-        xyaxes=_fmt(np.concatenate([seat_axes[:, 0], seat_axes[:, 1]])),
-        rgba="0 0 0 0",
-    )
-
-    elements: dict[str, ET.Element] = {"trunk": trunk}
-    children: dict[str, list[JointSpec]] = {}
-    for j in joints:
-        children.setdefault(j.parent or "trunk", []).append(j)
-    actuators = ET.SubElement(root, "actuator")
-    sensors = ET.SubElement(root, "sensor")
-    limit = settings.torque_limit_nm
-    for j in joints:
-        parent = elements[j.parent or "trunk"]
-        body = ET.SubElement(
-            parent,
-            "body",
-            name=j.name,
-            pos=_fmt(j.offset),
-            xyaxes=_fmt(np.concatenate([j.rotation[0], j.rotation[1]])),
-        )
-        attrs = {
-            "name": j.name,
-            "type": "hinge",
-            "axis": "0 0 1",
-            "armature": f"{settings.armature_kgm2:.9g}",
-        }
-        rng = j.range_rad
-        if rng is not None:
-            attrs["range"] = _fmt(rng)
-        ET.SubElement(body, "joint", attrs)
-        link = props.links[j.limb][j.index]
-        _inertial(body, link.mass, link.com, link.inertia)
-        for child in children.get(j.name, []):
-            if np.linalg.norm(child.offset) > 0:
-                ET.SubElement(
-                    body,
-                    "geom",
-                    type="capsule",
-                    size=f"{_LINK_RADIUS}",
-                    fromto=_fmt(np.concatenate([np.zeros(3), child.offset])),
-                    contype="0",
-                    conaffinity="0",
-                    rgba=".75 .75 .8 1",
-                )
-        if j.limb.endswith("arm") and j.index == 3:
-            ET.SubElement(
-                body,
-                "geom",
-                type="capsule",
-                size=f"{_LINK_RADIUS}",
-                fromto=_fmt([0, 0, 0, 0, lengths["ARM_LINK3"], 0]),
-                contype="0",
-                conaffinity="0",
-                rgba=".75 .75 .8 1",
-            )
-        if j.limb.endswith("leg") and j.index == 5:
-            foot = j.limb.split("_")[0]
-            fwd, left, up = _foot_axes(joints, lengths)[foot]
-            lo, hi = settings.sole_x_m
-            centre = fwd * (lo + hi) / 2 + up * (-lengths["LEG_LINK4"] + 0.004)
-            ET.SubElement(
-                body,
-                "geom",
-                type="box",
-                contype="0",
-                conaffinity="0",
-                rgba=".35 .35 .45 1",
-                pos=_fmt(centre),
-                xyaxes=_fmt(np.concatenate([fwd, left])),
-                size=_fmt([(hi - lo) / 2, settings.sole_half_width_m, 0.004]),
-            )
-            ET.SubElement(
-                body,
-                "geom",
-                type="capsule",
-                size=f"{_LINK_RADIUS}",
-                fromto=_fmt(np.concatenate([np.zeros(3), -up * lengths["LEG_LINK4"]])),
-                contype="0",
-                conaffinity="0",
-                rgba=".75 .75 .8 1",
-            )
-            for name, centre_pad in zip(PAD_NAMES, pads[foot], strict=True):
-                ET.SubElement(
-                    body,
-                    "geom",
-                    name=f"{foot}_{name}",
-                    type="sphere",
-                    size=f"{settings.pad_radius_m:.9g}",
-                    pos=_fmt(centre_pad),
-                    contype="1",
-                    conaffinity="0",
-                    friction=friction,
-                    rgba=".9 .2 .2 1",
-                )
-                ET.SubElement(
-                    body,
-                    "site",
-                    name=f"{foot}_{name}_sensor",
-                    type="sphere",
-                    size=f"{2 * settings.pad_radius_m:.9g}",
-                    pos=_fmt(centre_pad),
-                    rgba="0 0 0 0",
-                )
-                ET.SubElement(sensors, "touch", name=f"{foot}_{name}", site=f"{foot}_{name}_sensor")
-        elements[j.name] = body
-        ET.SubElement(
-            actuators,
-            "position",
-            name=j.name,
-            joint=j.name,
-            kp=f"{settings.kp_nm_per_rad:.9g}",
-            kv=f"{settings.kv_nms_per_rad:.9g}",
-            forcerange=_fmt([-limit, limit]),
-        )
-    for j in joints:
-        ET.SubElement(sensors, "actuatorfrc", name=f"{j.name}_torque", actuator=j.name)
-    ET.SubElement(sensors, "touch", name="seat", site="seat_sensor")
-    ET.SubElement(sensors, "subtreecom", name="com", body="trunk")
-    ET.SubElement(sensors, "framequat", name="trunk_quat", objtype="xbody", objname="trunk")
-    for foot in _FEET:
-        sole_link = f"{foot}_leg_ankle_roll"
-        ET.SubElement(
-            sensors, "framepos", name=f"{foot}_foot_pos", objtype="xbody", objname=sole_link
-        )
-        ET.SubElement(
-            sensors, "framequat", name=f"{foot}_foot_quat", objtype="xbody", objname=sole_link
-        )
-
-    qpos = np.concatenate([base_p, _quat(base_r), values])
-    pad_x = np.array([[settings.sole_x_m[0]] * 2 + [settings.sole_x_m[1]] * 2] * 2)
+    _add_options(root, settings)
+    world = _add_floor(root, settings)
+    seat_top = _add_chair(world, lay, settings)
+    trunk = _add_trunk(world, props, lay, settings)
+    _add_limbs(trunk, props, lay, settings)
+    _add_actuators(root, lay.joints, settings)
+    _add_sensors(root, lay.joints)
+    lo, hi = settings.sole_x_m
     return RobotModel(
         xml=ET.tostring(root, encoding="unicode"),
-        joints=joints,
-        pad_x=pad_x,
-        initial_qpos=qpos,
-        trunk_up_local=base_r0.T @ np.array([0.0, 0.0, 1.0]),
+        joints=lay.joints,
+        pad_x=np.array([[lo] * 2 + [hi] * 2] * 2),
+        initial_qpos=np.concatenate([lay.base_p, _quat(lay.base_r), lay.values]),
+        trunk_up_local=lay.base_r0.T @ np.array([0.0, 0.0, 1.0]),
         mass=props.total_mass,
         settings=settings,
         seat_top_z=seat_top,
