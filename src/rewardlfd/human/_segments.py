@@ -61,9 +61,8 @@ pressure over the samples after seat-off.
 
 from __future__ import annotations
 
-import tempfile
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Literal
 
@@ -76,8 +75,7 @@ from rewardlfd.mocap import (
     GENERATED_MARKER_FILE,
     DemoSettings,
     Participant,
-    load_demonstrations,
-    write_participants,
+    load_recording,
 )
 from rewardlfd.model import GRAVITY
 
@@ -753,7 +751,7 @@ def recording_cop(
     """Compare both ZMP models with the measured COP on every rise of one recording.
 
     The recording is read, split into rises and processed exactly as in a folder of trials
-    (:func:`rewardlfd.mocap.load_demonstrations`, seat-off from force where forces exist).
+    (:func:`rewardlfd.mocap.load_recording`, seat-off from force where forces exist).
 
     Parameters
     ----------
@@ -762,7 +760,7 @@ def recording_cop(
     forces : str or Path or None
         Its force file (``.mot``/``.sto``), or None for the force platforms of a C3D file.
     weight_kg, height_m : float
-        The person's mass (kg) and height (m).
+        The person's mass (20-300 kg) and height (1.0-2.5 m).
     demo_settings : rewardlfd.mocap.DemoSettings, optional
         Processing of the recording (label map, filter, segmentation).
     settings : HumanSettings, optional
@@ -776,36 +774,14 @@ def recording_cop(
     Raises
     ------
     rewardlfd.errors.InputError
-        If a file is missing or no rise of the recording is usable.
+        If a file is missing or unreadable, the mass or height is implausible, or no rise of
+        the recording is usable.
     """
     source = Path(file)
-    force_file = None if forces is None else Path(forces)
-    for path, what in ((source, "recording"), (force_file, "force file")):
-        if path is not None and not path.is_file():
-            raise InputError(path, what, "an existing file")
-    with tempfile.TemporaryDirectory() as tmp:
-        # The loader reads folders of P<id>_T<trial> files: the recording is linked into one
-        # under that name, and the names are given back in every message.
-        folder = Path(tmp)
-        links = {folder / f"P01_T01{source.suffix.lower()}": source}
-        if force_file is not None:
-            links[folder / f"P01_T01_grf{force_file.suffix.lower()}"] = force_file
-        for link, target in links.items():
-            link.symlink_to(target.resolve())
-
-        def own(text: str) -> str:
-            for link, target in links.items():
-                text = text.replace(str(link), str(target))
-            return text.replace(str(folder), str(source.parent))
-
-        table = (demo_settings or DemoSettings()).participants_file
-        write_participants(folder / table, {1: Participant(1, weight_kg, height_m)})
-        try:
-            demos = load_demonstrations(folder, demo_settings)
-        except InputError as err:
-            raise InputError(
-                source, "recording", "at least one usable rise", own(str(err))
-            ) from err
+    demos = load_recording(source, Participant(1, weight_kg, height_m), demo_settings, forces)
+    if not demos.trials:
+        reasons = "; ".join(x.reason for x in demos.excluded)
+        raise InputError(source, "recording", "at least one usable rise", f"none: {reasons}")
     rows = [
         row
         for trial in demos.trials
@@ -813,13 +789,9 @@ def recording_cop(
     ]
     return RecordingCop(
         file=str(source),
-        forces="" if force_file is None else str(force_file),
-        generated=(
-            demos.generated
-            or any(t.generated for t in demos.trials)
-            or (source.parent / GENERATED_MARKER_FILE).is_file()
-        ),
-        rows=tuple(replace(r, file=str(source)) for r in rows),
+        forces="" if forces is None else str(Path(forces)),
+        generated=demos.generated or (source.parent / GENERATED_MARKER_FILE).is_file(),
+        rows=tuple(rows),
         seat_off=tuple((t.rise, float(t.t[t.seat_off]), t.seat_off_source) for t in demos.trials),
-        excluded=tuple(own(x.reason) for x in demos.excluded),
+        excluded=tuple(x.reason for x in demos.excluded),
     )

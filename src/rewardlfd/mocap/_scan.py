@@ -6,12 +6,14 @@ platforms are read from it), and the participants table. :func:`input_files` lis
 files the loader reads. Every recording is split into its rises (:func:`segment_rises`); each
 usable rise becomes a :class:`Trial`, each unusable one an :class:`Excluded` naming the file,
 the rise and the reason, and so does every file that cannot be read (broken or looping symbolic
-links too) — nothing is dropped silently.
+links too) — nothing is dropped silently. :func:`load_recording` loads one recording, whatever
+its name; the folder loader calls it for each of its files and gives each participant one chain.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import math
 from collections import defaultdict
 from dataclasses import dataclass
 from pathlib import Path
@@ -29,6 +31,8 @@ from rewardlfd.mocap._forces import (
     read_forces,
 )
 from rewardlfd.mocap._participants import (
+    _HEIGHT_RANGE_M,
+    _WEIGHT_RANGE_KG,
     FORCE_NAME_PATTERN,
     Participant,
     parse_trial_name,
@@ -43,6 +47,7 @@ __all__ = [
     "RECORDING_SUFFIXES",
     "input_files",
     "load_demonstrations",
+    "load_recording",
     "read_recording",
     "recording_angles",
     "scan_demonstrations",
@@ -187,26 +192,19 @@ def _forces_of(path: Path, kin: Kinematics, force_file: Path | None) -> GroundRe
     return ground_reaction(plates, kin.t, kin.up, kin.forward, kin.origin, kin.ankles_lab)
 
 
-def _process_file(
+def _rises(
     path: Path,
-    participants: dict[int, Participant],
+    person: Participant,
+    trial: int,
     settings: DemoSettings,
     force_file: Path | None,
-    root: Path,
-) -> tuple[list[_Rise], list[Excluded]]:
-    pid, trial = parse_trial_name(path)
-    if pid not in participants:
-        raise InputError(
-            path,
-            "participant",
-            f"participant {pid} in {settings.participants_file}",
-            f"only ids {sorted(participants)}",
-        )
+) -> tuple[list[_Rise], list[Excluded], bool]:
+    """Split one recording into rises: usable, excluded, and whether it says it is generated."""
+    pid = person.id
     markers = read_recording(path)
     kin = sagittal_kinematics(markers, settings)
     grf = _forces_of(path, kin, force_file)
-    weight_n = participants[pid].weight_kg * GRAVITY
-    generated = markers.generated  # the label inside the file (the C3D group REWARDLFD)
+    weight_n = person.weight_kg * GRAVITY
     rises: list[_Rise] = []
     excluded: list[Excluded] = []
     toe_rel = kin.points[:, 0, 0] - kin.points[:, 1, 0]
@@ -251,11 +249,11 @@ def _process_file(
                 float(np.median(toe_rel[after])),
                 heel_x,
                 grf,
-                generated,
+                markers.generated,  # the label inside the file (the C3D group REWARDLFD)
                 tuple(notes),
             )
         )
-    return rises, excluded
+    return rises, excluded, markers.generated
 
 
 def _crop_grf(grf: GroundReaction | None, crop: slice) -> GroundReaction | None:
@@ -297,6 +295,102 @@ def _make_trial(p: _Rise, chain: Chain, person: Participant, heel_x: float) -> T
         notes=p.notes,
         marker_set=kin.marker_set,
     )
+
+
+def _trial_number(path: Path) -> int:
+    try:
+        return parse_trial_name(path)[1]
+    except InputError:
+        return 1
+
+
+def _check_person(person: Participant) -> None:
+    for field, value, (lo, hi), unit in (
+        ("weight_kg", person.weight_kg, _WEIGHT_RANGE_KG, "kg"),
+        ("height_m", person.height_m, _HEIGHT_RANGE_M, "m"),
+    ):
+        if not (math.isfinite(value) and lo <= value <= hi):
+            raise InputError(
+                None,
+                f"participant {person.id} {field}",
+                f"a number in [{lo:g}, {hi:g}] {unit}",
+                f"{value:g}",
+            )
+
+
+def load_recording(
+    path: str | Path,
+    participant: Participant,
+    settings: DemoSettings | None = None,
+    forces: str | Path | None = None,
+    *,
+    trial: int | None = None,
+) -> DemoSet:
+    """Load one C3D or TRC recording: its rises as trials, and the rises that are not usable.
+
+    The recording is split into rises and processed as in a folder
+    (:func:`scan_demonstrations`, which calls this function for each of its files); its file
+    name need not follow ``P<id>_T<trial>``.
+
+    Parameters
+    ----------
+    path : str or Path
+        The ``.c3d`` or ``.trc`` recording (suffix in any case).
+    participant : Participant
+        The person recorded: id, body mass (20-300 kg) and height (1.0-2.5 m).
+    settings : DemoSettings, optional
+        Processing settings (label map, marker set, filter, segmentation).
+    forces : str or Path, optional
+        The recording's force file (``.mot``/``.sto``); without it, the force platforms of a
+        C3D recording, and no forces for a TRC one (seat-off from the kinematics).
+    trial : int, optional
+        Trial number of the trials (default: from a ``P<id>_T<trial>`` file name, else 1).
+
+    Returns
+    -------
+    DemoSet
+        One trial per usable rise (the chain built from this recording's segment lengths), the
+        excluded rises with their reasons, the participant, and ``source`` the recording.
+
+    Raises
+    ------
+    InputError
+        A file is missing or cannot be read, or the mass or height is not plausible; the
+        message names the file.
+    """
+    settings = settings or DemoSettings()
+    path = Path(path)
+    force_file = None if forces is None else Path(forces)
+    for file, what in ((path, "recording"), (force_file, "force file")):
+        if file is not None and not file.is_file():
+            raise InputError(file, what, "an existing file")
+    _check_person(participant)
+    number = _trial_number(path) if trial is None else trial
+    rises, excluded, generated = _rises(path, participant, number, settings, force_file)
+    trials = _trials(rises, participant, settings) if rises else []
+    return DemoSet(
+        trials=tuple(trials),
+        excluded=tuple(sorted(excluded, key=lambda x: x.rise or 0)),
+        participants={participant.id: participant},
+        generated=generated,
+        source=str(path),
+    )
+
+
+def _chain_of(lengths: list[Array], person: Participant) -> Chain:
+    """Build the chain of a person from the median segment lengths of their rises."""
+    return human_chain(person.weight_kg, np.median(lengths, axis=0))
+
+
+def _trials(rises: list[_Rise], person: Participant, settings: DemoSettings) -> list[Trial]:
+    """Make the trials of one recording's rises, sorted, with the chain of its lengths."""
+    chain = _chain_of([p.kin.lengths_m for p in rises], person)
+    support = settings.heel_to_metatarsal_fraction * settings.foot_length_fraction
+    trials = []
+    for p in sorted(rises, key=lambda item: (item.trial, item.file, item.rise)):
+        heel = p.heel_x if p.heel_x is not None else p.toe_x - support * person.height_m
+        trials.append(_make_trial(p, chain, person, heel))
+    return trials
 
 
 def _pid_or_none(path: Path) -> int | None:
@@ -413,25 +507,30 @@ def scan_demonstrations(folder: str | Path, settings: DemoSettings | None = None
             excluded.append(Excluded(str(path), _pid_or_none(path), f"{path}: {why}"))
     files = _identities(readable, excluded)
     forces = _force_files(root, entries, files, excluded)
-    processed: list[_Rise] = []
+    loaded: list[Trial] = []
     for path in files:
         try:
-            rises, rejected = _process_file(path, participants, settings, forces.get(path), root)
+            pid, _ = parse_trial_name(path)
+            if pid not in participants:
+                raise InputError(
+                    path,
+                    "participant",
+                    f"participant {pid} in {settings.participants_file}",
+                    f"only ids {sorted(participants)}",
+                )
+            one = load_recording(path, participants[pid], settings, forces.get(path))
         except InputError as exc:
             excluded.append(Excluded(str(path), _pid_or_none(path), str(exc)))
             continue
-        processed.extend(rises)
-        excluded.extend(rejected)
+        loaded.extend(one.trials)
+        excluded.extend(one.excluded)
     trials: list[Trial] = []
-    support = settings.heel_to_metatarsal_fraction * settings.foot_length_fraction
-    for pid in sorted({p.participant for p in processed}):
-        mine = [p for p in processed if p.participant == pid]
-        lengths = np.median([p.kin.lengths_m for p in mine], axis=0)
-        person = participants[pid]
-        chain = human_chain(person.weight_kg, lengths)
-        for p in sorted(mine, key=lambda item: (item.trial, item.file, item.rise)):
-            heel = p.heel_x if p.heel_x is not None else p.toe_x - support * person.height_m
-            trials.append(_make_trial(p, chain, person, heel))
+    for pid in sorted({t.participant for t in loaded}):
+        # One chain per participant, from the segment lengths of all their recordings.
+        mine = [t for t in loaded if t.participant == pid]
+        chain = _chain_of([t.lengths_m for t in mine], participants[pid])
+        for t in sorted(mine, key=lambda item: (item.trial, item.file, item.rise)):
+            trials.append(dataclasses.replace(t, chain=chain))
     excluded.sort(key=lambda x: (x.file, x.rise or 0))
     return DemoSet(
         trials=tuple(trials),
