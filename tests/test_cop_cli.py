@@ -32,5 +32,5 @@ def test_recording_without_forces_is_an_error_and_says_generated(
     assert status == 1
     assert "GENERATED" in captured.out
     assert "no rise with measured forces" in captured.err and str(recording) in captured.err
-    # The loader's messages name the user's file, never the temporary folder it links it into.
+    # The messages name the user's file, never a trial name of the loader's own.
     assert "P01_T01" not in captured.out + captured.err

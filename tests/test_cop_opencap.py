@@ -76,9 +76,7 @@ def test_demos_cop_command(subject4: tuple[Path, Path], capsys: pytest.CaptureFi
     assert "recorded" in text and "segments" in text and "chain" in text
 
 
-def test_segment_com_obeys_newton_against_the_vertical_force(
-    subject4: tuple[Path, Path], tmp_path: Path
-) -> None:
+def test_segment_com_obeys_newton_against_the_vertical_force(subject4: tuple[Path, Path]) -> None:
     """m·(z̈_com + g) of the segment model against the measured vertical force of both feet.
 
     An independent check of the model's centre of mass (not of its ZMP): after seat-off the
@@ -89,14 +87,11 @@ def test_segment_com_obeys_newton_against_the_vertical_force(
     import numpy as np
 
     from rewardlfd.human import com_kinematics
-    from rewardlfd.mocap import Participant, load_demonstrations, write_participants
+    from rewardlfd.mocap import Participant, load_recording
     from rewardlfd.model import GRAVITY
 
     trc, mot = subject4
-    (tmp_path / "P01_T01.trc").symlink_to(trc)
-    (tmp_path / "P01_T01_grf.mot").symlink_to(mot)
-    write_participants(tmp_path / "participants.csv", {1: Participant(1, WEIGHT_KG, HEIGHT_M)})
-    demos = load_demonstrations(tmp_path, OPENCAP_SET)
+    demos = load_recording(trc, Participant(4, WEIGHT_KG, HEIGHT_M), OPENCAP_SET, forces=mot)
     assert len(demos.trials) == 5
     weight = WEIGHT_KG * GRAVITY
     for trial in demos.trials:
