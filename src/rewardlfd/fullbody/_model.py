@@ -11,7 +11,10 @@ name            meaning (units)
 ==============  =========================================================================
 
 Build: :func:`build_model` writes an MJCF string with :mod:`xml.etree` from a
-:class:`~rewardlfd.fullbody._mass.MassProperties` and the tree of :mod:`rewardlfd.fullbody._tree`:
+:class:`~rewardlfd.fullbody._mass.MassProperties` and the tree of :mod:`rewardlfd.fullbody._tree`,
+one function per part (``_add_options``, ``_add_floor``, ``_add_chair``, ``_add_trunk``,
+``_add_seat``, ``_add_limbs`` with ``_add_link`` and ``_add_foot``, ``_add_actuators``,
+``_add_sensors``) on the poses of ``_layout``:
 
 * the trunk is the floating base and carries body, waist and head (the manual's body links 1-2
   and head links 1-2), each placed in its own frame and combined into one rigid body
@@ -479,7 +482,7 @@ def _add_chair(world: ET.Element, lay: _Layout, settings: RobotSettings) -> floa
 def _add_trunk(
     world: ET.Element, props: MassProperties, lay: _Layout, settings: RobotSettings
 ) -> ET.Element:
-    """Add the floating trunk: inertia, torso and head shapes, seat contact and sensor site."""
+    """Add the floating trunk with the inertia it carries and its torso and head shapes."""
     trunk = ET.SubElement(
         world, "body", name="trunk", pos=_fmt(lay.base_p0), quat=_fmt(_quat(lay.base_r0))
     )
@@ -510,6 +513,12 @@ def _add_trunk(
         pos=_fmt(lay.base_r0.T @ (head - lay.base_p0)),
         rgba=".8 .8 .85 1",
     )
+    return trunk
+
+
+def _add_seat(trunk: ET.Element, lay: _Layout, settings: RobotSettings) -> None:
+    """Add the seat contact under the hips and the site of its touch sensor."""
+    world_axes = _fmt(np.concatenate([lay.seat_axes[:, 0], lay.seat_axes[:, 1]]))
     ET.SubElement(
         trunk,
         "geom",
@@ -533,7 +542,6 @@ def _add_trunk(
         xyaxes=world_axes,
         rgba="0 0 0 0",
     )
-    return trunk
 
 
 def _is_foot(j: JointSpec) -> bool:
@@ -709,6 +717,7 @@ def build_model(
     world = _add_floor(root, settings)
     seat_top = _add_chair(world, lay, settings)
     trunk = _add_trunk(world, props, lay, settings)
+    _add_seat(trunk, lay, settings)
     _add_limbs(trunk, props, lay, settings)
     _add_actuators(root, lay.joints, settings)
     _add_sensors(root, lay.joints)
