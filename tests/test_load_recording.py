@@ -83,5 +83,6 @@ def test_errors_name_the_real_file(generated: tuple[Path, Participant], tmp_path
     with pytest.raises(InputError) as info:
         load_recording(broken, person)
     assert info.value.file == str(broken) and "P01_T01" not in str(info.value)
-    with pytest.raises(InputError, match="weight_kg"):
+    with pytest.raises(InputError, match="weight_kg") as info:
         load_recording(recording, Participant(2, 5.0, 1.68))
+    assert info.value.file == str(recording)

@@ -304,15 +304,15 @@ def _trial_number(path: Path) -> int:
         return 1
 
 
-def _check_person(person: Participant) -> None:
+def _check_person(path: Path, person: Participant) -> None:
     for field, value, (lo, hi), unit in (
         ("weight_kg", person.weight_kg, _WEIGHT_RANGE_KG, "kg"),
         ("height_m", person.height_m, _HEIGHT_RANGE_M, "m"),
     ):
         if not (math.isfinite(value) and lo <= value <= hi):
             raise InputError(
-                None,
-                f"participant {person.id} {field}",
+                path,
+                f"{field} of participant {person.id}",
                 f"a number in [{lo:g}, {hi:g}] {unit}",
                 f"{value:g}",
             )
@@ -364,7 +364,7 @@ def load_recording(
     for file, what in ((path, "recording"), (force_file, "force file")):
         if file is not None and not file.is_file():
             raise InputError(file, what, "an existing file")
-    _check_person(participant)
+    _check_person(path, participant)
     number = _trial_number(path) if trial is None else trial
     rises, excluded, generated = _rises(path, participant, number, settings, force_file)
     trials = _trials(rises, participant, settings) if rises else []
