@@ -2,9 +2,9 @@
 
 Readers
 -------
-- :func:`read_forces` reads an OpenSim storage file with OpenSim's own ``TimeSeriesTable``
-  (header up to ``endheader``, then ``time`` and the columns). A plate is every prefix ``P`` with
-  the columns ``P_vx P_vy P_vz`` (force on the body, N) and ``P_px P_py P_pz`` (centre of
+- :func:`read_forces` reads an OpenSim storage file (header up to ``endheader``, then ``time``
+  and the columns, tab separated) with the package's own text reader. A plate is every prefix
+  ``P`` with the columns ``P_vx P_vy P_vz`` (force on the body, N) and ``P_px P_py P_pz`` (centre of
   pressure, m, lab frame), e.g. ``ground_force_1``; ``P_mx P_my P_mz`` (free moment, N·m) when
   present. ``nRows``/``nColumns`` of the header are checked against the data.
 - :func:`read_c3d_forces` reads the force platforms of a C3D file through ezc3d's force-platform
@@ -138,8 +138,52 @@ def _plates_from_columns(
     return names, force, cop
 
 
+def _storage_header(path: Path, lines: list[str]) -> tuple[dict[str, str], int]:
+    """Return the ``key=value`` lines before ``endheader`` and the index after it."""
+    header: dict[str, str] = {}
+    for i, line in enumerate(lines):
+        text = line.strip()
+        if text == "endheader":
+            return header, i + 1
+        key, sep, value = text.partition("=")
+        if sep:
+            header[key.strip()] = value.strip()
+    raise InputError(
+        path,
+        "header",
+        "header lines ended by a line 'endheader', then the column labels",
+        f"no 'endheader' in {len(lines)} line{'s' if len(lines) != 1 else ''}",
+    )
+
+
+def _storage_labels(path: Path, lines: list[str], start: int) -> tuple[list[str], int]:
+    """Return the column labels after ``endheader`` (``time`` first) and the next index."""
+    while start < len(lines) and not lines[start].strip():
+        start += 1
+    if start == len(lines):
+        raise InputError(path, "column labels", "a line 'time<tab>...' after endheader", "none")
+    labels = [label.strip() for label in lines[start].split("\t")]
+    while labels and not labels[-1]:
+        labels.pop()
+    if not labels or labels[0].lower() != "time":
+        raise InputError(
+            path, "time column", "a first column 'time'", repr(lines[start][:60].strip())
+        )
+    if "" in labels:
+        raise InputError(
+            path, f"column {labels.index('') + 1} label", "a column label", "an empty field"
+        )
+    return labels, start + 1
+
+
 def read_forces(path: str | Path) -> ForcePlates:
     """Read the force plates of an OpenSim ``.mot``/``.sto`` file.
+
+    The file is header lines (the first may be free text; ``key=value`` lines such as
+    ``nRows=``, ``nColumns=``) up to a line ``endheader``, the tab-separated column labels with
+    ``time`` first, and one tab-separated row of numbers per sample. Empty fields are missing
+    values (refused for ``time`` and for forces), empty trailing fields are ignored, any other
+    field that is not a decimal number is refused.
 
     Parameters
     ----------
@@ -154,28 +198,28 @@ def read_forces(path: str | Path) -> ForcePlates:
     Raises
     ------
     InputError
-        The file is missing, empty or unreadable, ``nRows``/``nColumns`` of its header disagree
-        with the data, it has no plate columns, its time is not increasing, its values are not
-        finite, or its centres of pressure look like millimetres.
+        The file is missing, empty, binary or has no ``endheader``; ``nRows``/``nColumns`` of
+        its header disagree with the data; a row is truncated or holds a field that is not a
+        number; it has no ``time`` column or no plate columns; its time is not increasing, its
+        forces are not finite, or its centres of pressure look like millimetres.
     """
+    from rewardlfd.mocap._trc import _numeric_rows, _text_lines
+
     path = Path(path)
     if not path.is_file():
         raise InputError(path, "file", "an existing force file (.mot or .sto)", "no such file")
     if path.stat().st_size == 0:
         raise InputError(path, "file", "an OpenSim force file (.mot or .sto)", "an empty file")
-    from rewardlfd.mocap._trc import _first_line, _meta, _opensim
-
-    osim = _opensim()
-    try:
-        table = osim.TimeSeriesTable(str(path))
-    except Exception as exc:  # OpenSim raises RuntimeError for every bad file
-        raise InputError(
-            path, "force file", "a readable OpenSim storage file (.mot/.sto)", _first_line(exc)
-        ) from exc
-    n_rows, n_cols = int(table.getNumRows()), int(table.getNumColumns())
+    lines = _text_lines(path, "force file", free=1)
+    header, start = _storage_header(path, lines)
+    labels, start = _storage_labels(path, lines, start)
+    rows = [(i + 1, lines[i]) for i in range(start, len(lines)) if lines[i].strip()]
+    n_rows, n_cols = len(rows), len(labels) - 1
     for key, read in (("nRows", n_rows), ("nColumns", n_cols + 1)):
-        announced = _meta(table, key)
-        if announced is not None and (not announced.isdigit() or int(announced) != read):
+        announced = header.get(key)
+        if announced is not None and (
+            not announced.isascii() or not announced.isdigit() or int(announced) != read
+        ):
             raise InputError(
                 path,
                 f"header {key}",
@@ -184,12 +228,11 @@ def read_forces(path: str | Path) -> ForcePlates:
             )
     if n_rows < 2:
         raise InputError(path, "data", "at least two samples", f"{n_rows}")
-    matrix = table.getMatrix()
-    data = np.array(matrix.to_numpy(), dtype=float, copy=True)
-    time = np.array(list(table.getIndependentColumn()), dtype=float)
+    table = _numeric_rows(path, rows, len(labels), lambda j: f"column {labels[j]}", required=1)
+    time, data = table[:, 0], table[:, 1:]
     if not (np.all(np.isfinite(time)) and np.all(np.diff(time) > 0)):
         raise InputError(path, "time", "strictly increasing finite times (s)", "not increasing")
-    names, force, cop = _plates_from_columns(path, list(table.getColumnLabels()), data)
+    names, force, cop = _plates_from_columns(path, labels[1:], data)
     if not np.all(np.isfinite(force)):
         bad = np.argwhere(~np.isfinite(force))[0]
         raise InputError(
