@@ -415,7 +415,10 @@ def open_client(scheduler: str | None = None, workers: int | None = None) -> Ite
     """
     import os
 
-    from distributed import Client, LocalCluster
+    from rewardlfd.util.extras import require
+
+    distributed = require("distributed", "sweep", "dask.distributed tasks")
+    Client, LocalCluster = distributed.Client, distributed.LocalCluster
 
     if scheduler:
         with Client(scheduler, timeout="30s") as client:
@@ -478,7 +481,9 @@ def map_tasks(
     list
         The results in the order of ``items`` (an exception where a task failed).
     """
-    from distributed import as_completed
+    from rewardlfd.util.extras import require
+
+    as_completed = require("distributed", "sweep", "dask.distributed tasks").as_completed
 
     if not items:
         return []
@@ -661,9 +666,12 @@ def sweep(
     SweepResult
         The table and the counts.
     """
-    import pandas as pd
-
     from rewardlfd.app.config import with_seed
+    from rewardlfd.util.extras import require
+
+    pd = require("pandas", "sweep", "a sweep (its table)")
+    require("pyarrow", "sweep", "a sweep (its parquet file)")
+    require("distributed", "sweep", "a sweep (its dask.distributed tasks)")
 
     out = Path(out_dir)
     cells_dir = out / "cells"

@@ -113,12 +113,18 @@ def main(argv: Sequence[str] | None = None) -> int:
     -------
     int
         The exit status: 0 on success, 1 when the input could not be used or an output could not
-        be written (one line on stderr naming the file), 2 on usage errors.
+        be written (one line on stderr naming the file), 2 on usage errors and when the command
+        needs an extra that is not installed (one line on stderr saying how to install it).
     """
+    from rewardlfd.util.extras import MissingExtra
+
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
         status: int = args.handler(args)
+    except MissingExtra as exc:
+        print(f"rewardlfd: error: {exc}", file=sys.stderr)
+        return 2
     except InputError as exc:
         print(f"rewardlfd: error: {exc}", file=sys.stderr)
         return 1

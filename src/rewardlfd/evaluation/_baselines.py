@@ -227,8 +227,15 @@ def dmp_trajectory(
     -------
     q_des, qd_des : ndarray, shape (n, 3)
         Desired angles (rad) and speeds (rad/s).
+
+    Raises
+    ------
+    rewardlfd.util.extras.MissingExtra
+        ``movement_primitives`` is not installed (the ``baselines`` extra).
     """
-    from movement_primitives.dmp import DMP
+    from rewardlfd.util.extras import require
+
+    DMP = require("movement_primitives.dmp", "baselines", "the DMP baseline").DMP
 
     a = np.asarray(q0, dtype=float)
     b = np.asarray(q_end, dtype=float)
@@ -558,8 +565,12 @@ def baseline_rows(
     innovation: MotionResult,
     reward_only: MotionResult,
     baseline_settings: BaselineSettings | None = None,
+    notes: list[str] | None = None,
 ) -> tuple[BaselineRow, ...]:
     """Simulate and score every method of :data:`BASELINE_METHODS` (the baselines table).
+
+    Without ``movement_primitives`` (the ``baselines`` extra) the ``dmp`` row is left out and
+    the reason is appended to ``notes``; the other methods are scored as usual.
 
     Parameters
     ----------
@@ -583,13 +594,16 @@ def baseline_rows(
         :func:`rewardlfd.evaluation._front.imitation_innovation_front`).
     baseline_settings : BaselineSettings, optional
         Parameters of the baselines.
+    notes : list of str, optional
+        Receives one line per method left out.
 
     Returns
     -------
     tuple of BaselineRow
-        In the order of :data:`BASELINE_METHODS`.
+        In the order of :data:`BASELINE_METHODS` (without ``dmp`` when it was left out).
     """
     from rewardlfd.optimise._fitness import make_problem
+    from rewardlfd.util.extras import MissingExtra
 
     bs = BaselineSettings() if baseline_settings is None else baseline_settings
     problem = make_problem("imitation", template, settings, chain, limits, q0, q_end)
@@ -599,10 +613,14 @@ def baseline_rows(
         "retargeting": retarget(
             mean_q, problem.q0, problem.q_end, t, limits.joint_min_rad, limits.joint_max_rad
         ),
-        "dmp": dmp_trajectory(
-            trajectories, problem.q0, problem.q_end, t, bs.dmp_weights_per_dim, bs.dmp_scaling
-        ),
     }
+    try:
+        desired["dmp"] = dmp_trajectory(
+            trajectories, problem.q0, problem.q_end, t, bs.dmp_weights_per_dim, bs.dmp_scaling
+        )
+    except MissingExtra as exc:
+        if notes is not None:
+            notes.append(f"dmp baseline skipped: {exc}")
     rows = [
         row_from_evaluation(name, problem, ev, bs.standing_tol_rad)
         for name, ev in zip(desired, evaluate_desired_batch(problem, desired.values()), strict=True)
@@ -630,11 +648,14 @@ class MethodComparison:
         The baselines table, in the order of :data:`BASELINE_METHODS`.
     seconds : float
         Wall time of both, s.
+    notes : tuple of str
+        Methods left out and why (the DMP baseline without the ``baselines`` extra).
     """
 
     front: Any
     rows: tuple[BaselineRow, ...]
     seconds: float
+    notes: tuple[str, ...] = ()
 
 
 def compare_methods(
@@ -681,8 +702,9 @@ def compare_methods(
     start = time.perf_counter()
     q0, q_end = imitation.q0, imitation.q_end
     front = imitation_innovation_front(template, settings, chain, limits, q0, q_end, front_settings)
+    notes: list[str] = []
     rows = baseline_rows(
         trajectories, template, settings, chain, limits, q0, q_end, imitation, innovation,
-        front.reward_only, baseline_settings,
+        front.reward_only, baseline_settings, notes,
     )  # fmt: skip
-    return MethodComparison(front, rows, time.perf_counter() - start)
+    return MethodComparison(front, rows, time.perf_counter() - start, tuple(notes))

@@ -36,8 +36,13 @@ def import_mujoco() -> Any:
     -------
     module
         ``mujoco``.
-    """
-    choose_gl_backend()
-    import mujoco
 
-    return mujoco
+    Raises
+    ------
+    rewardlfd.util.extras.MissingExtra
+        MuJoCo is not installed (the ``fullbody`` extra).
+    """
+    from rewardlfd.util.extras import require
+
+    choose_gl_backend()
+    return require("mujoco", "fullbody", "the full-body simulation (MuJoCo)")

@@ -219,7 +219,9 @@ def _roll_out(
     mujoco: Any, models: list[Any], starts: list[_Start], threads: int | None
 ) -> list[tuple[FloatArray | None, FloatArray | None]]:
     """Step runs of equal length with ``mujoco.rollout``; (None, None) for a run that warned."""
-    from mujoco import rollout
+    from rewardlfd.util.extras import require
+
+    rollout = require("mujoco.rollout", "fullbody", "the batched full-body simulation")
 
     nu = models[0].nu
     nstep = starts[0].ctrl.shape[0] * starts[0].substeps

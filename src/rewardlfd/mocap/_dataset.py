@@ -199,15 +199,12 @@ class DemoSet:
 
         Raises
         ------
-        ImportError
-            pandas is not installed (it is an optional dependency).
+        rewardlfd.util.extras.MissingExtra
+            pandas is not installed (it comes with the ``sweep`` extra).
         """
-        try:
-            import pandas as pd
-        except ImportError as exc:
-            raise ImportError(
-                "DemoSet.to_dataframe needs pandas: pip install pandas (or rewardlfd[test])"
-            ) from exc
+        from rewardlfd.util.extras import require
+
+        pd = require("pandas", "sweep", "DemoSet.to_dataframe")
         rows: list[dict[str, Any]] = []
         for t in self.trials:
             rows.append(
