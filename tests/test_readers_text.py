@@ -13,7 +13,10 @@ import pytest
 from rewardlfd.errors import InputError
 from rewardlfd.mocap import read_forces, read_trc
 
-OPENCAP = Path(os.environ.get("REWARDLFD_OPENCAP", "/work/shared/data/opencap"))
+OPENCAP = Path(
+    os.environ.get("REWARDLFD_OPENCAP_DIR")
+    or Path(__file__).resolve().parents[1].parent / "shared" / "data" / "opencap"
+)
 
 HEADER = (
     "PathFileType\t4\t(X/Y/Z)\tsmall.trc\n"
