@@ -32,11 +32,14 @@ _REQUIREMENT = re.compile(r"^\s*([A-Za-z0-9_.\-]+(?:\[[A-Za-z0-9_,.\-]+\])?)\s*>
 
 
 def floors(pyproject: Path) -> list[str]:
-    """Return ``name==floor`` for every dependency and test extra of ``pyproject``."""
+    """Return ``name==floor`` for every dependency and every extra of ``pyproject``."""
     project = tomllib.loads(pyproject.read_text(encoding="utf-8"))["project"]
-    requirements = [*project["dependencies"], *project["optional-dependencies"]["test"]]
+    extras = project["optional-dependencies"].values()
+    requirements = [*project["dependencies"], *(r for extra in extras for r in extra)]
     pins = []
     for requirement in requirements:
+        if requirement.startswith(f"{project['name']}["):  # an extra made of other extras
+            continue
         match = _REQUIREMENT.match(requirement)
         if match is None:
             raise SystemExit(f"{pyproject}: dependency {requirement!r} declares no floor (>=)")

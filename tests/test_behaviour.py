@@ -10,9 +10,9 @@ from typing import Any
 import numpy as np
 import pytest
 
-from rewardlfd import human as behaviour
 from rewardlfd.constants import PAPER_GROUP_E
 from rewardlfd.human import HumanSettings, RtpmSettings, segment_zmp
+from rewardlfd.human import _behaviour as behaviour
 from rewardlfd.mocap import DemoSet, Participant, Trial
 from rewardlfd.model import human_chain
 from rewardlfd.reward import RewardSpec
@@ -272,7 +272,9 @@ def test_figures_and_cli(
         assert human == HumanSettings()  # from the configuration
         return behaviour.human_behaviour(demos, settings, human)
 
-    monkeypatch.setattr(behaviour, "human_behaviour_from_folder", fake_from_folder)
+    import rewardlfd.cli.rtpm
+
+    monkeypatch.setattr(rewardlfd.cli.rtpm, "human_behaviour_from_folder", fake_from_folder)
     out = tmp_path / "out"
     status = main(
         [

@@ -4,16 +4,26 @@ from __future__ import annotations
 
 import doctest
 import importlib
+import importlib.util
 import pkgutil
+from pathlib import Path
 
 import pytest
 
 import rewardlfd
 
-MODULES = sorted(
+
+def _has_examples(name: str) -> bool:
+    """Whether the module's source holds a doctest prompt (read, not imported)."""
+    spec = importlib.util.find_spec(name)
+    return bool(spec and spec.origin and ">>> " in Path(spec.origin).read_text(encoding="utf-8"))
+
+
+ALL_MODULES = sorted(
     [rewardlfd.__name__]
     + [m.name for m in pkgutil.walk_packages(rewardlfd.__path__, f"{rewardlfd.__name__}.")]
 )
+MODULES = [name for name in ALL_MODULES if _has_examples(name)]
 FLAGS = doctest.ELLIPSIS | doctest.NORMALIZE_WHITESPACE
 
 
@@ -27,6 +37,12 @@ def test_docstring_examples_run(name: str) -> None:
             continue
         result = runner.run(test, out=failures.append)
         assert result.failed == 0, "".join(failures)
+
+
+def test_the_modules_with_examples_are_found() -> None:
+    # the runner covers every module whose source has an example, and only those
+    assert "rewardlfd.optimise._optimise" in MODULES and "rewardlfd.model._chain" in MODULES
+    assert "rewardlfd.errors" in ALL_MODULES and "rewardlfd.errors" not in MODULES
 
 
 @pytest.mark.parametrize(

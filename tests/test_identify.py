@@ -216,21 +216,41 @@ def test_fit_refuses_a_zmp_that_never_returns() -> None:
 # ------------------------------------------------------------------ real data
 
 
-def test_table1_on_real_data(hoap3_data: Path) -> None:
+def _table1_on_the_log(hoap3_data: Path) -> tuple[float, float, np.ndarray]:
+    """Table 1's ZMP RMSE against the sensors and its peak knee torque along the real log."""
     log = read_log(hoap3_data / "levantate.csv")
     zmp = read_zmp(hoap3_data / "ZMP_left_leg", hoap3_data / "ZMP_right_leg")
     qd, qdd = savgol_derivatives(log.q, log.period_s)
     chain = hoap3_table1()
     rmse = float(np.sqrt(np.mean((chain.zmp(log.q, qd, qdd) - zmp) ** 2)))
-    # issue 5: Table 1 gives about 12 mm with point masses and Savitzky–Golay derivatives
+    knee = float(np.max(np.abs(chain.inverse_dynamics(log.q, qd, qdd)[:, 1])))
+    return rmse, knee, zmp
+
+
+def test_table1_on_real_data_within_physical_bounds(hoap3_data: Path) -> None:
+    rmse, knee, zmp = _table1_on_the_log(hoap3_data)
+    # A sign, axis or unit error gives an error of the ZMP's own size (its range is −61…+65 mm);
+    # the chain's point masses cannot explain the sensors to better than a few mm.
+    assert 0.003 < rmse < 0.030
+    # The lumped knee (two motors of 9 N·m at the HOAP-3's mass) stays under its limit on a
+    # recorded rise, and above what holding the thighs alone needs.
+    chain = hoap3_table1()
+    scaled = knee * robot_mass_kg(hoap3_data / "mass_properties.json") / chain.total_mass
+    assert 1.0 < knee < 18.0 and scaled < 18.0
+    assert liftoff_index(zmp) == 190  # a sample index of the sensors: exact
+
+
+@pytest.mark.regression
+def test_table1_on_real_data_regression(hoap3_data: Path) -> None:
+    rmse, knee, _ = _table1_on_the_log(hoap3_data)
+    chain = hoap3_table1()
+    # Pinned values of the current derivatives (Savitzky–Golay, window and order of
+    # rewardlfd.hoap3): a change of the filter moves them; the bounds above must hold regardless.
     assert rmse == pytest.approx(0.012, abs=0.001)
-    # issue 5: the lumped knee torque of Table 1 peaks at 7.0 N·m, 12.5 N·m scaled to 8.80 kg
-    knee = np.max(np.abs(chain.inverse_dynamics(log.q, qd, qdd)[:, 1]))
     assert knee == pytest.approx(7.0, abs=0.05)
     assert knee * robot_mass_kg(hoap3_data / "mass_properties.json") / chain.total_mass == (
         pytest.approx(12.5, abs=0.1)
     )
-    assert liftoff_index(zmp) == 190
 
 
 def test_identification_on_real_data_beats_table1(hoap3_data: Path) -> None:
@@ -261,9 +281,9 @@ def test_cli_identify_json_and_missing_data(
 
 
 def test_missing_recordings_give_a_clear_error(monkeypatch: pytest.MonkeyPatch) -> None:
-    import rewardlfd.util.paths
+    import rewardlfd.hoap3._identify
 
-    monkeypatch.setattr(rewardlfd.util.paths, "hoap3_file", lambda name: None)
+    monkeypatch.setattr(rewardlfd.hoap3._identify, "hoap3_file", lambda name: None)
     with pytest.raises(InputError, match=r"levantate.csv: expected the HOAP-3 recording"):
         identify_hoap3()
 

@@ -8,10 +8,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from rewardlfd import evaluation as ob
 from rewardlfd import markov
 from rewardlfd.app.validation import validate_folder
 from rewardlfd.cli import main
+from rewardlfd.evaluation import _objective as ob
 from rewardlfd.model import human_chain
 
 Q0 = np.array([0.3, -1.8, 1.6])

@@ -22,6 +22,7 @@ from rewardlfd.fullbody import (
     replay_recording,
 )
 from rewardlfd.hoap3 import read_log
+from rewardlfd.util.paths import hoap3_dir
 
 pytest.importorskip("mujoco", reason="MuJoCo is a dependency: pip install -e .")
 
@@ -158,8 +159,17 @@ def test_first_standing_skips_the_failing_candidate(recording, props) -> None:
     assert index == 1 and [o.name for o in tried] == ["fast", "recorded"]
 
 
-def test_replay_of_the_recording(hoap3_data: Path, props) -> None:
-    replay = replay_recording(mass_properties=props)
+@pytest.fixture(scope="module")
+def recorded_replay():
+    """The real recording replayed once for the tests of this module that read it."""
+    folder = hoap3_dir()
+    if folder is None:
+        pytest.skip("HOAP-3 recordings not found (REWARDLFD_HOAP3_DIR or ../shared/data/hoap3)")
+    return replay_recording(mass_properties=read_mass_properties(folder / "mass_properties.json"))
+
+
+def test_replay_of_the_recording(recorded_replay) -> None:
+    replay = recorded_replay
     o = replay.execution.outcome
     assert o.outcome == "stood", o
     # Stood up as the real one: final COM height and trunk lean of the recorded kinematics
@@ -179,7 +189,9 @@ def test_replay_of_the_recording(hoap3_data: Path, props) -> None:
     # and a sign, axis or frame error gives errors of the ZMP's own size, > 40 mm.
     assert replay.cop_rmse_m < 0.013
     assert abs(replay.cop_bias_m) < 0.005
-    assert replay.chain_rmse_m["table1"] == pytest.approx(0.0103, abs=0.0005)  # Table 1: 10.3 mm
+    # Table 1's chain on the same samples: within what a point-mass chain can do (bounds), the
+    # pinned value in test_replay_regression.
+    assert 0.003 < replay.chain_rmse_m["table1"] < 0.030
     # Each foot against its own sensors, on the samples where it carries load.
     after = slice(replay.liftoff_index, n)
     for k, foot in enumerate(("right", "left")):
@@ -340,3 +352,11 @@ def test_a_plan_written_by_the_tool_brings_its_3_link_zmp(tmp_path: Path, record
     (tmp_path / "plan.csv").write_text("t,zmp\n0,0\n", encoding="utf-8")
     with pytest.raises(InputError, match=r"plan\.csv: column 't_s'.*trajectory CSV"):
         execution_record(tmp_path / "plan_hoap3.csv")
+
+
+@pytest.mark.regression
+def test_replay_regression(recorded_replay) -> None:
+    replay = recorded_replay
+    # Pinned at the current sensor filter and lift-off rule (Table 1: 10.3 mm on the samples
+    # after lift-off); the physical bounds are in test_replay_of_the_recording.
+    assert replay.chain_rmse_m["table1"] == pytest.approx(0.0103, abs=0.0005)

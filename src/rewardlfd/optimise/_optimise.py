@@ -58,8 +58,13 @@ Array = NDArray[np.float64]
 class Verdict(Protocol):
     """What a verifier says of one plan it tried: the plan's name and its outcome in words."""
 
-    name: str
-    outcome: str
+    @property
+    def name(self) -> str:
+        """The plan's name."""
+
+    @property
+    def outcome(self) -> str:
+        """What happened to it, in words (``"stood"``, ``"slipped"`` …)."""
 
 
 Verifier = Callable[[Sequence[tuple[str, "MotionResult"]]], tuple[int | None, Sequence[Verdict]]]
