@@ -1,4 +1,4 @@
-"""The benchmark's rounds: alternating, every kernel on every thread count, medians reported."""
+"""The benchmark's rounds: alternating, every call on every thread count, medians reported."""
 
 from __future__ import annotations
 
@@ -57,7 +57,7 @@ def test_rates_are_medians_over_the_rounds(monkeypatch) -> None:
     assert d["engine_evals_per_s_per_core_one_thread"] == pytest.approx(400.0)
     n_samples = EngineSettings(duration_s=0.5).n_samples
     assert d["engine_ns_per_step"] == pytest.approx(1e9 / (400.0 * n_samples))
-    assert np.isfinite(d["max_previous_difference"])
+    assert np.isfinite(d["max_fitness_difference"])
 
 
 def test_cli_bench_reports_its_rounds(capsys) -> None:
@@ -69,6 +69,7 @@ def test_cli_bench_reports_its_rounds(capsys) -> None:
     assert main(["bench", "--json", "--seconds", "0.04", "--rounds", "2", "--reference", "1"]) == 0
     data = json.loads(capsys.readouterr().out)
     assert data["rounds"] == 2
-    for name in ("engine", "previous"):
-        assert data[f"{name}_evals_per_s_per_core"] > 0
-        assert data[f"{name}_evals_per_s_per_core_one_thread"] > 0
+    assert data["engine_evals_per_s_per_core"] > 0
+    assert data["engine_evals_per_s_per_core_one_thread"] > 0
+    # the package times its kernel and the reference; the previous kernel is benchmarks' alone
+    assert not any(key.startswith("previous") for key in data)

@@ -5,7 +5,6 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from rewardlfd.constants import DIVERGED_VIOLATION
 from rewardlfd.model import hoap3_limits, hoap3_table1
 from rewardlfd.optimise import (
     EngineSettings,
@@ -51,7 +50,7 @@ def _problem(mode, template, setup, settings=None, **kw):
 def test_fast_equals_reference_imitation(template, setup, horizon, form) -> None:
     settings = EngineSettings(horizon=horizon, imitation_fitness=form)
     problem = _problem("imitation", template, setup, settings)
-    assert (problem.inputs.typicality_weight > 0) == (form == "paper+typicality")
+    assert (problem.inputs.objective.typicality_weight > 0) == (form == "paper+typicality")
     vias = np.array([FEASIBLE_VIA, INFEASIBLE_VIA, (0.55, -1.3, 1.1)])
     out = problem.evaluate(vias)
     for via, row in zip(vias, out, strict=True):
@@ -126,18 +125,56 @@ def test_steps_must_match_the_human_rtpm(template, setup) -> None:
         _problem("imitation", template, setup, EngineSettings(n_steps=50))
 
 
-def test_kernel_inputs_are_the_kernels_parameters(template, setup) -> None:
+def test_kernel_records_hold_the_problem(template, setup) -> None:
+    # one record per part of the computation, each a tuple of arrays and scalars (what numba
+    # compiles), built from the public objects by make_problem
+    from rewardlfd import optimise
+
+    chain, limits, q0, q1 = setup
+    settings = EngineSettings(horizon=3)
+    problem = _problem("imitation", template, setup, settings)
+    inputs = problem.inputs
+    assert isinstance(inputs, optimise.KernelInputs)
+    records = {
+        "plant": optimise.KernelPlant,
+        "servo": optimise.KernelServo,
+        "limits": optimise.KernelLimits,
+        "reward": optimise.KernelReward,
+        "resampling": optimise.KernelResampling,
+        "objective": optimise.KernelObjective,
+    }
+    assert inputs._fields == tuple(records)
+    for name, record in records.items():
+        value = getattr(inputs, name)
+        assert type(value) is record
+        for field in value:
+            assert isinstance(field, np.ndarray | float | int | bool)
+    plant, servo, kernel_limits, reward, resampling, objective = inputs
+    np.testing.assert_array_equal(plant.mass_moments, chain.mass_moments)
+    assert plant.total_mass == chain.total_mass and plant.gravity == chain.gravity
+    np.testing.assert_array_equal(servo.q_start, q0)
+    np.testing.assert_array_equal(servo.q_end, q1)
+    assert servo.n_samples == settings.n_samples and servo.dt == settings.dt_s
+    assert servo.duration == (settings.n_samples - 1) * settings.dt_s
+    np.testing.assert_array_equal(kernel_limits.torque, limits.torque_nm)
+    assert kernel_limits.zmp_lo == limits.zmp_m[0] + settings.zmp_safety_m
+    assert kernel_limits.zmp_hi == limits.zmp_m[1] - settings.zmp_safety_m
+    assert reward.kind == 0 and reward.zmp_weight.shape == (settings.n_samples,)
+    assert resampling.left.shape == resampling.weight.shape == (template.n_steps,)
+    assert resampling.slot.shape == (settings.n_samples,)
+    assert resampling.right.max() == resampling.slot.max()  # the last slot is read
+    assert objective.ahead.shape == (3, template.n_states) and problem.horizon == 3
+    assert problem.bound == objective.bound > 0
+
+
+def test_kernel_takes_the_records_positionally(template, setup) -> None:
     import inspect
 
+    from rewardlfd.optimise import KernelInputs
     from rewardlfd.optimise._fast import evaluate_population
-    from rewardlfd.optimise._fitness import KernelInputs
 
     params = list(inspect.signature(evaluate_population.py_func).parameters)
-    assert params[:2] == ["x", "n_threads"] and params[-1] == "out"
-    assert list(KernelInputs._fields) == params[2:-1]
-    problem = _problem("imitation", template, setup)
-    assert isinstance(problem.inputs, KernelInputs)
-    assert problem.bound == problem.inputs.bound > 0
+    assert params == ["x", "n_threads", *KernelInputs._fields, "out"]
 
 
 def test_penalty_puts_infeasible_above_the_bound() -> None:
@@ -161,7 +198,7 @@ def test_horizon_table_is_the_markov_prediction(template, setup, horizon) -> Non
     assert problem.horizon == (n_pred if horizon == "open_loop" else horizon)
     # the kernel's table reproduces horizon_prediction on any profile (here a human one)
     r = template.profiles[0]
-    ahead = problem.inputs.ahead
+    ahead = problem.inputs.objective.ahead
     k = np.arange(n_pred)
     anchor = (k // problem.horizon) * problem.horizon
     states = markov.bin_index(r[anchor], template.edges)
@@ -186,35 +223,6 @@ def test_every_candidate_is_evaluated_once_whatever_the_blocks(template, setup, 
     out = problem.evaluate(vias)
     single = np.concatenate([problem.evaluate(v[None]) for v in vias[:: max(1, n_cand // 4)]])
     np.testing.assert_array_equal(out[:: max(1, n_cand // 4)], single)
-
-
-@pytest.mark.slow
-def test_kernel_equals_the_previous_kernel_bit_for_bit(template, setup, rng) -> None:
-    # Without fastmath both kernels evaluate the same expressions in the same order, the new one
-    # with selects instead of branches, so every output is bit-identical. Both are compiled
-    # serially here (bit-identity needs neither the cache nor the parallel build).
-    from numba import njit
-
-    from rewardlfd.optimise import _fast, _fast_previous
-
-    new = njit(fastmath=False)(_fast.evaluate_population.py_func)
-    old = njit(fastmath=False)(_fast_previous.evaluate_population.py_func)
-    lo, hi = np.array(_problem("imitation", template, setup).bounds).T
-    vias = lo + (hi - lo) * rng.random((21, 3))
-    # infeasible (knee torque), far outside (no lift-off, saturation), and a fall (diverges)
-    vias[:3] = [INFEASIBLE_VIA, (1.5, -2.5, 2.5), (-1.5, 0.5, -2.5)]
-    vias[3] = FEASIBLE_VIA
-    for horizon in (1, "open_loop"):
-        settings = EngineSettings(horizon=horizon, imitation_fitness="paper")
-        problem = _problem("imitation", template, setup, settings)
-        x = problem.candidates(vias)
-        out_new = np.empty((x.shape[0], 8))
-        out_old = np.empty((x.shape[0], 8))
-        new(x, 2, *problem.inputs, out_new)
-        old(x, *_fast_previous.previous_arguments(problem.inputs), out_old)
-        violation = out_new[:, OUT_COLUMNS.index("violation")]
-        assert (violation == 0).any() and (violation >= DIVERGED_VIOLATION).any()
-        np.testing.assert_array_equal(out_new, out_old)
 
 
 def test_batched_reference_equals_one_by_one(template, setup) -> None:

@@ -162,7 +162,7 @@ def test_other_rewards_and_the_timed_imitation_agree_with_the_reference(
 ) -> None:
     import dataclasses
 
-    from rewardlfd.optimise import _fast_previous, evaluate_reference
+    from rewardlfd.optimise import evaluate_reference
 
     template = dataclasses.replace(synthetic_template(), kind=kind, weights=weights)
     q0, q1 = default_postures()
@@ -178,9 +178,3 @@ def test_other_rewards_and_the_timed_imitation_agree_with_the_reference(
         np.testing.assert_allclose(
             row[_fast.OUT_COLUMNS.index("mean_reward")], ref.mean_reward, rtol=1e-8
         )
-    if fitness == "paper":  # the previous kernel knows the three fitness functions of the paper
-        previous = np.empty_like(out)
-        _fast_previous.evaluate_population(
-            problem.candidates(vias), *_fast_previous.previous_arguments(problem.inputs), previous
-        )
-        np.testing.assert_allclose(out, previous, rtol=1e-9)

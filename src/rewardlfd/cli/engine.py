@@ -43,9 +43,9 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
         "bench",
         help="fitness evaluations per second: compiled engine vs a solve_ivp reference",
         description=(
-            "Measure, in one run, the fitness evaluations per second of the compiled engine, of "
-            "the previous kernel (on one thread and on all threads) and of a straightforward "
-            "per-candidate scipy.integrate.solve_ivp reference (3 s motion, 1 kHz output)."
+            "Measure, in one run, the fitness evaluations per second of the compiled engine (on "
+            "one thread and on all threads) and of a straightforward per-candidate "
+            "scipy.integrate.solve_ivp reference (3 s motion, 1 kHz output)."
         ),
     )
     bench.add_argument("--json", action="store_true", help="print the numbers as JSON")
@@ -191,21 +191,10 @@ def _bench(args: argparse.Namespace) -> int:
         f"medians of {d['rounds']} alternating rounds:",
         f"  {'kernel':<10} {'threads':>7} {'evals/s':>10} {'per core':>10} {'ns/step':>8}"
         "   (evals/s: wall clock; per core: per CPU second)",
-    ]
-    for name in ("engine", "previous"):
-        lines.append(
-            f"  {name:<10} {1:>7} {d[f'{name}_evals_per_s_one_thread']:>10.0f} "
-            f"{d[f'{name}_evals_per_s_per_core_one_thread']:>10.0f} "
-            f"{d[f'{name}_ns_per_step']:>8.1f}"
-        )
-        lines.append(
-            f"  {name:<10} {d['threads']:>7} {d[f'{name}_evals_per_s']:>10.0f} "
-            f"{d[f'{name}_evals_per_s_per_core']:>10.0f}"
-        )
-    lines += [
-        f"  engine / previous kernel per core: {d['speedup_one_thread']:.2f}x on one thread, "
-        f"{d['speedup_all_threads']:.2f}x on {d['threads']} threads "
-        f"(largest fitness difference {d['max_previous_difference']:.3g})",
+        f"  {'engine':<10} {1:>7} {d['engine_evals_per_s_one_thread']:>10.0f} "
+        f"{d['engine_evals_per_s_per_core_one_thread']:>10.0f} {d['engine_ns_per_step']:>8.1f}",
+        f"  {'engine':<10} {d['threads']:>7} {d['engine_evals_per_s']:>10.0f} "
+        f"{d['engine_evals_per_s_per_core']:>10.0f}",
         f"  reference: {d['reference_evals_per_s']:.4f} evaluations/s "
         f"(solve_ivp per candidate, {d['reference_evaluations']} candidates)",
         f"  ratio engine / reference: {d['ratio']:.0f}x",

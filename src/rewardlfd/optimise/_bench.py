@@ -4,20 +4,17 @@ Both compute the same imitation fitness (10) with the limit penalty, for the sam
 a motion of ``duration_s`` (default 3 s) with output at ``dt_s`` (1 kHz):
 
 * **engine** — the compiled kernel on a whole population per call (:mod:`._fast`), timed after
-  a warm-up call (so compilation is excluded; with ``cache=True`` it is a one-off per machine);
-* **previous kernel** — the kernel before the branch-free 16-lane blocks
-  (:mod:`._fast_previous`, kept for this comparison only), on the same candidates, timed in
-  alternating rounds with the engine so that both see the same load of a shared machine; each
-  rate is the median over the rounds, so that a burst of other work in one round does not set it;
+  a warm-up call (so compilation is excluded; with ``cache=True`` it is a one-off per machine),
+  on all threads and on one thread in alternating rounds; each rate is the median over the
+  rounds, so that a burst of other work in one round does not set it;
 * **reference** — the straightforward implementation: per candidate,
   :func:`scipy.integrate.solve_ivp` (RK45, ``rtol=1e-6``, ``atol=1e-8``) of the same PD closed
   loop on :class:`rewardlfd.model.Chain`, sampled at 1 kHz, then ZMP, inverse dynamics, reward,
   resampling, prediction and fitness with the numpy reference (:func:`._simulate.score_simulation`).
 
-All are measured in the same run, on all threads and on one thread; the ratio is engine /
-reference, the speed-up engine / previous kernel, and ``ns_per_step`` the time of one simulation
-step of one candidate on one thread. The reference's fitness values differ slightly (a different
-integrator), and the report states by how much; the previous kernel's agree to rounding.
+Both are measured in the same run; the ratio is engine / reference, and ``ns_per_step`` the time
+of one simulation step of one candidate on one thread. The reference's fitness values differ
+slightly (a different integrator), and the report states by how much.
 """
 
 from __future__ import annotations
@@ -74,14 +71,6 @@ class BenchResult:
         Threads of the engine (numba).
     engine_ns_per_step : float
         CPU time of one simulation step of one candidate on one thread, ns.
-    previous_evals_per_s, previous_evals_per_s_per_core : float
-        The same for the previous kernel (:mod:`._fast_previous`) on all threads.
-    previous_evals_per_s_one_thread, previous_evals_per_s_per_core_one_thread : float
-        The previous kernel on one thread.
-    previous_ns_per_step : float
-        Its CPU time per step and candidate on one thread, ns.
-    speedup_one_thread, speedup_all_threads : float
-        Engine over previous kernel per core (CPU time), on one thread and on all threads.
     population : int
         Candidates per kernel call.
     rounds : int
@@ -101,9 +90,6 @@ class BenchResult:
     max_fitness_difference : float
         Largest ``|engine - reference|`` fitness over the reference candidates (different
         integrators: semi-implicit Euler vs RK45).
-    max_previous_difference : float
-        Largest ``|engine - previous kernel|`` fitness over the population (rounding only: the
-        kernels may reassociate sums differently).
     """
 
     engine_evals_per_s: float
@@ -112,13 +98,6 @@ class BenchResult:
     engine_evals_per_s_per_core_one_thread: float
     threads: int
     engine_ns_per_step: float
-    previous_evals_per_s: float
-    previous_evals_per_s_per_core: float
-    previous_evals_per_s_one_thread: float
-    previous_evals_per_s_per_core_one_thread: float
-    previous_ns_per_step: float
-    speedup_one_thread: float
-    speedup_all_threads: float
     population: int
     rounds: int
     reference_evals_per_s: float
@@ -131,7 +110,6 @@ class BenchResult:
     duration_s: float
     dt_s: float
     max_fitness_difference: float
-    max_previous_difference: float
 
     def as_dict(self) -> dict[str, Any]:
         """Return the numbers as a JSON-ready dict (keys as the attributes)."""
@@ -233,26 +211,6 @@ def _time_calls(call: Callable[[], object], seconds: float) -> tuple[int, float,
             return calls, elapsed, time.process_time() - cpu_start
 
 
-def _previous_kernel(problem: FitnessProblem, x: Array) -> Callable[[], Array]:
-    """Wrap the previous kernel on the candidates ``x`` (P, 4) as a call like the engine's."""
-    import numba
-
-    from rewardlfd.optimise._fast_previous import evaluate_population, previous_arguments
-
-    args = previous_arguments(problem.inputs)
-    out = np.empty((x.shape[0], 8))
-
-    def call() -> Array:
-        old = numba.set_parallel_chunksize(1)
-        try:
-            evaluate_population(x, *args, out)  # type: ignore[call-arg]
-        finally:
-            numba.set_parallel_chunksize(old)
-        return out
-
-    return call
-
-
 def _timings(
     calls: dict[str, Callable[[], object]], seconds: float, threads: int, rounds: int
 ) -> dict[tuple[str, int], list[tuple[int, float, float]]]:
@@ -276,6 +234,73 @@ def _timings(
             finally:
                 numba.set_num_threads(threads)
     return done
+
+
+def _rates(
+    timings: dict[tuple[str, int], list[tuple[int, float, float]]], population: int
+) -> tuple[dict[tuple[str, int], float], dict[tuple[str, int], float]]:
+    """Return the evaluations per second of each timed call: medians over its rounds.
+
+    Parameters
+    ----------
+    timings : dict
+        (calls, wall s, CPU s) of every round per (name, threads), as :func:`_timings` returns.
+    population : int
+        Candidates per call.
+
+    Returns
+    -------
+    wall, cpu : dict
+        Per (name, threads): evaluations per second of wall clock and of CPU time.
+    """
+    wall = {
+        key: float(np.median([calls * population / w for calls, w, _ in done]))
+        for key, done in timings.items()
+    }
+    cpu = {
+        key: float(np.median([calls * population / c for calls, _, c in done]))
+        for key, done in timings.items()
+    }
+    return wall, cpu
+
+
+def _bench_problem(
+    settings: EngineSettings | None = None,
+    template: HumanTemplate | None = None,
+    population: int = 64,
+    seed: int = 0,
+) -> tuple[FitnessProblem, Array]:
+    """Build the benchmark's problem (the paper's imitation fitness (10)) and its candidates.
+
+    Parameters
+    ----------
+    settings : EngineSettings, optional
+        Default: the engine defaults with a 3 s motion at 1 kHz.
+    template : HumanTemplate, optional
+        Human RTPM; default :func:`synthetic_template` (generated; speed does not depend on it).
+    population : int
+        Candidates.
+    seed : int
+        Seed of the random candidates (uniform in the DE box).
+
+    Returns
+    -------
+    problem : FitnessProblem
+        The prepared problem.
+    params : ndarray, shape (population, n_params)
+        DE parameters of the candidates.
+    """
+    from rewardlfd.optimise._optimise import defaults
+
+    base = EngineSettings(duration_s=3.0) if settings is None else settings
+    base = base.model_copy(update={"imitation_fitness": "paper"})
+    s, chain, limits, q0, q_end = defaults(base, None, None, None, None)
+    tpl = synthetic_template() if template is None else template
+    problem = make_problem("imitation", tpl, s, chain, limits, q0, q_end)
+    rng = np.random.default_rng(seed)
+    lo = np.array([b[0] for b in problem.bounds])
+    hi = np.array([b[1] for b in problem.bounds])
+    return problem, lo + (hi - lo) * rng.random((population, lo.size))
 
 
 def bench(
@@ -313,40 +338,15 @@ def bench(
     """
     import numba
 
-    from rewardlfd.optimise._optimise import defaults
-
-    base = EngineSettings(duration_s=3.0) if settings is None else settings
-    # the paper's fitness (10): the previous kernel, timed beside, has no typicality term
-    base = base.model_copy(update={"imitation_fitness": "paper"})
-    s, chain, limits, q0, q_end = defaults(base, None, None, None, None)
-    tpl = synthetic_template() if template is None else template
-    problem = make_problem("imitation", tpl, s, chain, limits, q0, q_end)
-    rng = np.random.default_rng(seed)
-    lo = np.array([b[0] for b in problem.bounds])
-    hi = np.array([b[1] for b in problem.bounds])
-    pop = lo + (hi - lo) * rng.random((population, lo.size))
+    problem, pop = _bench_problem(settings, template, population, seed)
+    s = problem.settings
     start = time.perf_counter()
     first = problem.fitness(pop)
     compile_s = time.perf_counter() - start
-    previous = _previous_kernel(problem, problem.candidates(pop))
-    previous_first = previous()[:, 0].copy()
     threads = int(numba.get_num_threads())
-    timings = _timings(
-        {"engine": lambda: problem.fitness(pop), "previous": previous},
-        engine_seconds,
-        threads,
-        rounds,
-    )
-    wall = {
-        key: float(np.median([calls * population / w for calls, w, _ in done]))
-        for key, done in timings.items()
-    }
-    cpu = {
-        key: float(np.median([calls * population / c for calls, _, c in done]))
-        for key, done in timings.items()
-    }
-    engine_calls, engine_wall, _ = np.sum(timings["engine", threads], axis=0)
-    n_samples = s.n_samples
+    done = _timings({"engine": lambda: problem.fitness(pop)}, engine_seconds, threads, rounds)
+    wall, cpu = _rates(done, population)
+    engine_calls, engine_wall, _ = np.sum(done["engine", threads], axis=0)
     diffs = []
     start = time.perf_counter()
     for i in range(reference_candidates):
@@ -359,14 +359,7 @@ def bench(
         engine_evals_per_s_one_thread=wall["engine", 1],
         engine_evals_per_s_per_core_one_thread=cpu["engine", 1],
         threads=threads,
-        engine_ns_per_step=1e9 / (cpu["engine", 1] * n_samples),
-        previous_evals_per_s=wall["previous", threads],
-        previous_evals_per_s_per_core=cpu["previous", threads],
-        previous_evals_per_s_one_thread=wall["previous", 1],
-        previous_evals_per_s_per_core_one_thread=cpu["previous", 1],
-        previous_ns_per_step=1e9 / (cpu["previous", 1] * n_samples),
-        speedup_one_thread=cpu["engine", 1] / cpu["previous", 1],
-        speedup_all_threads=cpu["engine", threads] / cpu["previous", threads],
+        engine_ns_per_step=1e9 / (cpu["engine", 1] * s.n_samples),
         population=population,
         rounds=rounds,
         reference_evals_per_s=ref_rate,
@@ -379,7 +372,6 @@ def bench(
         duration_s=float(s.n_samples - 1) * s.dt_s,
         dt_s=s.dt_s,
         max_fitness_difference=float(max(diffs)) if diffs else 0.0,
-        max_previous_difference=float(np.max(np.abs(previous_first - first))),
     )
 
 

@@ -441,22 +441,13 @@ def _start_lane(x_p, q_start, q_end, duration, hip_lengths, state, coef, second,
 
 
 @njit(inline="always")
-def _lane_dynamics(
-    state,
-    coef,
-    lane,
-    t,
-    inertia,
-    weights,
-    gains,
-    gravity_compensation,
-    limits,
-    inv_limits,
-    body_weight,
-    levers,
-):  # pragma: no cover - compiled
+def _lane_dynamics(state, coef, lane, t, chain, command):  # pragma: no cover - compiled
     # PD command of the spline at t, its torque limit (11), the saturated torques, the links'
-    # accelerations (21) and the vertical ground force (16) of the lane's current state
+    # accelerations (21) and the vertical ground force (16) of the lane's current state; chain
+    # and command are the tuples of _chain_terms and _command_terms
+    inertia, weights, levers, body_weight = chain[0:6], chain[6:9], chain[9:12], chain[12]
+    gains, gravity_compensation = command[0:6], command[6]
+    limits, inv_limits = command[7:10], command[10:13]
     q = (state[_Q1, lane], state[_Q2, lane], state[_Q3, lane])
     v = (state[_V1, lane], state[_V2, lane], state[_V3, lane])
     sc = (
@@ -491,9 +482,10 @@ def _lane_dynamics(
 
 
 @njit(inline="always")
-def _lane_limits(state, lane, k, hip, support, joint_range):  # pragma: no cover - compiled
+def _lane_limits(state, lane, k, bounds):  # pragma: no cover - compiled
     # lift-off, the ZMP (13) and joint (15) limits of the lane's step k, added to its torque
-    # violation; the sum and the largest violation so far
+    # violation; the sum and the largest violation so far; bounds is the tuple of _bound_terms
+    hip, support, joint_range = bounds[0:3], bounds[3:6], bounds[6:12]
     q = (state[_Q1, lane], state[_Q2, lane], state[_Q3, lane])
     sc = (
         state[_S1, lane],
@@ -556,7 +548,8 @@ def _lane_euler(state, lane, dt):  # pragma: no cover - compiled
 @njit(inline="always")
 def _step_reward(state, lane, weight_zmp, torque_weight, kind, coef, lo, med, hi):
     # pragma: no cover - compiled
-    # total reward (31) of the lane's last step: ZMP reward from lift-off on, mean torque reward
+    # total reward (31) of the lane's last step: ZMP reward from lift-off on, mean torque reward;
+    # kind is a literal in each loop over lanes, so that the other function is compiled away
     tau1 = state[_TAU1, lane]
     fz = state[_FZ, lane]
     counted = (state[_LIFT, lane] >= 0.0) & (fz > 0.0)
@@ -579,17 +572,15 @@ def _score_lane(
     resample_weight,
     ahead,
     edges,
-    mode,
     r_ref,
     excess,
-    typicality_weight,
-    mu,
-    rho,
-    reward_floor,
-    bound,
+    terms,
     row,
 ):  # pragma: no cover - compiled
-    # resample the reward profile, predict it (4)-(9), fitness (10)/(12)/(14) and the penalty
+    # resample the reward profile, predict it (4)-(9), fitness (10)/(12)/(14) and the penalty;
+    # terms is the tuple of _objective_terms
+    mode, typicality_weight, mu, rho = terms[0], terms[1], terms[2], terms[3]
+    reward_floor, bound = terms[4], terms[5]
     violation = state[_VSUM, lane] / n_samples + state[_VMAX, lane]
     if state[_LIFT, lane] < 0.0:
         violation += 1.0
@@ -651,138 +642,19 @@ def _score_lane(
     row[0] = objective if violation <= 0.0 else bound + PENALTY_OFFSET + violation
 
 
-@njit(cache=True, parallel=True, fastmath=_FASTMATH)
-def evaluate_population(
-    x,
-    n_threads,
-    q_start,
-    q_end,
-    duration,
-    dt,
-    n_samples,
-    mass_moments,
-    link_inertias,
-    gravity_levers,
-    hip_lengths,
-    total_mass,
-    gravity,
-    kp,
-    kd,
-    gravity_compensation,
-    torque_limits,
-    zmp_lo,
-    zmp_hi,
-    joint_min,
-    joint_max,
-    liftoff_rise,
-    reward_kind,
-    reward_coef,
-    reward_lo,
-    reward_med,
-    reward_hi,
-    zmp_weight,
-    torque_weight,
-    slot,
-    resample_left,
-    resample_right,
-    resample_weight,
-    ahead,
-    edges,
-    mode,
-    r_ref,
-    excess,
-    typicality_weight,
-    mu,
-    rho,
-    reward_floor,
-    bound,
-    out,
-):  # pragma: no cover - compiled
-    """Evaluate every candidate of a population (compiled; see the module docstring).
+# loop invariants as flat tuples of scalars: the compiler cannot prove the records' arrays are
+# not written, and would load them again in every pass over the lanes (flat, because numba's
+# array analysis mistakes the parts of a tuple of tuples)
 
-    The inputs between ``n_threads`` and ``out`` are the fields of
-    :class:`rewardlfd.optimise._fitness.KernelInputs`, in that order.
 
-    Parameters
-    ----------
-    x : ndarray, shape (P, 4)
-        Via point (rad, 3) and via time (s) of each candidate.
-    n_threads : int
-        Threads the call runs on (``numba.get_num_threads()``): the population is cut into a
-        multiple of it of equally full blocks.
-    q_start, q_end : ndarray, shape (3,)
-        Initial and final posture, rad.
-    duration, dt : float
-        Motion duration and step, s.
-    n_samples : int
-        Number of samples ``n = round(duration / dt) + 1``.
-    mass_moments : ndarray, shape (3, 3)
-        Constant part ``M`` of the inertia matrix in absolute angles, kg·m².
-    link_inertias : ndarray, shape (3,)
-        Link inertias about their centres of mass, kg·m².
-    gravity_levers : ndarray, shape (3,)
-        ``μ_i = Σ_j m_j a_ji``, kg·m (gravity and vertical force).
-    hip_lengths : ndarray, shape (2,)
-        Lengths of links 1 and 2, m (hip height for lift-off).
-    total_mass, gravity : float
-        kg, m/s².
-    kp, kd : ndarray, shape (3,)
-        PD gains, N·m/rad and N·m·s/rad.
-    gravity_compensation : bool
-        Add the gravity torque of the current posture to the PD command.
-    torque_limits : ndarray, shape (3,)
-        Torque limits (positive), N·m; the command is saturated at them.
-    zmp_lo, zmp_hi : float
-        ZMP limits (with the safety distance), m.
-    joint_min, joint_max : ndarray, shape (3,)
-        Joint ranges, rad.
-    liftoff_rise : float
-        Rise of the hip above its initial height that defines lift-off, m.
-    reward_kind : int
-        0 polynomial (28), 1 Gaussian-like (30).
-    reward_coef : ndarray, shape (4, 5)
-        Quartic coefficients in ``u = (x - med) / (hi - lo)`` for [ZMP, tau1, tau2, tau3].
-    reward_lo, reward_med, reward_hi : ndarray, shape (4,)
-        Reward bounds for [ZMP, tau1, tau2, tau3].
-    zmp_weight : ndarray, shape (n,)
-        ZMP weight (32)-(33) at each sample.
-    torque_weight : float
-        Torque weight (34).
-    slot : ndarray of int, shape (n,)
-        Where the reward of each sample is stored for the resampling, -1 where it is not read
-        (the reward is computed at those samples only).
-    resample_left, resample_right : ndarray of int, shape (N,)
-        Slots of the left and right sample of each resampled step.
-    resample_weight : ndarray, shape (N,)
-        Interpolation weight of the right sample.
-    ahead : ndarray, shape (n_h, S)
-        ``ahead[j, s]``: expected reward ``j + 1`` RTPM steps after state ``s`` (9); ``n_h`` is
-        the prediction horizon (1: one step, ``N - 1``: open loop).
-    edges : ndarray, shape (S + 1,)
-        Bin edges of the RTPM.
-    mode : int
-        0 imitation (10), 1 innovation (12), 2 combined (14), 3 imitation (10) plus
-        ``Σ (r - r_ref)²`` (``imitation_fitness="paper+time"``).
-    r_ref : ndarray, shape (N,)
-        Reward profile of the imitation (innovation mode); the mean human profile (mode 3).
-    excess : ndarray, shape (S, S)
-        Surprise excess of each transition (:func:`rewardlfd.markov.surprise_excess`).
-    typicality_weight : float
-        Weight of the typicality term ``typicality_weight (Σ_k excess[s(r_k), s(r_{k+1})])² /
-        (N - 1)`` added to the imitation part of modes 0 and 2
-        (``imitation_fitness="paper+typicality"``); 0: none.
-    mu, rho, reward_floor : float
-        Parameters of (12) and (14); ``reward_floor`` guards ``1 / r``.
-    bound : float
-        Upper bound of the objective; infeasible candidates get
-        ``bound + PENALTY_OFFSET + violation``.
-    out : ndarray, shape (P, 8)
-        Filled with the columns of :data:`OUT_COLUMNS`.
-    """
-    n_cand = x.shape[0]
-    n_slots = 0
-    for k in range(n_samples):
-        n_slots = max(n_slots, slot[k] + 1)
+@njit(inline="always")
+def _chain_terms(plant):  # pragma: no cover - compiled
+    # diagonal of H_abs (M_ii + I_i) and the off-diagonal M_ik, the gravity weights -g μ_i and the
+    # levers μ_i, the body weight M g
+    mass_moments = plant.mass_moments
+    link_inertias = plant.link_inertias
+    gravity_levers = plant.gravity_levers
+    gravity = plant.gravity
     inertia = (
         mass_moments[0, 0] + link_inertias[0],
         mass_moments[1, 1] + link_inertias[1],
@@ -791,12 +663,28 @@ def evaluate_population(
         mass_moments[0, 2],
         mass_moments[1, 2],
     )
-    # loop invariants as tuples of scalars: the compiler cannot prove the arrays are not written
-    gains = (kp[0], kp[1], kp[2], kd[0], kd[1], kd[2])
-    limits = (torque_limits[0], torque_limits[1], torque_limits[2])
-    inv_limits = (1.0 / limits[0], 1.0 / limits[1], 1.0 / limits[2])
     levers = (gravity_levers[0], gravity_levers[1], gravity_levers[2])
     weights = (-gravity * levers[0], -gravity * levers[1], -gravity * levers[2])
+    return (*inertia, *weights, *levers, plant.total_mass * gravity)
+
+
+@njit(inline="always")
+def _command_terms(servo, limits):  # pragma: no cover - compiled
+    # PD gains, gravity compensation, torque limits and their inverses
+    kp, kd, torque = servo.kp, servo.kd, limits.torque
+    gains = (kp[0], kp[1], kp[2], kd[0], kd[1], kd[2])
+    saturation = (torque[0], torque[1], torque[2])
+    inverse = (1.0 / saturation[0], 1.0 / saturation[1], 1.0 / saturation[2])
+    return (*gains, servo.gravity_compensation, *saturation, *inverse)
+
+
+@njit(inline="always")
+def _bound_terms(plant, limits):  # pragma: no cover - compiled
+    # hip lever lengths and lift-off rise, ZMP support and its inverse length, joint ranges
+    hip_lengths, zmp_lo, zmp_hi = plant.hip_lengths, limits.zmp_lo, limits.zmp_hi
+    joint_min, joint_max = limits.joint_min, limits.joint_max
+    hip = (hip_lengths[0], hip_lengths[1], limits.liftoff_rise)
+    support = (zmp_lo, zmp_hi, 1.0 / (zmp_hi - zmp_lo))
     joint_range = (
         joint_min[0],
         joint_min[1],
@@ -805,9 +693,94 @@ def evaluate_population(
         joint_max[1],
         joint_max[2],
     )
-    support = (zmp_lo, zmp_hi, 1.0 / (zmp_hi - zmp_lo))
-    hip = (hip_lengths[0], hip_lengths[1], liftoff_rise)
-    body_weight = total_mass * gravity
+    return (*hip, *support, *joint_range)
+
+
+@njit(inline="always")
+def _objective_terms(objective):  # pragma: no cover - compiled
+    # the scalars of the fitness: mode, typicality weight, mu, rho, reward floor, bound
+    return (
+        objective.mode,
+        objective.typicality_weight,
+        objective.mu,
+        objective.rho,
+        objective.reward_floor,
+        objective.bound,
+    )
+
+
+@njit(cache=True, parallel=True, fastmath=_FASTMATH)
+def evaluate_population(
+    x, n_threads, plant, servo, limits, reward, resampling, objective, out
+):  # pragma: no cover - compiled
+    """Evaluate every candidate of a population (compiled; see the module docstring).
+
+    The records between ``n_threads`` and ``out`` are the fields of
+    :class:`rewardlfd.optimise._fitness.KernelInputs`, built by
+    :func:`rewardlfd.optimise.make_problem`; numba compiles each as a tuple of its fields.
+
+    Parameters
+    ----------
+    x : ndarray, shape (P, 4)
+        Via point (rad, 3) and via time (s) of each candidate.
+    n_threads : int
+        Threads the call runs on (``numba.get_num_threads()``): the population is cut into a
+        multiple of it of equally full blocks.
+    plant : KernelPlant
+        Chain constants: ``mass_moments``, ``link_inertias``, ``gravity_levers``,
+        ``hip_lengths``, ``total_mass``, ``gravity``.
+    servo : KernelServo
+        ``q_start``, ``q_end``, ``duration``, ``dt``, ``n_samples``, ``kp``, ``kd``,
+        ``gravity_compensation``.
+    limits : KernelLimits
+        ``torque``, ``zmp_lo``, ``zmp_hi``, ``joint_min``, ``joint_max``, ``liftoff_rise``.
+    reward : KernelReward
+        ``kind``, ``coef``, ``lo``, ``med``, ``hi``, ``zmp_weight``, ``torque_weight``.
+    resampling : KernelResampling
+        ``slot``, ``left``, ``right``, ``weight``.
+    objective : KernelObjective
+        ``mode``, ``ahead``, ``edges``, ``r_ref``, ``excess``, ``typicality_weight``, ``mu``,
+        ``rho``, ``reward_floor``, ``bound``.
+    out : ndarray, shape (P, 8)
+        Filled with the columns of :data:`OUT_COLUMNS`.
+
+    See Also
+    --------
+    rewardlfd.optimise._fitness.KernelInputs : The records, their fields, units and shapes.
+    """
+    n_cand = x.shape[0]
+    # every field is read here, before the parallel loop: numba hoists what depends only on
+    # plain variables out of the loop, but not a record's attribute read inside it
+    q_start, q_end, duration, dt, n_samples = (
+        servo.q_start,
+        servo.q_end,
+        servo.duration,
+        servo.dt,
+        servo.n_samples,
+    )
+    hip_lengths = plant.hip_lengths
+    reward_kind, reward_coef, reward_lo, reward_med, reward_hi = (
+        reward.kind,
+        reward.coef,
+        reward.lo,
+        reward.med,
+        reward.hi,
+    )
+    zmp_weight, torque_weight = reward.zmp_weight, reward.torque_weight
+    slot, resample_left, resample_right, resample_weight = resampling
+    ahead, edges, r_ref, excess = (
+        objective.ahead,
+        objective.edges,
+        objective.r_ref,
+        objective.excess,
+    )
+    chain = _chain_terms(plant)
+    command = _command_terms(servo, limits)
+    bounds = _bound_terms(plant, limits)
+    terms = _objective_terms(objective)
+    n_slots = 0
+    for k in range(n_samples):
+        n_slots = max(n_slots, slot[k] + 1)
     n_blocks = _block_count(n_cand, n_threads)
     for block in prange(n_blocks):
         first = (block * n_cand) // n_blocks
@@ -831,12 +804,9 @@ def evaluate_population(
             # three passes over the lanes per step, each a vectorised loop short enough for the
             # CPU to overlap its lanes' dependency chains: dynamics, limits, integration
             for lane in range(active):
-                _lane_dynamics(
-                    state, coef, lane, t, inertia, weights, gains, gravity_compensation, limits,
-                    inv_limits, body_weight, levers,
-                )  # fmt: skip
+                _lane_dynamics(state, coef, lane, t, chain, command)
             for lane in range(active):
-                _lane_limits(state, lane, k, hip, support, joint_range)
+                _lane_limits(state, lane, k, bounds)
             for lane in range(active):
                 _lane_euler(state, lane, dt)
             slot_k = slot[k]
@@ -858,22 +828,6 @@ def evaluate_population(
                         )  # fmt: skip
         for lane in range(count):
             _score_lane(
-                state,
-                rewards,
-                lane,
-                n_samples,
-                resample_left,
-                resample_right,
-                resample_weight,
-                ahead,
-                edges,
-                mode,
-                r_ref,
-                excess,
-                typicality_weight,
-                mu,
-                rho,
-                reward_floor,
-                bound,
-                out[first + lane],
-            )
+                state, rewards, lane, n_samples, resample_left, resample_right, resample_weight,
+                ahead, edges, r_ref, excess, terms, out[first + lane],
+            )  # fmt: skip

@@ -52,6 +52,12 @@ __all__ = [
     "FitnessProblem",
     "HumanTemplate",
     "KernelInputs",
+    "KernelLimits",
+    "KernelObjective",
+    "KernelPlant",
+    "KernelResampling",
+    "KernelReward",
+    "KernelServo",
     "chain_constants",
     "check_gains",
     "make_problem",
@@ -273,11 +279,50 @@ def penalised_fitness(objective: Any, violation: Any, bound: float) -> Any:
     return float(result) if result.ndim == 0 else result
 
 
-class KernelInputs(NamedTuple):
-    """Inputs of the compiled kernel by name, in the order of its parameters.
+class KernelPlant(NamedTuple):
+    """The chain's constants in absolute link angles (:func:`chain_constants`).
 
-    The parameters of :func:`rewardlfd.optimise._fast.evaluate_population` between ``n_threads``
-    and ``out``; units and shapes are documented there.
+    Attributes
+    ----------
+    mass_moments : ndarray, shape (3, 3)
+        Constant part ``M`` of the inertia matrix, kg·m².
+    link_inertias : ndarray, shape (3,)
+        Link inertias about their centres of mass, kg·m².
+    gravity_levers : ndarray, shape (3,)
+        ``μ_i = Σ_j m_j a_ji``, kg·m (gravity and vertical force).
+    hip_lengths : ndarray, shape (2,)
+        Lengths of links 1 and 2, m (hip height for lift-off).
+    total_mass : float
+        kg.
+    gravity : float
+        m/s².
+    """
+
+    mass_moments: Array
+    link_inertias: Array
+    gravity_levers: Array
+    hip_lengths: Array
+    total_mass: float
+    gravity: float
+
+
+class KernelServo(NamedTuple):
+    """The motion the PD loop tracks and how it is simulated.
+
+    Attributes
+    ----------
+    q_start, q_end : ndarray, shape (3,)
+        Initial and final posture of the spline, rad.
+    duration : float
+        Motion duration, s.
+    dt : float
+        Simulation step, s.
+    n_samples : int
+        Number of samples ``n = round(duration / dt) + 1``.
+    kp, kd : ndarray, shape (3,)
+        PD gains, N·m/rad and N·m·s/rad.
+    gravity_compensation : bool
+        Add the gravity torque of the current posture to the PD command.
     """
 
     q_start: Array
@@ -285,35 +330,111 @@ class KernelInputs(NamedTuple):
     duration: float
     dt: float
     n_samples: int
-    mass_moments: Array
-    link_inertias: Array
-    gravity_levers: Array
-    hip_lengths: Array
-    total_mass: float
-    gravity: float
     kp: Array
     kd: Array
     gravity_compensation: bool
-    torque_limits: Array
+
+
+class KernelLimits(NamedTuple):
+    """The limits (11), (13), (15) and lift-off.
+
+    Attributes
+    ----------
+    torque : ndarray, shape (3,)
+        Torque limits (positive), N·m; the command is saturated at them.
+    zmp_lo, zmp_hi : float
+        ZMP limits (with the safety distance), m.
+    joint_min, joint_max : ndarray, shape (3,)
+        Joint ranges, rad.
+    liftoff_rise : float
+        Rise of the hip above its initial height that defines lift-off, m.
+    """
+
+    torque: Array
     zmp_lo: float
     zmp_hi: float
     joint_min: Array
     joint_max: Array
     liftoff_rise: float
-    reward_kind: int
-    reward_coef: Array
-    reward_lo: Array
-    reward_med: Array
-    reward_hi: Array
+
+
+class KernelReward(NamedTuple):
+    """The reward (28)-(34) of a sample.
+
+    Attributes
+    ----------
+    kind : int
+        0 polynomial (28), 1 Gaussian-like (30).
+    coef : ndarray, shape (4, 5)
+        Quartic coefficients in ``u = (x - med) / (hi - lo)`` for [ZMP, tau1, tau2, tau3].
+    lo, med, hi : ndarray, shape (4,)
+        Reward bounds for [ZMP, tau1, tau2, tau3].
+    zmp_weight : ndarray, shape (n,)
+        ZMP weight (32)-(33) at each sample.
+    torque_weight : float
+        Torque weight (34).
+    """
+
+    kind: int
+    coef: Array
+    lo: Array
+    med: Array
+    hi: Array
     zmp_weight: Array
     torque_weight: float
+
+
+class KernelResampling(NamedTuple):
+    """The resampling of the reward profile to the RTPM's ``N`` steps (:func:`resampling_weights`).
+
+    Attributes
+    ----------
+    slot : ndarray of int, shape (n,)
+        Where the reward of each sample is stored for the resampling, -1 where it is not read
+        (the reward is computed at those samples only).
+    left, right : ndarray of int, shape (N,)
+        Slots of the left and right sample of each resampled step.
+    weight : ndarray, shape (N,)
+        Interpolation weight of the right sample.
+    """
+
     slot: NDArray[np.int64]
-    resample_left: NDArray[np.int64]
-    resample_right: NDArray[np.int64]
-    resample_weight: Array
+    left: NDArray[np.int64]
+    right: NDArray[np.int64]
+    weight: Array
+
+
+class KernelObjective(NamedTuple):
+    """The prediction (4)-(9) and the fitness (10), (12) or (14) with its penalty.
+
+    Attributes
+    ----------
+    mode : int
+        0 imitation (10), 1 innovation (12), 2 combined (14), 3 imitation (10) plus
+        ``Σ (r - r_ref)²`` (``imitation_fitness="paper+time"``).
+    ahead : ndarray, shape (n_h, S)
+        ``ahead[j, s]``: expected reward ``j + 1`` RTPM steps after state ``s`` (9); ``n_h`` is
+        the prediction horizon (1: one step, ``N - 1``: open loop).
+    edges : ndarray, shape (S + 1,)
+        Bin edges of the RTPM.
+    r_ref : ndarray, shape (N,)
+        Reward profile of the imitation (innovation mode); the mean human profile (mode 3).
+    excess : ndarray, shape (S, S)
+        Surprise excess of each transition (:func:`rewardlfd.markov.surprise_excess`).
+    typicality_weight : float
+        Weight of the typicality term ``typicality_weight (Σ_k excess[s(r_k), s(r_{k+1})])² /
+        (N - 1)`` added to the imitation part of modes 0 and 2
+        (``imitation_fitness="paper+typicality"``); 0: none.
+    mu, rho, reward_floor : float
+        Parameters of (12) and (14); ``reward_floor`` guards ``1 / r``.
+    bound : float
+        Upper bound of the objective; infeasible candidates get
+        ``bound + PENALTY_OFFSET + violation``.
+    """
+
+    mode: int
     ahead: Array
     edges: Array
-    mode: int
     r_ref: Array
     excess: Array
     typicality_weight: float
@@ -321,6 +442,37 @@ class KernelInputs(NamedTuple):
     rho: float
     reward_floor: float
     bound: float
+
+
+class KernelInputs(NamedTuple):
+    """Inputs of the compiled kernel: its records, in the order of its parameters.
+
+    :func:`rewardlfd.optimise._fast.evaluate_population` takes them between ``n_threads`` and
+    ``out`` (``evaluate_population(x, n_threads, *inputs, out)``); numba compiles each record
+    as a tuple of its fields.
+
+    Attributes
+    ----------
+    plant : KernelPlant
+        Chain constants.
+    servo : KernelServo
+        Spline end postures, PD gains, step and samples.
+    limits : KernelLimits
+        Torque, ZMP and joint limits, lift-off.
+    reward : KernelReward
+        Reward functions and weights.
+    resampling : KernelResampling
+        Resampling to the RTPM's steps.
+    objective : KernelObjective
+        Prediction, fitness and penalty.
+    """
+
+    plant: KernelPlant
+    servo: KernelServo
+    limits: KernelLimits
+    reward: KernelReward
+    resampling: KernelResampling
+    objective: KernelObjective
 
 
 @dataclass(frozen=True)
@@ -348,12 +500,12 @@ class FitnessProblem:
     @property
     def bound(self) -> float:
         """Upper bound of the objective over feasible candidates (the penalty's base)."""
-        return self.inputs.bound
+        return self.inputs.objective.bound
 
     @property
     def horizon(self) -> int:
         """Prediction horizon ``n`` in RTPM steps (``N - 1`` for open loop)."""
-        return int(self.inputs.ahead.shape[0])
+        return int(self.inputs.objective.ahead.shape[0])
 
     @property
     def n_params(self) -> int:
@@ -416,8 +568,9 @@ class FitnessProblem:
     @property
     def typicality(self) -> tuple[Array, float] | None:
         """Surprise excess table and weight of the typicality term, None when it has none."""
-        weight = self.inputs.typicality_weight
-        return (self.inputs.excess, weight) if weight > 0.0 else None
+        objective = self.inputs.objective
+        weight = objective.typicality_weight
+        return (objective.excess, weight) if weight > 0.0 else None
 
 
 def default_via_bounds(
@@ -657,47 +810,54 @@ def make_problem(
     ) + (n_steps if timed else 0.0)
     bound += typicality_weight * (n_steps - 1) * float(np.max(np.abs(excess))) ** 2
     inputs = KernelInputs(
-        q_start=q0_a,
-        q_end=q_end_a,
-        duration=float(duration),
-        dt=float(dt),
-        n_samples=int(n),
-        mass_moments=cc["mass_m"],
-        link_inertias=cc["inertia"],
-        gravity_levers=cc["mu_g"],
-        hip_lengths=cc["hip_len"],
-        total_mass=cc["total_mass"],
-        gravity=cc["g"],
-        kp=np.asarray(settings.kp, dtype=float),
-        kd=np.asarray(settings.kd, dtype=float),
-        gravity_compensation=bool(settings.gravity_compensation),
-        torque_limits=np.asarray(limits.torque_nm, dtype=float),
-        zmp_lo=float(limits.zmp_m[0]) + settings.zmp_safety_m,
-        zmp_hi=float(limits.zmp_m[1]) - settings.zmp_safety_m,
-        joint_min=np.asarray(limits.joint_min_rad, dtype=float),
-        joint_max=np.asarray(limits.joint_max_rad, dtype=float),
-        liftoff_rise=float(settings.liftoff_rise_m),
-        reward_kind=0 if template.kind == "polynomial" else 1,
-        reward_coef=coef,
-        reward_lo=lo,
-        reward_med=med,
-        reward_hi=hi,
-        zmp_weight=w_zmp,
-        torque_weight=1.0,
-        slot=slot,
-        resample_left=slot[j],
-        resample_right=slot[j + 1],
-        resample_weight=w,
-        ahead=expected_rewards_ahead(template.T, template.edges, horizon),
-        edges=template.edges,
-        mode=3 if timed else MODES[mode],
-        r_ref=ref,
-        excess=excess,
-        typicality_weight=float(typicality_weight),
-        mu=float(settings.mu),
-        rho=float(settings.rho),
-        reward_floor=float(settings.reward_floor),
-        bound=float(bound),
+        plant=KernelPlant(
+            mass_moments=cc["mass_m"],
+            link_inertias=cc["inertia"],
+            gravity_levers=cc["mu_g"],
+            hip_lengths=cc["hip_len"],
+            total_mass=cc["total_mass"],
+            gravity=cc["g"],
+        ),
+        servo=KernelServo(
+            q_start=q0_a,
+            q_end=q_end_a,
+            duration=float(duration),
+            dt=float(dt),
+            n_samples=int(n),
+            kp=np.asarray(settings.kp, dtype=float),
+            kd=np.asarray(settings.kd, dtype=float),
+            gravity_compensation=bool(settings.gravity_compensation),
+        ),
+        limits=KernelLimits(
+            torque=np.asarray(limits.torque_nm, dtype=float),
+            zmp_lo=float(limits.zmp_m[0]) + settings.zmp_safety_m,
+            zmp_hi=float(limits.zmp_m[1]) - settings.zmp_safety_m,
+            joint_min=np.asarray(limits.joint_min_rad, dtype=float),
+            joint_max=np.asarray(limits.joint_max_rad, dtype=float),
+            liftoff_rise=float(settings.liftoff_rise_m),
+        ),
+        reward=KernelReward(
+            kind=0 if template.kind == "polynomial" else 1,
+            coef=coef,
+            lo=lo,
+            med=med,
+            hi=hi,
+            zmp_weight=w_zmp,
+            torque_weight=1.0,
+        ),
+        resampling=KernelResampling(slot=slot, left=slot[j], right=slot[j + 1], weight=w),
+        objective=KernelObjective(
+            mode=3 if timed else MODES[mode],
+            ahead=expected_rewards_ahead(template.T, template.edges, horizon),
+            edges=template.edges,
+            r_ref=ref,
+            excess=excess,
+            typicality_weight=float(typicality_weight),
+            mu=float(settings.mu),
+            rho=float(settings.rho),
+            reward_floor=float(settings.reward_floor),
+            bound=float(bound),
+        ),
     )
     return FitnessProblem(
         mode=mode,

@@ -1,12 +1,12 @@
-"""The previous compiled kernel, kept as the benchmark's comparator only (numba).
+"""The previous compiled kernel, the benchmark's comparator (numba; not part of the package).
 
-``rewardlfd bench`` measures this kernel side by side with :mod:`rewardlfd.optimise._fast` in the
-same run, on the same candidates, and the tests check that the two give bit-identical results
-when both are compiled without fastmath. Nothing else calls it. It is the kernel as it was before
-the engine moved to branch-free 16-lane blocks: 8 candidates per block, a ``continue`` and
-conditional stores in the lane body (so it compiles to scalar code), a one-step or open-loop
-prediction only. :func:`previous_arguments` maps the current :class:`KernelInputs` onto its
-positional arguments.
+``benchmarks/kernel.py`` measures this kernel side by side with :mod:`rewardlfd.optimise._fast` in
+the same run, on the same candidates, and the tests check that the two give bit-identical results
+when both are compiled without fastmath. Nothing in the package calls it. It is the kernel as it
+was before the engine moved to branch-free blocks of lanes: 8 candidates per block, a ``continue``
+and conditional stores in the lane body (so it compiles to scalar code), a one-step or open-loop
+prediction only. :func:`previous_arguments` maps the records of the current
+:class:`~rewardlfd.optimise.KernelInputs` onto its positional arguments.
 
 Columns of ``out``: as :data:`rewardlfd.optimise._fast.OUT_COLUMNS`.
 """
@@ -26,7 +26,7 @@ from rewardlfd.constants import (
 )
 
 if TYPE_CHECKING:
-    from rewardlfd.optimise._fitness import KernelInputs
+    from rewardlfd.optimise import KernelInputs
 
 __all__ = ["evaluate_population", "previous_arguments"]
 
@@ -50,9 +50,9 @@ def previous_arguments(inputs: KernelInputs) -> tuple[Any, ...]:
 
     Parameters
     ----------
-    inputs : KernelInputs
-        Inputs of the current kernel; the horizon must be 1 or open loop (the previous kernel
-        knows only these two).
+    inputs : rewardlfd.optimise.KernelInputs
+        Records of the current kernel; the horizon must be 1 or open loop (the previous kernel
+        knows only these two), without the typicality term.
 
     Returns
     -------
@@ -62,15 +62,16 @@ def previous_arguments(inputs: KernelInputs) -> tuple[Any, ...]:
     Raises
     ------
     ValueError
-        For an intermediate horizon.
+        For an intermediate horizon or a typicality term.
     """
-    if inputs.typicality_weight != 0.0:
+    plant, servo, limits, reward, resampling, objective = inputs
+    if objective.typicality_weight != 0.0:
         raise ValueError(
             "the previous kernel has no typicality term "
             "(imitation_fitness='paper+typicality' is the current kernel's alone)"
         )
-    ahead = inputs.ahead
-    n_pred = inputs.resample_left.shape[0] - 1
+    ahead = objective.ahead
+    n_pred = resampling.left.shape[0] - 1
     if ahead.shape[0] == 1 and n_pred > 1:
         pred_kind = 0
     elif ahead.shape[0] == n_pred:
@@ -82,15 +83,16 @@ def previous_arguments(inputs: KernelInputs) -> tuple[Any, ...]:
     open_loop = np.empty((ahead.shape[1], n_pred + 1))
     open_loop[:, 0] = 0.0  # never read: step 0 has no prediction
     open_loop[:, 1:] = ahead.T
-    i = inputs
     return (
-        i.q_start, i.q_end, i.duration, i.dt, i.n_samples, i.mass_moments, i.link_inertias,
-        i.gravity_levers, i.hip_lengths, i.total_mass, i.gravity, i.kp, i.kd,
-        i.gravity_compensation, i.torque_limits, i.zmp_lo, i.zmp_hi, i.joint_min, i.joint_max,
-        i.liftoff_rise, i.reward_kind, i.reward_coef, i.reward_lo, i.reward_med, i.reward_hi,
-        i.zmp_weight, i.torque_weight, i.slot, i.resample_left, i.resample_right,
-        i.resample_weight, pred_kind, ahead[0], open_loop, i.edges, i.mode, i.r_ref, i.mu, i.rho,
-        i.reward_floor, i.bound,
+        servo.q_start, servo.q_end, servo.duration, servo.dt, servo.n_samples,
+        plant.mass_moments, plant.link_inertias, plant.gravity_levers, plant.hip_lengths,
+        plant.total_mass, plant.gravity, servo.kp, servo.kd, servo.gravity_compensation,
+        limits.torque, limits.zmp_lo, limits.zmp_hi, limits.joint_min, limits.joint_max,
+        limits.liftoff_rise, reward.kind, reward.coef, reward.lo, reward.med, reward.hi,
+        reward.zmp_weight, reward.torque_weight, resampling.slot, resampling.left,
+        resampling.right, resampling.weight, pred_kind, ahead[0], open_loop, objective.edges,
+        objective.mode, objective.r_ref, objective.mu, objective.rho, objective.reward_floor,
+        objective.bound,
     )  # fmt: skip
 
 

@@ -1,0 +1,145 @@
+"""benchmarks/kernel.py runs, and the previous kernel it times agrees with the current one."""
+
+from __future__ import annotations
+
+import dataclasses
+import importlib.util
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from rewardlfd.constants import DIVERGED_VIOLATION
+from rewardlfd.model import hoap3_limits, hoap3_table1
+from rewardlfd.optimise import EngineSettings, default_postures, make_problem, synthetic_template
+from rewardlfd.optimise._fast import OUT_COLUMNS
+
+BENCHMARKS = Path(__file__).resolve().parents[1] / "benchmarks"
+FEASIBLE_VIA = (0.4855, -1.2706, 1.1797)
+INFEASIBLE_VIA = (0.30, -1.75, 1.40)
+
+
+@pytest.fixture(scope="module")
+def benchmarks():
+    # the script and its sibling previous_kernel, imported as `python benchmarks/kernel.py` does
+    sys.path.insert(0, str(BENCHMARKS))
+    try:
+        spec = importlib.util.spec_from_file_location("kernel_benchmark", BENCHMARKS / "kernel.py")
+        module = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(module)
+        import previous_kernel
+
+        yield module, previous_kernel
+    finally:
+        sys.path.remove(str(BENCHMARKS))
+
+
+def _problem(settings, template=None):
+    q0, q1 = default_postures()
+    return make_problem(
+        "imitation",
+        template or synthetic_template(),
+        settings,
+        hoap3_table1(),
+        hoap3_limits(),
+        q0,
+        q1,
+    )
+
+
+def test_comparison_runs_on_a_tiny_population(benchmarks) -> None:
+    script, _ = benchmarks
+    result = script.compare(
+        EngineSettings(duration_s=0.5), population=8, seconds=0.04, rounds=2, reference_candidates=1
+    )
+    for name in ("engine", "previous"):
+        for key in ("evals_per_s", "evals_per_s_per_core", "evals_per_s_one_thread"):
+            assert result[name][key] > 0
+        assert result[name]["ns_per_step"] == pytest.approx(
+            1e9 / (result[name]["evals_per_s_per_core_one_thread"] * result["n_samples"])
+        )
+    assert result["speedup_one_thread"] == pytest.approx(
+        result["engine"]["evals_per_s_per_core_one_thread"]
+        / result["previous"]["evals_per_s_per_core_one_thread"]
+    )
+    assert result["ratio"] == pytest.approx(
+        result["engine"]["evals_per_s"] / result["reference_evals_per_s"]
+    )
+    # same fitness up to rounding (the kernels may reassociate sums): relative 1e-6 of a fitness
+    # that includes penalties of order 1e3
+    assert result["max_previous_difference"] < 1e-6 * 1e3
+    lines = script.report(result)
+    assert any(line.lstrip().startswith("previous") for line in lines)
+    assert any(line.lstrip().startswith("engine / previous kernel") for line in lines)
+
+
+def test_script_prints_json(benchmarks, capsys) -> None:
+    script, _ = benchmarks
+    argv = ["--population", "8", "--seconds", "0.02", "--rounds", "1", "--reference", "0"]
+    assert script.main([*argv, "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["engine"]["evals_per_s"] > 0 and data["previous"]["evals_per_s"] > 0
+    assert data["population"] == 8 and data["rounds"] == 1
+
+
+def test_the_package_does_not_import_the_benchmarks() -> None:
+    source = Path(__file__).resolve().parents[1] / "src" / "rewardlfd"
+    for path in source.rglob("*.py"):
+        text = path.read_text(encoding="utf-8")
+        assert "previous_kernel" not in text and "import benchmarks" not in text, path
+
+
+@pytest.mark.parametrize(("kind", "weights"), [("gaussian", "constant"), ("polynomial", "cubic")])
+def test_previous_kernel_agrees_with_the_kernel(benchmarks, kind, weights) -> None:
+    _, previous_kernel = benchmarks
+    template = dataclasses.replace(synthetic_template(), kind=kind, weights=weights)
+    problem = _problem(EngineSettings(imitation_fitness="paper"), template)
+    vias = np.array([FEASIBLE_VIA, (0.55, -1.3, 1.1), INFEASIBLE_VIA])
+    out = problem.evaluate(vias)
+    previous = np.empty_like(out)
+    previous_kernel.evaluate_population(
+        problem.candidates(vias), *previous_kernel.previous_arguments(problem.inputs), previous
+    )
+    np.testing.assert_allclose(out, previous, rtol=1e-9)
+
+
+def test_previous_kernel_refuses_what_it_cannot_compute(benchmarks) -> None:
+    _, previous_kernel = benchmarks
+    with pytest.raises(ValueError, match="one step or open loop"):
+        previous_kernel.previous_arguments(_problem(EngineSettings(horizon=3)).inputs)
+    with pytest.raises(ValueError, match="typicality"):
+        settings = EngineSettings(imitation_fitness="paper+typicality")
+        previous_kernel.previous_arguments(_problem(settings).inputs)
+
+
+@pytest.mark.slow
+def test_kernel_equals_the_previous_kernel_bit_for_bit(benchmarks) -> None:
+    # Without fastmath both kernels evaluate the same expressions in the same order, the new one
+    # with selects instead of branches and its inputs in records, so every output is
+    # bit-identical. Both are compiled serially here (bit-identity needs neither the cache nor
+    # the parallel build).
+    from numba import njit
+
+    from rewardlfd.optimise import _fast
+
+    _, previous_kernel = benchmarks
+    new = njit(fastmath=False)(_fast.evaluate_population.py_func)
+    old = njit(fastmath=False)(previous_kernel.evaluate_population.py_func)
+    rng = np.random.default_rng(20140101)
+    lo, hi = np.array(_problem(EngineSettings()).bounds).T
+    vias = lo + (hi - lo) * rng.random((21, 3))
+    # infeasible (knee torque), far outside (no lift-off, saturation), and a fall (diverges)
+    vias[:3] = [INFEASIBLE_VIA, (1.5, -2.5, 2.5), (-1.5, 0.5, -2.5)]
+    vias[3] = FEASIBLE_VIA
+    for horizon in (1, "open_loop"):
+        problem = _problem(EngineSettings(horizon=horizon, imitation_fitness="paper"))
+        x = problem.candidates(vias)
+        out_new = np.empty((x.shape[0], 8))
+        out_old = np.empty((x.shape[0], 8))
+        new(x, 2, *problem.inputs, out_new)
+        old(x, *previous_kernel.previous_arguments(problem.inputs), out_old)
+        violation = out_new[:, OUT_COLUMNS.index("violation")]
+        assert (violation == 0).any() and (violation >= DIVERGED_VIOLATION).any()
+        np.testing.assert_array_equal(out_new, out_old)
