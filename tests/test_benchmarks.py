@@ -21,14 +21,19 @@ FEASIBLE_VIA = (0.4855, -1.2706, 1.1797)
 INFEASIBLE_VIA = (0.30, -1.75, 1.40)
 
 
+def _script(name):
+    spec = importlib.util.spec_from_file_location(f"{name}_benchmark", BENCHMARKS / f"{name}.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
 @pytest.fixture(scope="module")
 def benchmarks():
     # the script and its sibling previous_kernel, imported as `python benchmarks/kernel.py` does
     sys.path.insert(0, str(BENCHMARKS))
     try:
-        spec = importlib.util.spec_from_file_location("kernel_benchmark", BENCHMARKS / "kernel.py")
-        module = importlib.util.module_from_spec(spec)
-        spec.loader.exec_module(module)
+        module = _script("kernel")
         import previous_kernel
 
         yield module, previous_kernel
@@ -85,10 +90,19 @@ def test_script_prints_json(benchmarks, capsys) -> None:
 
 
 def test_the_package_does_not_import_the_benchmarks() -> None:
+    import ast
+
     source = Path(__file__).resolve().parents[1] / "src" / "rewardlfd"
+    benchmark_modules = {"benchmarks", *(path.stem for path in BENCHMARKS.glob("*.py"))}
     for path in source.rglob("*.py"):
-        text = path.read_text(encoding="utf-8")
-        assert "previous_kernel" not in text and "import benchmarks" not in text, path
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            if isinstance(node, ast.Import):
+                names = [alias.name for alias in node.names]
+            elif isinstance(node, ast.ImportFrom) and node.level == 0:
+                names = [node.module or ""]
+            else:
+                continue
+            assert not {name.split(".")[0] for name in names} & benchmark_modules, path
 
 
 @pytest.mark.parametrize(("kind", "weights"), [("gaussian", "constant"), ("polynomial", "cubic")])
@@ -108,7 +122,8 @@ def test_previous_kernel_agrees_with_the_kernel(benchmarks, kind, weights) -> No
 def test_previous_kernel_refuses_what_it_cannot_compute(benchmarks) -> None:
     _, previous_kernel = benchmarks
     with pytest.raises(ValueError, match="one step or open loop"):
-        previous_kernel.previous_arguments(_problem(EngineSettings(horizon=3)).inputs)
+        settings = EngineSettings(horizon=3, imitation_fitness="paper")
+        previous_kernel.previous_arguments(_problem(settings).inputs)
     with pytest.raises(ValueError, match="typicality"):
         settings = EngineSettings(imitation_fitness="paper+typicality")
         previous_kernel.previous_arguments(_problem(settings).inputs)
@@ -143,3 +158,23 @@ def test_kernel_equals_the_previous_kernel_bit_for_bit(benchmarks) -> None:
         violation = out_new[:, OUT_COLUMNS.index("violation")]
         assert (violation == 0).any() and (violation >= DIVERGED_VIOLATION).any()
         np.testing.assert_array_equal(out_new, out_old)
+
+
+def test_outputs_are_compared_bit_for_bit(tmp_path, capsys) -> None:
+    script = _script("outputs")
+    small = EngineSettings(duration_s=0.5)
+    first = script.outputs(small, populations=(3, 9))
+    assert len(first) == 7 * 2 and all(out.shape[1] == len(OUT_COLUMNS) for out in first.values())
+    # the same kernel on the same seeded candidates: the same bits
+    assert script.differences(first, script.outputs(small, populations=(3, 9))) == []
+    changed = dict(first)
+    changed["timed_3"] = np.nextafter(first["timed_3"], np.inf)
+    del changed["gaussian_9"]
+    lines = script.differences(first, changed)
+    assert len(lines) == 2
+    assert lines[0].startswith("gaussian_9: only in the saved")
+    assert lines[1].startswith("timed_3: differing entries per column [3, 3, ")
+    saved = tmp_path / "outputs.npz"
+    assert script.main(["save", str(saved)]) == 0
+    assert script.main(["compare", str(saved)]) == 0
+    assert capsys.readouterr().out.splitlines()[-1] == "all 21 cases bit-identical"

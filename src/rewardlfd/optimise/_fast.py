@@ -39,9 +39,16 @@ Speed comes from the structure of the chain and from the machine's vector width:
   that spins while it waits holds a core that, on a machine shared with other work, the call's
   other thread needs to finish its block, so that a call could take several times its work.
 
+The kernel's inputs are six records, :class:`rewardlfd.optimise._fitness.KernelInputs` (plant,
+servo, limits, reward, resampling, objective; named tuples, which numba compiles as tuples of
+their fields), built by :func:`rewardlfd.optimise.make_problem` and passed positionally. The kernel
+reads their fields before the parallel loop and hands its helpers the fields or tuples of scalars
+derived from them: numba hoists out of the loop what depends on plain variables only, not a
+record's attribute read inside it.
+
 The plain numpy reference of the same computation is :mod:`rewardlfd.optimise._simulate`; the tests
-keep the two equal, and equal bit for bit to the previous kernel
-(:mod:`rewardlfd.optimise._fast_previous`) when both are compiled without fastmath.
+keep the two equal, and equal bit for bit to the previous kernel (``benchmarks/previous_kernel.py``
+in the repository) when both are compiled without fastmath.
 
 Columns of ``out`` (see :data:`OUT_COLUMNS`): fitness with penalty, objective without penalty,
 violation (0 when every limit holds), mean reward of the resampled profile, ZMP margin (m, after
