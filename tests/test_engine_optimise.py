@@ -116,23 +116,10 @@ def test_bench_keys_and_ratio() -> None:
     for key in ("engine_evals_per_s", "reference_evals_per_s", "ratio"):
         assert d[key] > 0
     assert d["ratio"] == pytest.approx(d["engine_evals_per_s"] / d["reference_evals_per_s"])
-    # the previous kernel is measured in the same run, on the same candidates
-    for name in ("engine", "previous"):
-        for key in ("evals_per_s", "evals_per_s_one_thread", "evals_per_s_per_core_one_thread"):
-            assert d[f"{name}_{key}"] > 0
-        assert d[f"{name}_ns_per_step"] == pytest.approx(
-            1e9
-            / (
-                d[f"{name}_evals_per_s_per_core_one_thread"]
-                * EngineSettings(duration_s=0.5).n_samples
-            )
-        )
-    assert d["speedup_one_thread"] == pytest.approx(
-        d["engine_evals_per_s_per_core_one_thread"] / d["previous_evals_per_s_per_core_one_thread"]
+    assert d["engine_ns_per_step"] == pytest.approx(
+        1e9
+        / (d["engine_evals_per_s_per_core_one_thread"] * EngineSettings(duration_s=0.5).n_samples)
     )
-    # same fitness up to rounding (the kernels may reassociate sums): relative 1e-6 of a fitness
-    # that includes penalties of order 1e3
-    assert d["max_previous_difference"] < 1e-6 * 1e3
 
 
 def test_cli_bench_json(capsys) -> None:
@@ -142,7 +129,6 @@ def test_cli_bench_json(capsys) -> None:
     data = json.loads(capsys.readouterr().out)
     assert {
         "engine_evals_per_s",
-        "previous_evals_per_s",
         "engine_ns_per_step",
         "reference_evals_per_s",
         "ratio",
