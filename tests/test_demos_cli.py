@@ -91,7 +91,7 @@ def test_angles_of_a_missing_file(tmp_path, capsys):
 
 
 def test_commands_reading_demonstrations_take_config_and_data(tmp_path, monkeypatch, capsys):
-    import rewardlfd.app.motions as motions
+    import rewardlfd.cli.engine as motions
     from rewardlfd.cli import build_parser
 
     parser = build_parser()

@@ -12,6 +12,7 @@ from typing import TYPE_CHECKING, Any, TypeVar
 
 from rewardlfd import __version__
 from rewardlfd.errors import InputError
+from rewardlfd.util.extras import MissingExtra
 
 if TYPE_CHECKING:
     from pydantic import BaseModel
@@ -116,8 +117,6 @@ def main(argv: Sequence[str] | None = None) -> int:
         be written (one line on stderr naming the file), 2 on usage errors and when the command
         needs an extra that is not installed (one line on stderr saying how to install it).
     """
-    from rewardlfd.util.extras import MissingExtra
-
     parser = build_parser()
     args = parser.parse_args(argv)
     try:

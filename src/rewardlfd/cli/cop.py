@@ -10,6 +10,10 @@ import json
 from pathlib import Path
 from typing import Any
 
+from rewardlfd.app.config import load_config
+from rewardlfd.human import cop_summary, recording_cop
+from rewardlfd.mocap import DemoSettings
+
 __all__ = ["register"]
 
 
@@ -32,8 +36,6 @@ def register(sub: Any) -> None:
     cop.add_argument("--config", type=Path, default=None, metavar="FILE", help="TOML settings")
     from typing import get_args
 
-    from rewardlfd.mocap import DemoSettings
-
     cop.add_argument(
         "--marker-set",
         choices=get_args(DemoSettings.model_fields["marker_set"].annotation),
@@ -45,14 +47,10 @@ def register(sub: Any) -> None:
 
 
 def _cop(args: argparse.Namespace) -> int:
-    from rewardlfd.app.config import load_config
-    from rewardlfd.human import cop_summary, recording_cop
 
     config = load_config(args.config)
     demos = config.demos
     if args.marker_set is not None:
-        from rewardlfd.mocap import DemoSettings
-
         given = demos.model_dump(exclude={"labels", "marker_set"})
         demos = DemoSettings.model_validate({**given, "marker_set": args.marker_set})
     result = recording_cop(args.file, args.forces, args.weight, args.height, demos, config.human)

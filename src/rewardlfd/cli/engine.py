@@ -7,6 +7,17 @@ import json
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from rewardlfd.app.config import load_config
+from rewardlfd.app.motions import human_template, run_imitation, run_innovation, write_study
+from rewardlfd.app.sweep import study_tasks
+from rewardlfd.app.verify import fullbody_verifier
+from rewardlfd.cli import settings_from_options
+from rewardlfd.cli.demos import add_config_option
+from rewardlfd.mocap import default_dataset
+from rewardlfd.optimise import EngineSettings, bench, bench_checks, motion_summary, posture_study
+from rewardlfd.report.fig_robot import save_robot_figures, save_study_figure
+from rewardlfd.util.outdir import check_output_dir
+
 if TYPE_CHECKING:
     from rewardlfd.app.motions import HumanSource
     from rewardlfd.optimise import EngineSettings
@@ -16,8 +27,6 @@ __all__ = ["register"]
 
 def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     """Register the engine's subcommands on subparsers."""
-    from rewardlfd.cli.demos import add_config_option
-
     for name, help_text, handler in (
         ("imitate", "imitation (Alg. 2): a HOAP-3 stand-up that behaves like the humans", _imitate),
         ("innovate", "innovation (Alg. 3): a better stand-up near the imitation", _innovate),
@@ -73,9 +82,6 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
 
 
 def _settings(args: argparse.Namespace) -> EngineSettings:
-    from rewardlfd.app.config import load_config
-    from rewardlfd.cli import settings_from_options
-    from rewardlfd.optimise import EngineSettings
 
     options = {"seed": args.seed, "maxiter": args.maxiter}
     given = {
@@ -105,10 +111,6 @@ def _print(args: argparse.Namespace, payload: dict[str, Any], lines: list[str]) 
 
 
 def _human(args: argparse.Namespace) -> HumanSource:
-    from rewardlfd.app.config import load_config
-    from rewardlfd.app.motions import human_template
-    from rewardlfd.mocap import default_dataset
-    from rewardlfd.util.outdir import check_output_dir
 
     check_output_dir(args.out, "--out")  # before any work
     config = load_config(args.config)
@@ -119,8 +121,6 @@ def _human(args: argparse.Namespace) -> HumanSource:
 
 
 def _imitate(args: argparse.Namespace) -> int:
-    from rewardlfd.app.motions import run_imitation
-    from rewardlfd.optimise import motion_summary
 
     human = _human(args)
     result = run_imitation(args.out, human, _settings(args))
@@ -135,9 +135,6 @@ def _imitate(args: argparse.Namespace) -> int:
 
 
 def _innovate(args: argparse.Namespace) -> int:
-    from rewardlfd.app.motions import run_innovation
-    from rewardlfd.optimise import motion_summary
-    from rewardlfd.report.fig_robot import save_robot_figures
 
     human = _human(args)
     imitation, innovation, reused = run_innovation(args.out, human, _settings(args))
@@ -157,11 +154,6 @@ def _innovate(args: argparse.Namespace) -> int:
 
 
 def _study(args: argparse.Namespace) -> int:
-    from rewardlfd.app.motions import write_study
-    from rewardlfd.app.sweep import study_tasks
-    from rewardlfd.app.verify import fullbody_verifier
-    from rewardlfd.optimise import posture_study
-    from rewardlfd.report.fig_robot import save_study_figure
 
     human = _human(args)
     settings = _settings(args)
@@ -189,7 +181,6 @@ def _study(args: argparse.Namespace) -> int:
 
 
 def _bench(args: argparse.Namespace) -> int:
-    from rewardlfd.optimise import bench
 
     result = bench(
         engine_seconds=args.seconds, reference_candidates=args.reference, rounds=args.rounds
@@ -211,8 +202,6 @@ def _bench(args: argparse.Namespace) -> int:
         f"  largest fitness difference engine vs reference: {d['max_fitness_difference']:.3g}",
     ]
     if args.checks > 0:
-        from rewardlfd.optimise import bench_checks
-
         checks = bench_checks(args.checks).as_dict()
         d["checks"] = checks
         lines.append(

@@ -39,6 +39,12 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from pydantic import BaseModel, ConfigDict, Field
 
+from rewardlfd import markov
+from rewardlfd.evaluation._front import imitation_innovation_front
+from rewardlfd.optimise._fitness import make_problem, typicality_of
+from rewardlfd.optimise._simulate import score_simulation, track_reference, track_reference_batch
+from rewardlfd.util.extras import MissingExtra, require
+
 if TYPE_CHECKING:
     from rewardlfd.evaluation._front import FrontSettings
     from rewardlfd.model import Chain, RobotLimits
@@ -233,8 +239,6 @@ def dmp_trajectory(
     rewardlfd.util.extras.MissingExtra
         ``movement_primitives`` is not installed (the ``baselines`` extra).
     """
-    from rewardlfd.util.extras import require
-
     DMP = require("movement_primitives.dmp", "baselines", "the DMP baseline").DMP
 
     a = np.asarray(q0, dtype=float)
@@ -280,8 +284,6 @@ def evaluate_desired(problem: FitnessProblem, q_des: ArrayLike, qd_des: ArrayLik
     Evaluation
         Motion, rewards, fitness (10) and limit margins.
     """
-    from rewardlfd.optimise._simulate import score_simulation, track_reference
-
     sim = track_reference(problem.chain, problem.limits, problem.settings, q_des, qd_des)
     return score_simulation(problem, sim)
 
@@ -303,8 +305,6 @@ def evaluate_desired_batch(
     list of Evaluation
         One per trajectory, each as :func:`evaluate_desired` gives it alone.
     """
-    from rewardlfd.optimise._simulate import score_simulation, track_reference_batch
-
     pairs = [(np.asarray(q, dtype=float), np.asarray(qd, dtype=float)) for q, qd in desired]
     if not pairs:
         return []
@@ -436,7 +436,6 @@ def _violated(m: Margins) -> tuple[str, ...]:
 
 
 def _rtpm_errors(resampled: Array, template: HumanTemplate) -> tuple[float, float]:
-    from rewardlfd import markov
 
     if not np.all(np.isfinite(resampled)):
         return float("nan"), float("nan")
@@ -463,7 +462,6 @@ def _row(
     standing_tol: float,
     typicality: tuple[Array, float] | None = None,
 ) -> BaselineRow:
-    from rewardlfd.optimise._fitness import typicality_of
 
     e, e_common = _rtpm_errors(resampled, template)
     fit = float(np.sum((predicted - resampled[1:]) ** 2))
@@ -602,9 +600,6 @@ def baseline_rows(
     tuple of BaselineRow
         In the order of :data:`BASELINE_METHODS` (without ``dmp`` when it was left out).
     """
-    from rewardlfd.optimise._fitness import make_problem
-    from rewardlfd.util.extras import MissingExtra
-
     bs = BaselineSettings() if baseline_settings is None else baseline_settings
     problem = make_problem("imitation", template, settings, chain, limits, q0, q_end)
     t = np.arange(settings.n_samples) * settings.dt_s
@@ -699,8 +694,6 @@ def compare_methods(
         Front and table.
     """
     import time
-
-    from rewardlfd.evaluation._front import imitation_innovation_front
 
     start = time.perf_counter()
     q0, q_end = imitation.q0, imitation.q_end

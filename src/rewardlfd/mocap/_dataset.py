@@ -17,6 +17,7 @@ from rewardlfd.mocap._forces import GroundReaction
 from rewardlfd.mocap._generate import GENERATED_MARKER_FILE, GENERATOR_VERSION, generate_dataset
 from rewardlfd.mocap._participants import Participant
 from rewardlfd.model import Chain
+from rewardlfd.util.extras import require
 
 __all__ = [
     "CACHE_ENV",
@@ -202,8 +203,6 @@ class DemoSet:
         rewardlfd.util.extras.MissingExtra
             pandas is not installed (it comes with the ``sweep`` extra).
         """
-        from rewardlfd.util.extras import require
-
         pd = require("pandas", "sweep", "DemoSet.to_dataframe")
         rows: list[dict[str, Any]] = []
         for t in self.trials:

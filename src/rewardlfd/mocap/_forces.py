@@ -30,6 +30,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from rewardlfd.errors import InputError
+from rewardlfd.mocap._trc import _numeric_rows, _text_lines
 
 __all__ = [
     "LOADED_N",
@@ -203,8 +204,6 @@ def read_forces(path: str | Path) -> ForcePlates:
         number; it has no ``time`` column or no plate columns; its time is not increasing, its
         forces are not finite, or its centres of pressure look like millimetres.
     """
-    from rewardlfd.mocap._trc import _numeric_rows, _text_lines
-
     path = Path(path)
     if not path.is_file():
         raise InputError(path, "file", "an existing force file (.mot or .sto)", "no such file")

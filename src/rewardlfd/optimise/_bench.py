@@ -27,6 +27,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from rewardlfd import markov
 from rewardlfd.constants import DIVERGED_VIOLATION, SMALL_ANGLE_RAD
 from rewardlfd.optimise._fitness import (
     FitnessProblem,
@@ -34,9 +35,16 @@ from rewardlfd.optimise._fitness import (
     make_problem,
     penalised_fitness,
 )
+from rewardlfd.optimise._optimise import defaults
 from rewardlfd.optimise._settings import EngineSettings
-from rewardlfd.optimise._simulate import ChainSimulation, score_simulation
+from rewardlfd.optimise._simulate import (
+    ChainSimulation,
+    evaluate_reference,
+    evaluate_reference_batch,
+    score_simulation,
+)
 from rewardlfd.optimise._spline import spline_reference
+from rewardlfd.optimise._study import draw_postures
 
 __all__ = [
     "BenchResult",
@@ -133,8 +141,6 @@ def synthetic_template(n_steps: int = 100, n_states: int = 35, seed: int = 0) ->
     HumanTemplate
         RTPM, edges and the generated profiles (60 of them).
     """
-    from rewardlfd import markov
-
     rng = np.random.default_rng(seed)
     s = np.linspace(0.0, 1.0, n_steps)
     walk = rng.normal(0.0, 0.003, (60, n_steps)).cumsum(axis=1)
@@ -290,8 +296,6 @@ def _bench_problem(
     params : ndarray, shape (population, n_params)
         DE parameters of the candidates.
     """
-    from rewardlfd.optimise._optimise import defaults
-
     base = EngineSettings(duration_s=3.0) if settings is None else settings
     base = base.model_copy(update={"imitation_fitness": "paper"})
     s, chain, limits, q0, q_end = defaults(base, None, None, None, None)
@@ -426,10 +430,6 @@ def bench_checks(
     CheckBenchResult
         Both times, their ratio, and whether the results are identical.
     """
-    from rewardlfd.optimise._optimise import defaults
-    from rewardlfd.optimise._simulate import evaluate_reference, evaluate_reference_batch
-    from rewardlfd.optimise._study import draw_postures
-
     base = EngineSettings(study_pairs=pairs)
     s, chain, limits, q0, q_end = defaults(base, None, None, None, None)
     tpl = synthetic_template() if template is None else template

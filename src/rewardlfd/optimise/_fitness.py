@@ -39,7 +39,12 @@ from typing import TYPE_CHECKING, Any, Literal, NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from rewardlfd import markov
 from rewardlfd.constants import PENALTY_OFFSET
+from rewardlfd.markov import expected_rewards_ahead
+from rewardlfd.markov import typicality as typicality_values
+from rewardlfd.optimise._fast import evaluate_population
+from rewardlfd.reward import RewardSpec, scaled_polynomial_coefficients, zmp_weight
 
 if TYPE_CHECKING:
     from rewardlfd.human import RtpmModel
@@ -126,8 +131,6 @@ class HumanTemplate:
     @property
     def spec(self) -> RewardSpec:
         """The :class:`rewardlfd.reward.RewardSpec` of the template."""
-        from rewardlfd.reward import RewardSpec
-
         return RewardSpec(self.kind, self.weights)
 
     @classmethod
@@ -247,8 +250,6 @@ def _reward_tables(
     med = np.array([0.5 * (zmp_limits[0] + zmp_limits[1]), 0.0, 0.0, 0.0])
     coef = np.zeros((4, 5))
     if kind == "polynomial":
-        from rewardlfd.reward import scaled_polynomial_coefficients
-
         coef = scaled_polynomial_coefficients(lo, med, hi)
     return coef, lo, med, hi
 
@@ -549,8 +550,6 @@ class FitnessProblem:
         """
         import numba
 
-        from rewardlfd.optimise._fast import evaluate_population
-
         x = np.ascontiguousarray(self.candidates(params))
         out = np.empty((x.shape[0], 8))
         # blocks handed out one at a time: a core slowed by other work does not hold up the call
@@ -661,8 +660,6 @@ def typicality_term(template: HumanTemplate, settings: EngineSettings) -> tuple[
     weight : float
         ``λ s``.
     """
-    from rewardlfd import markov
-
     if template.profiles is None:
         raise ValueError("imitation_fitness='paper+typicality' needs the human profiles")
     counts = markov.transition_counts(template.profiles, template.edges)
@@ -695,8 +692,6 @@ def typicality_of(
     float
         The term (0 for None).
     """
-    from rewardlfd.markov import typicality as typicality_values
-
     if typicality is None:
         return 0.0
     excess, weight = typicality
@@ -750,8 +745,6 @@ def make_problem(
         raise ValueError(f"mode must be one of {tuple(MODES)}, got {mode!r}")
     if 2.0 * settings.zmp_safety_m >= limits.zmp_m[1] - limits.zmp_m[0]:
         raise ValueError("zmp_safety_m leaves no support: it must be below half the support")
-    from rewardlfd.markov import expected_rewards_ahead
-    from rewardlfd.reward import zmp_weight
 
     n_steps = template.n_steps
     if settings.n_steps is not None and settings.n_steps != n_steps:
