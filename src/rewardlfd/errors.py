@@ -38,3 +38,13 @@ class InputError(ValueError):
         if found is not None:
             message += f", found {found}"
         super().__init__(message)
+
+    def __reduce__(self) -> tuple[type[InputError], tuple[str | None, str, str, str | None]]:
+        """Pickle as the constructor's arguments (a job's error crosses a process boundary).
+
+        Returns
+        -------
+        tuple
+            The class and ``(file, field, expected, found)``.
+        """
+        return (type(self), (self.file, self.field, self.expected, self.found))

@@ -18,24 +18,48 @@ from __future__ import annotations
 import hashlib
 import json
 from collections.abc import Callable, Mapping
+from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Protocol
+from typing import TYPE_CHECKING, Any
 
+from rewardlfd import __version__
+from rewardlfd import human as behaviour
+from rewardlfd import optimise as engine
+from rewardlfd.app.config import config_toml
 from rewardlfd.app.motions import HumanSource
+from rewardlfd.constants import (
+    PAPER_GROUP_E,
+    PAPER_GROUP_PE_PERCENT,
+    PAPER_HUMAN_ROBOT_E,
+    PAPER_HUMAN_ROBOT_PE_PERCENT,
+)
+from rewardlfd.mocap import N_TRIALS, TABLE2_PARTICIPANTS
+from rewardlfd.model import hoap3_table1
+from rewardlfd.report import fig_objective
+from rewardlfd.report.animation import Motion, write_animation
+from rewardlfd.report.fig_fullbody import (
+    FIGURE_CAPTIONS,
+    fullbody_report_parts,
+    save_fullbody_figures,
+)
+from rewardlfd.report.fig_human import save_human_figures
+from rewardlfd.report.fig_identify import save_identification_figure
+from rewardlfd.report.fig_robot import save_robot_figures
+from rewardlfd.report.html import Headline, render_report
 from rewardlfd.util.io import atomic_write_json, atomic_write_text, figure_formats, json_ready
+from rewardlfd.util.jobs import Later, Pending
 
 if TYPE_CHECKING:
     from rewardlfd.app.config import OutputConfig, RunConfig
     from rewardlfd.evaluation import ObjectiveValidation
     from rewardlfd.evaluation._baselines import MethodComparison
     from rewardlfd.fullbody import FullBodyResult
-    from rewardlfd.hoap3 import Identification
+    from rewardlfd.hoap3 import Identification, RobotChain
     from rewardlfd.human import BehaviourResult
     from rewardlfd.mocap import DemoSet, Trial
     from rewardlfd.optimise import MotionResult, StudyResult
-    from rewardlfd.report.html import Headline
 
-__all__ = ["Figures", "finish_summary", "fullbody_figures", "write_all"]
+__all__ = ["Figures", "RunResults", "finish_summary", "fullbody_figures", "write_all"]
 
 _TIMING_KEYS = ("seconds", "elapsed_s", "seconds_per_execution")
 
@@ -83,10 +107,6 @@ def _headline_rows(summary: Mapping[str, Any]) -> list[Headline]:
 
 
 def _human_rows(summary: Mapping[str, Any]) -> list[Headline]:
-    from rewardlfd.constants import PAPER_GROUP_E, PAPER_GROUP_PE_PERCENT
-    from rewardlfd.mocap import N_TRIALS, TABLE2_PARTICIPANTS
-    from rewardlfd.report.html import Headline
-
     d = summary["demonstrations"]
     rows = [
         Headline(
@@ -118,9 +138,6 @@ def _human_rows(summary: Mapping[str, Any]) -> list[Headline]:
 
 
 def _identification_rows(ident: Mapping[str, Any]) -> list[Headline]:
-    from rewardlfd.model import hoap3_table1
-    from rewardlfd.report.html import Headline
-
     table1 = hoap3_table1()
     return [
         Headline(
@@ -144,9 +161,6 @@ def _identification_rows(ident: Mapping[str, Any]) -> list[Headline]:
 
 
 def _robot_rows(summary: Mapping[str, Any]) -> list[Headline]:
-    from rewardlfd.constants import PAPER_HUMAN_ROBOT_E, PAPER_HUMAN_ROBOT_PE_PERCENT
-    from rewardlfd.report.html import Headline
-
     rows = []
     for name in ("imitation", "innovation"):
         m = summary[name]
@@ -191,22 +205,87 @@ def _robot_rows(summary: Mapping[str, Any]) -> list[Headline]:
     ]
 
 
+@dataclass(frozen=True)
+class Demonstrations:
+    """Where the demonstrations of a run come from.
+
+    Attributes
+    ----------
+    folder : Path
+        The folder of C3D trials (the generated default dataset's, without one).
+    fingerprint : tuple of (str, str)
+        Every input file, relative to ``folder``, with a hash of its content.
+    n_files : int
+        Trial files read (besides the participants table).
+    """
+
+    folder: Path
+    fingerprint: tuple[tuple[str, str], ...]
+    n_files: int
+
+
+@dataclass(frozen=True)
+class RunResults:
+    """Every stage's result of one run: what :func:`write_all` writes.
+
+    Attributes
+    ----------
+    demonstrations : Demonstrations
+        Where the trials come from.
+    demo_set : rewardlfd.mocap.DemoSet
+        The trials used and excluded.
+    human : rewardlfd.human.BehaviourResult
+        The human behaviour stage.
+    identification : rewardlfd.hoap3.Identification or None
+        The identification, if the recordings were found.
+    robot : rewardlfd.hoap3.RobotChain
+        The robot chain the run used and where it comes from.
+    imitation, innovation : rewardlfd.optimise.MotionResult
+        The two optimised motions.
+    study : rewardlfd.optimise.StudyResult
+        The posture study.
+    validation : rewardlfd.evaluation.ObjectiveValidation or None
+        The objective's validation on these demonstrations (None with one participant).
+    comparison : rewardlfd.evaluation._baselines.MethodComparison
+        The baselines and the imitation-innovation front.
+    fullbody : rewardlfd.fullbody.FullBodyResult or None
+        The plans executed in full-body physics (None when the stage was skipped).
+    notes : tuple of str
+        What the run says about its inputs (a chain it could not use, a stage skipped).
+    """
+
+    demonstrations: Demonstrations
+    demo_set: DemoSet
+    human: BehaviourResult
+    identification: Identification | None
+    robot: RobotChain
+    imitation: MotionResult
+    innovation: MotionResult
+    study: StudyResult
+    validation: ObjectiveValidation | None
+    comparison: MethodComparison
+    fullbody: FullBodyResult | None
+    notes: tuple[str, ...]
+
+
+def _all_figures(results: RunResults, out: Path, output: OutputConfig) -> Figures:
+    """Every figure and the animation of ``results``, drawn one after the other."""
+    figures = Figures(out, output)
+    figures.human(results.human)
+    figures.identification(results.identification)
+    trial = results.demo_set.trials[0]
+    figures.animation(trial, results.demo_set.generated, results.imitation, results.innovation)
+    figures.robot(results.imitation, results.innovation, results.study, results.human.generated)
+    if results.fullbody is not None:
+        figures.include(fullbody_figures(results.fullbody, out, output))
+    return figures
+
+
 def write_all(
+    results: RunResults,
+    config: RunConfig,
     out: Path,
     *,
-    config: RunConfig,
-    config_text: str,
-    summary: dict[str, Any],
-    demo_set: DemoSet,
-    human: BehaviourResult,
-    identification: Identification | None,
-    chain_name: str,
-    imitation: MotionResult,
-    innovation: MotionResult,
-    study: StudyResult,
-    fullbody: FullBodyResult | None,
-    validation: ObjectiveValidation | None,
-    comparison: MethodComparison,
     timings: Mapping[str, float],
     cache_hits: Mapping[str, bool],
     versions: Mapping[str, str],
@@ -216,32 +295,12 @@ def write_all(
 
     Parameters
     ----------
-    out : Path
-        Output folder.
+    results : RunResults
+        Every stage's result.
     config : RunConfig
         The effective configuration.
-    config_text : str
-        Its TOML text.
-    summary : dict
-        The summary started by the pipeline (provenance, notes); completed here.
-    demo_set : rewardlfd.mocap.DemoSet
-        The demonstrations.
-    human : rewardlfd.human.BehaviourResult
-        The human behaviour stage.
-    identification : rewardlfd.hoap3.Identification or None
-        The identification, if the recordings were found.
-    chain_name : str
-        Which robot chain was used, in words.
-    imitation, innovation : rewardlfd.optimise.MotionResult
-        The two optimised motions.
-    study : rewardlfd.optimise._study.StudyResult
-        The posture study.
-    fullbody : rewardlfd.fullbody.FullBodyResult or None
-        The plans executed in full-body physics (None when the stage was skipped).
-    validation : rewardlfd.evaluation.ObjectiveValidation or None
-        The objective's validation on these demonstrations (None with one participant).
-    comparison : rewardlfd.evaluation._baselines.MethodComparison
-        The baselines and the imitation-innovation front.
+    out : Path
+        Output folder.
     timings, cache_hits : mapping
         Per-stage wall time (s) and whether it came from the cache.
     versions : mapping
@@ -255,32 +314,15 @@ def write_all(
     list of Path
         Files written.
     """
-    from rewardlfd import optimise as engine
-
     if figures is None:
-        figures = Figures(out, config.output)
-        figures.human(human)
-        figures.identification(identification)
-        figures.animation(demo_set.trials[0], demo_set.generated, imitation, innovation)
-        figures.robot(imitation, innovation, study, human.generated)
-        if fullbody is not None:
-            figures.include(fullbody_figures(fullbody, out, config.output))
-
+        figures = _all_figures(results, out, config.output)
+    config_text = config_toml(config)
     written: list[Path] = [atomic_write_text(out / "config.toml", config_text)]
-    summary = _complete_summary(
-        summary, config_text, versions, demo_set, human, identification, chain_name,
-        imitation, innovation, study,
-    )  # fmt: skip
-    summary["fullbody"] = (
-        {"available": False}
-        if fullbody is None
-        else json_ready(_strip_timings({"available": True, **fullbody.summary()}))
-    )
-    from rewardlfd.report import fig_objective
-
+    summary = _summary(results, config, config_text, versions)
+    demo_set, imitation, innovation = results.demo_set, results.imitation, results.innovation
     label = "generated" if demo_set.generated else "recorded"
-    validations = {} if validation is None else {label: validation}
-    objective_args = (validations, comparison.front, comparison.rows)
+    validations = {} if results.validation is None else {label: results.validation}
+    objective_args = (validations, results.comparison.front, results.comparison.rows)
     horizon = config.engine.horizon
     summary["objective"] = json_ready(
         _strip_timings(fig_objective.objective_summary(*objective_args, horizon))
@@ -289,36 +331,25 @@ def write_all(
     summary["cache"] = dict(cache_hits)
 
     traj = out / "trajectories"
-    provenance = HumanSource.from_behaviour(human).provenance()
+    provenance = HumanSource.from_behaviour(results.human).provenance()
     written += engine.write_motion(imitation, traj, "imitation", provenance)
     written += engine.write_motion(innovation, traj, "innovation", provenance)
 
-    captioned: list[tuple[Path, str]] = []
+    objective_figures: list[tuple[Path, str]] = []
     if config.output.figures:
         # drawn here while the figures started earlier are finished elsewhere
         with figure_formats(figures.formats):
             objective_figures = fig_objective.save_objective_figures(
-                out / "figures", validations, comparison.front, imitation, innovation,
-                comparison.rows, imitation.limits,
+                out / "figures", validations, results.comparison.front, imitation, innovation,
+                results.comparison.rows, imitation.limits,
             )  # fmt: skip
-    else:
-        objective_figures = []
     paths = figures.paths()
     written += paths
     captioned = [(p, _caption(p.stem)) for p in paths if p.suffix == ".png"]
     captioned += objective_figures
     written += [p for p, _ in objective_figures]
     if config.output.animation:
-        captioned.append(
-            (
-                out / "animation.gif",
-                "Animation: a human demonstration"
-                + (" (generated)" if demo_set.generated else "")
-                + ", the robot's imitation and its innovation, each over its own duration, "
-                "drawn at one scale (true relative size), with the chair at the seated hip "
-                "height and a scale bar.",
-            )
-        )
+        captioned.append((out / "animation.gif", _animation_caption(demo_set.generated)))
     atomic_write_json(out / "summary.json", summary)
     written.append(out / "summary.json")
     if config.output.report:
@@ -326,13 +357,23 @@ def write_all(
             fig_objective.objective_sections(*objective_args, horizon),
             fig_objective.objective_tables(*objective_args),
         )
-        written.append(_report(out, summary, demo_set, captioned, config_text, fullbody, extra))
+        written.append(
+            _report(out, summary, demo_set, captioned, config_text, results.fullbody, extra)
+        )
     return written
 
 
-def _caption(stem: str) -> str:
-    from rewardlfd.report.fig_fullbody import FIGURE_CAPTIONS
+def _animation_caption(generated: bool) -> str:
+    return (
+        "Animation: a human demonstration"
+        + (" (generated)" if generated else "")
+        + ", the robot's imitation and its innovation, each over its own duration, "
+        "drawn at one scale (true relative size), with the chair at the seated hip "
+        "height and a scale bar."
+    )
 
+
+def _caption(stem: str) -> str:
     return _CAPTIONS.get(stem) or FIGURE_CAPTIONS.get(stem) or stem
 
 
@@ -355,70 +396,70 @@ _CAPTIONS = {
 }
 
 
-def _complete_summary(
-    summary: dict[str, Any],
-    config_text: str,
-    versions: Mapping[str, str],
-    demo_set: DemoSet,
-    human: BehaviourResult,
-    identification: Identification | None,
-    chain_name: str,
-    imitation: MotionResult,
-    innovation: MotionResult,
-    study: StudyResult,
-) -> dict[str, Any]:
-    """Add every stage's numbers to the pipeline's summary; JSON-ready, without timings."""
-    from rewardlfd import human as behaviour
-    from rewardlfd import optimise as engine
-
-    summary["config_sha256"] = hashlib.sha256(config_text.encode("utf-8")).hexdigest()
-    summary["versions"] = dict(versions)
-    summary["demonstrations"].update(
-        {
-            "n_used": len(demo_set.trials),
-            "n_excluded": len(demo_set.excluded),
-            "excluded": [
-                {"file": x.file, "participant": x.participant, "reason": x.reason}
-                for x in demo_set.excluded
-            ],
-            "participants": sorted(int(p) for p in demo_set.participants),
-        }
-    )
-    summary["human"] = behaviour.behaviour_summary(human, include_matrices=False)
-    summary["identification"] = _identification_summary(identification)
-    limits = imitation.limits
-    summary["robot"] = {
-        "chain": chain_name,
-        "masses_kg": list(imitation.chain.masses),
-        "lengths_m": list(imitation.chain.lengths),
-        "torque_limits_Nm": list(limits.torque_nm),
-        "zmp_limits_m": list(limits.zmp_m),
-        "joint_min_rad": list(limits.joint_min_rad),
-        "joint_max_rad": list(limits.joint_max_rad),
+def _demonstrations_summary(demonstrations: Demonstrations, demo_set: DemoSet) -> dict[str, Any]:
+    """Say where the trials come from and which were used (``summary.json``'s block)."""
+    return {
+        "generated": bool(demo_set.generated),
+        "label": "GENERATED (not recorded)" if demo_set.generated else "recorded",
+        "folder": str(demonstrations.folder),
+        "n_files": demonstrations.n_files,
+        "trials": [
+            {
+                "file": Path(t.file).name,
+                "rise": t.rise,
+                "participant": t.participant,
+                "data": "generated" if t.generated else "recorded",
+                "onset_s": t.onset_s,
+                "seat_off_s": float(t.t[t.seat_off]),
+                "seat_off_source": t.seat_off_source,
+                "duration_s": float(t.t[-1]),
+            }
+            for t in demo_set.trials
+        ],
+        "n_used": len(demo_set.trials),
+        "n_excluded": len(demo_set.excluded),
+        "excluded": [
+            {"file": x.file, "participant": x.participant, "reason": x.reason}
+            for x in demo_set.excluded
+        ],
+        "participants": sorted(int(p) for p in demo_set.participants),
     }
-    summary["imitation"] = engine.motion_summary(imitation)
-    summary["innovation"] = engine.motion_summary(innovation)
-    summary["innovation_beats_imitation"] = bool(innovation.mean_reward > imitation.mean_reward)
-    summary["study"] = study.summary()
+
+
+def _summary(
+    results: RunResults, config: RunConfig, config_text: str, versions: Mapping[str, str]
+) -> dict[str, Any]:
+    """Every stage's numbers for ``summary.json``: JSON-ready, without timings."""
+    imitation, limits = results.imitation, results.imitation.limits
+    fullbody = results.fullbody
+    summary: dict[str, Any] = {
+        "rewardlfd": __version__,
+        "seed": config.seed,
+        "demonstrations": _demonstrations_summary(results.demonstrations, results.demo_set),
+        "notes": list(results.notes),
+        "config_sha256": hashlib.sha256(config_text.encode("utf-8")).hexdigest(),
+        "versions": dict(versions),
+        "human": behaviour.behaviour_summary(results.human, include_matrices=False),
+        "identification": _identification_summary(results.identification),
+        "robot": {
+            "chain": results.robot.name,
+            "masses_kg": list(imitation.chain.masses),
+            "lengths_m": list(imitation.chain.lengths),
+            "torque_limits_Nm": list(limits.torque_nm),
+            "zmp_limits_m": list(limits.zmp_m),
+            "joint_min_rad": list(limits.joint_min_rad),
+            "joint_max_rad": list(limits.joint_max_rad),
+        },
+        "imitation": engine.motion_summary(imitation),
+        "innovation": engine.motion_summary(results.innovation),
+        "innovation_beats_imitation": bool(results.innovation.mean_reward > imitation.mean_reward),
+        "study": results.study.summary(),
+        "fullbody": {"available": False}
+        if fullbody is None
+        else {"available": True, **fullbody.summary()},
+    }
     ready: dict[str, Any] = json_ready(_strip_timings(summary))
     return ready
-
-
-class Pending(Protocol):
-    """A job started elsewhere (e.g. a :class:`concurrent.futures.Future`)."""
-
-    def result(self) -> Any:
-        """Wait for the job and return what it returned (or raise what it raised)."""
-
-
-class _Later:
-    """A job drawn in this process when its result is asked for."""
-
-    def __init__(self, fn: Callable[..., list[Path]], args: tuple[Any, ...]) -> None:
-        self.fn, self.args = fn, args
-
-    def result(self) -> list[Path]:
-        return self.fn(*self.args)
 
 
 def render(formats: tuple[str, ...], fn: Callable[..., list[Path]], *args: Any) -> list[Path]:
@@ -478,21 +519,17 @@ class Figures:
     def _add(self, fn: Callable[..., list[Path]], *args: Any) -> None:
         job = (self.formats, fn, *args)
         self._pending.append(
-            _Later(render, job) if self._submit is None else self._submit(render, *job)
+            Later(render, job) if self._submit is None else self._submit(render, *job)
         )
 
     def human(self, human: BehaviourResult) -> None:
         """Figs. 5-8, 11 and 17 (:func:`rewardlfd.report.fig_human.save_human_figures`)."""
         if self.output.figures:
-            from rewardlfd.report.fig_human import save_human_figures
-
             self._add(save_human_figures, human, self.folder, None, self.formats)
 
     def identification(self, identification: Identification | None) -> None:
         """Fig. 4, when the robot was identified."""
         if self.output.figures and identification is not None:
-            from rewardlfd.report.fig_identify import save_identification_figure
-
             self._add(save_identification_figure, identification, self.folder, self.formats)
 
     def robot(
@@ -500,8 +537,6 @@ class Figures:
     ) -> None:
         """Figs. 12-16 (:func:`rewardlfd.report.fig_robot.save_robot_figures`)."""
         if self.output.figures:
-            from rewardlfd.report.fig_robot import save_robot_figures
-
             self._add(save_robot_figures, imitation, innovation, study, generated, self.folder,
                       self.formats)  # fmt: skip
 
@@ -550,8 +585,6 @@ def fullbody_figures(fullbody: FullBodyResult, out: Path, output: OutputConfig) 
     """
     if not output.figures:
         return []
-    from rewardlfd.report.fig_fullbody import save_fullbody_figures
-
     return render(("png", "svg") if output.svg else ("png",), save_fullbody_figures, fullbody,
                   out / "figures")  # fmt: skip
 
@@ -559,8 +592,6 @@ def fullbody_figures(fullbody: FullBodyResult, out: Path, output: OutputConfig) 
 def _animation(
     path: Path, trial: Trial, generated: bool, imitation: MotionResult, innovation: MotionResult
 ) -> list[Path]:
-    from rewardlfd.report.animation import Motion, write_animation
-
     label = "generated human" if generated else "human"
     motions = [
         Motion(
@@ -588,8 +619,6 @@ def _report(
     objective: tuple[list[tuple[str, str]], list[tuple[str, list[str], list[list[str]]]]]
     | None = None,
 ) -> Path:
-    from rewardlfd.report.html import render_report
-
     d = summary["demonstrations"]
     provenance = {
         "human demonstrations": d["label"],
@@ -659,8 +688,6 @@ def _report(
         sections = [*objective[0], *sections]  # the headline sentence first
         tables += objective[1]
     if fullbody is not None:
-        from rewardlfd.report.fig_fullbody import fullbody_report_parts
-
         section, (heading, columns, table_rows) = fullbody_report_parts(fullbody)
         sections.append(section)
         tables.append((heading, list(columns), table_rows))

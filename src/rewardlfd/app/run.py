@@ -1,7 +1,10 @@
 """``rewardlfd run``: every stage from the recordings to a robot trajectory, figures and report.
 
-Stages, in order (each timed; the expensive ones cached under ``<out>/.cache`` by a key of all
-their inputs, so a re-run reuses them when nothing they depend on has changed):
+The stages are declared as data (:data:`_TABLE`, one :class:`Stage` each) and run by one loop
+(:func:`_execute`) that times each stage, looks up and stores its cache entry, starts the
+background stages on the run's executor and waits on what a stage needs. In order (the expensive
+ones cached under ``<out>/.cache`` by a key of all their inputs, so a re-run reuses them when
+nothing they depend on has changed):
 
 1. ``demonstrations`` — the user's C3D folder, or the generated default dataset (cached);
 2. ``ingest`` — :func:`rewardlfd.mocap.load_demonstrations` (trials used and excluded);
@@ -11,8 +14,9 @@ their inputs, so a re-run reuses them when nothing they depend on has changed):
    in the output);
 5. ``imitation``, ``innovation`` — :func:`rewardlfd.optimise.imitate` and
    :func:`~rewardlfd.optimise.innovate`;
-6. ``study`` — the 35-posture generality study (Sec. 6.4), its imitations as
-   ``dask.distributed`` tasks (:func:`rewardlfd.app.sweep.study_tasks`);
+6. ``study`` — the 35-posture generality study (Sec. 6.4), its imitations as tasks on the run's
+   executor (:meth:`rewardlfd.util.jobs.Jobs.map_tasks`), or on the ``dask.distributed``
+   scheduler at ``engine.study_scheduler`` (:func:`rewardlfd.app.sweep.study_tasks`);
 7. ``objective`` — does the imitation fitness prefer held-out human motion over non-human
    motion (:func:`rewardlfd.evaluation.validate_objective`, skipped with one participant); the
    baselines and the imitation-innovation front
@@ -23,12 +27,12 @@ their inputs, so a re-run reuses them when nothing they depend on has changed):
    simulations for the report's frames);
 9. ``outputs`` — trajectories, figures, animation, ``summary.json``, ``report.html``.
 
-Work that does not wait for the stage before it runs beside it, on the machine's other cores:
-the identification starts with the run (it needs only the HOAP-3 recordings), the study's dask
-cluster opens and warms up beside the stages from the human RTPM to the study, the full-body
-execution runs beside the objective stage, and each figure is drawn as soon as the results it
-shows exist, in processes forked at the start of the run (:class:`_Jobs`). The results are the
-same as one after the other; a stage's time is the time the run spent in it, so for the
+Work that does not wait for the stage before it runs beside it, on the machine's other cores, in
+the worker processes of the run's one executor (:class:`rewardlfd.util.jobs.Jobs`, forked at the
+start of the run): the identification starts with the run (it needs only the HOAP-3
+recordings), the study's searches are its tasks, the full-body execution runs beside the
+objective stage, and each figure is drawn as soon as the results it shows exist. The results are
+the same as one after the other; a stage's time is the time the run spent in it, so for the
 identification and the full-body stage it is the wait for their result.
 
 A cache entry that cannot be read, names a type that is not a result, or holds another
@@ -43,52 +47,47 @@ two runs with the same seed and configuration give identical files apart from th
 from __future__ import annotations
 
 import hashlib
-import os
 import platform
 import shutil
 import time
 from collections.abc import Callable, Iterator
-from contextlib import ExitStack, contextmanager
+from contextlib import contextmanager
 from dataclasses import dataclass, field
+from functools import cached_property
 from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, TypeVar
+from typing import Any
 
-from rewardlfd import __version__
+from rewardlfd import __version__, hoap3
+from rewardlfd import evaluation as objective
+from rewardlfd import fullbody as physics
+from rewardlfd import human as behaviour
+from rewardlfd import mocap as demos
+from rewardlfd import optimise as engine
+from rewardlfd.app import outputs, sweep
 from rewardlfd.app.cached_types import ALLOWED
-from rewardlfd.app.config import RunConfig, check_config, config_toml
+from rewardlfd.app.config import OutputConfig, RunConfig, check_config
+from rewardlfd.app.outputs import Demonstrations, Figures, RunResults
 from rewardlfd.app.verify import fullbody_verifier
 from rewardlfd.errors import InputError
+from rewardlfd.evaluation._baselines import compare_methods
+from rewardlfd.model import hoap3_table1
 from rewardlfd.util import cache
 from rewardlfd.util.cache import cache_key
-
-if TYPE_CHECKING:
-    from rewardlfd.app.config import OutputConfig
-    from rewardlfd.app.outputs import Figures, Pending
-    from rewardlfd.evaluation import ObjectiveValidation
-    from rewardlfd.evaluation._baselines import MethodComparison
-    from rewardlfd.fullbody import FullBodyResult
-    from rewardlfd.hoap3 import Identification, Recordings
-    from rewardlfd.mocap import DemoSet
-    from rewardlfd.model import Chain, RobotLimits
-    from rewardlfd.optimise import HumanTemplate, MotionResult, StudyResult
-
-__all__ = ["STAGES", "RunResult", "run"]
-
-T = TypeVar("T")
-
-STAGES = (
-    "demonstrations",
-    "ingest",
-    "rtpm",
-    "identify",
-    "imitation",
-    "innovation",
-    "study",
-    "objective",
-    "fullbody",
-    "outputs",
+from rewardlfd.util.jobs import Jobs, Pending
+from rewardlfd.util.outdir import (
+    JOURNAL,
+    check_output_dir,
+    output_lock,
+    publish,
+    recover,
+    staging_dir,
 )
+
+__all__ = ["STAGES", "RunResult", "Stage", "run"]
+
+Status = Callable[[str], None]
+"""Updates the live status line of the stage under way."""
 
 
 @dataclass
@@ -112,12 +111,15 @@ class _Log:
     def info(self, message: str) -> None:
         self.console.print(message)
 
+    def note(self, message: str) -> None:
+        self.info(f"  note: {message}")
+
     def detail(self, message: str) -> None:
         if self.verbose:
             self.console.print(f"  {message}", style="dim")
 
     @contextmanager
-    def stage(self, name: str, what: str) -> Iterator[Callable[[str], None]]:
+    def stage(self, name: str, what: str) -> Iterator[Status]:
         """Time a stage; on a terminal show a live status, which the yielded function updates."""
         start = time.perf_counter()
         number = STAGES.index(name) + 1
@@ -171,171 +173,511 @@ def _fingerprint(folder: Path, files: list[Path]) -> list[tuple[str, str]]:
     return rows
 
 
-class _Later:
-    """A job run in this process when its result is asked for (no worker processes)."""
+@dataclass
+class _Run:
+    """What the stages of one run share: its settings, executor, figures and results so far."""
 
-    def __init__(self, fn: Callable[..., Any], args: tuple[Any, ...]) -> None:
-        self.fn, self.args = fn, args
+    config: RunConfig
+    data_dir: str | Path | None
+    staged: Path
+    log: _Log
+    jobs: Jobs
+    cache_dir: Path
+    refresh: bool
+    figures: Figures
+    hoap3_folder: Path | None
+    recordings: hoap3.Recordings | None
+    done: dict[str, Any] = field(default_factory=dict)
+    keys: dict[str, str | None] = field(default_factory=dict)
+    notes: list[str] = field(default_factory=list)
 
-    def result(self) -> Any:
-        return self.fn(*self.args)
+    def note(self, text: str) -> None:
+        """Say ``text`` now and keep it in the summary's notes."""
+        self.notes.append(text)
+        self.log.note(text)
+
+    @cached_property
+    def template(self) -> engine.HumanTemplate:
+        """The human RTPM as the optimiser's template."""
+        return engine.HumanTemplate.from_rtpm(self.done["rtpm"].rtpm)
+
+    @cached_property
+    def robot(self) -> hoap3.RobotChain:
+        """The robot chain of the run, chosen once the identification is done."""
+        config = self.config
+        return hoap3.robot_chain(
+            config.robot.chain, config.identify, self.done["identify"], self.hoap3_folder
+        )
+
+    def map_study(self) -> Callable[..., list[Any]]:
+        """How the study maps its searches: the run's executor, or the configured scheduler."""
+        if self.config.engine.study_scheduler:
+            return sweep.study_tasks(self.config.engine)
+        return self.jobs.map_tasks
 
 
-class _Failed:
-    """An :class:`InputError` of a job, in a form that crosses the process boundary."""
+@dataclass(frozen=True)
+class Stage:
+    """One stage of a run, as :func:`_execute` runs it.
 
-    def __init__(self, exc: InputError) -> None:
-        self.fields = (exc.file, exc.field, exc.expected, exc.found)
-
-
-def _call(fn: Callable[..., Any], *args: Any) -> Any:
-    try:
-        return fn(*args)
-    except InputError as exc:  # its constructor's arguments are not its pickled state
-        return _Failed(exc)
-
-
-class _Returned:
-    """A job's result, with the :class:`InputError` it raised re-raised here."""
-
-    def __init__(self, future: Any) -> None:
-        self.future = future
-
-    def result(self) -> Any:
-        value = self.future.result()
-        if isinstance(value, _Failed):
-            raise InputError(*value.fields)
-        return value
-
-
-class _Jobs:
-    """Independent jobs of a run in worker processes forked when the run starts.
-
-    The workers are forked before any other thread of the run exists (the study's cluster, the
-    compiled engine's threads), one per core up to four; a job's arguments and result are
-    pickled. Where ``fork`` is not available or there is one core, :meth:`submit` returns a job
-    that runs in this process when its result is asked for.
+    Attributes
+    ----------
+    name : str
+        Its name in :data:`STAGES`, the timings and the cache.
+    what : str
+        What it does, in words (``{pairs}``: the study's posture pairs).
+    compute : callable
+        ``compute(run, status)``: the stage's result; for a background stage, the job to start
+        as ``(fn, args)``, or None for no job (its result is None).
+    key : callable, optional
+        ``key(run)``: the cache key of the stage from the results so far (None: not cached).
+    expected : type, optional
+        The type of its result; None: the stage is never cached.
+    needs : tuple of str
+        The stages whose results it uses (each declared before it).
+    background : bool
+        Started on the executor as soon as what it needs is done; its time is the wait for its
+        result at its place in the table.
+    then : callable, optional
+        ``then(run, result)``: what the run says and starts once the result is there; returns
+        the value kept as the stage's result.
     """
 
-    def __init__(self) -> None:
-        import multiprocessing as mp
-
-        cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else 1
-        self.workers = min(cores, 4) if "fork" in mp.get_all_start_methods() else 1
-        self._pool: Any = None
-        if self.workers >= 2:
-            from concurrent.futures import ProcessPoolExecutor
-
-            self._pool = ProcessPoolExecutor(self.workers, mp_context=mp.get_context("fork"))
-            self._pool.submit(int)  # forks every worker now (a fork pool starts them all at once)
-
-    def submit(self, fn: Callable[..., Any], *args: Any) -> Pending:
-        """Start ``fn(*args)``; the returned job's ``result()`` waits for it."""
-        if self._pool is None:
-            return _Later(fn, args)
-        return _Returned(self._pool.submit(_call, fn, *args))
-
-    def close(self) -> None:
-        """Wait for the jobs that are running; drop those that have not started."""
-        if self._pool is not None:
-            self._pool.shutdown(wait=True, cancel_futures=True)
-            self._pool = None
+    name: str
+    what: str
+    compute: Callable[[_Run, Status], Any]
+    key: Callable[[_Run], str | None] | None = None
+    expected: type | None = None
+    needs: tuple[str, ...] = ()
+    background: bool = False
+    then: Callable[[_Run, Any], Any] | None = None
 
 
 @dataclass
 class _Started:
-    """A stage whose result is being computed elsewhere (or was found in the cache)."""
+    """A background stage whose result is being computed (or was found in the cache)."""
 
-    name: str
     key: str | None
     job: Pending | None
     result: Any = None
     hit: bool = False
 
 
-@dataclass
-class _Stages:
-    """The stages of one run: each timed, its result cached under ``cache_dir`` by its key."""
+def _execute(run: _Run, table: tuple[Stage, ...]) -> None:
+    """Run the stages of ``table`` in order, each timed, cached and started as it declares."""
+    started: dict[str, _Started] = {}
 
-    log: _Log
-    cache_dir: Path
-    refresh: bool
+    def start_ready() -> None:
+        for stage in table:
+            if stage.background and stage.name not in started:
+                if all(need in run.done for need in stage.needs):
+                    started[stage.name] = _start(run, stage)
 
-    def _note(self, text: str) -> None:
-        self.log.info(f"  note: {text}")
-
-    def run(
-        self,
-        name: str,
-        what: str,
-        key: str | None,
-        compute: Callable[[Callable[[str], None]], T],
-        expected: type,
-    ) -> T:
-        """Time stage ``name`` and return its cached (unless ``key`` is None) or computed result.
-
-        ``compute`` receives a function that updates the stage's live status.
-        """
-        with self.log.stage(name, what) as update:
-            result, hit = cache.cached(
-                None if key is None else self.cache_dir,
-                name,
-                key or "",
-                lambda: compute(update),
-                expected,
-                allowed=ALLOWED,
-                refresh=self.refresh,
-                note=self._note,
-            )
-            self.log.cache_hits[name] = hit
-        return result
-
-    def start(
-        self,
-        name: str,
-        key: str | None,
-        expected: type,
-        jobs: _Jobs,
-        fn: Callable[..., Any],
-        *args: Any,
-    ) -> _Started:
-        """Start stage ``name`` as a job unless its result is cached; :meth:`finish` it later."""
-        folder = None if key is None else self.cache_dir
-        hit, result = cache.lookup(
-            folder,
-            name,
-            key or "",
-            expected,
-            allowed=ALLOWED,
-            refresh=self.refresh,
-            note=self._note,
-        )
-        if hit:
-            return _Started(name, None, None, result, hit=True)
-        return _Started(name, key, jobs.submit(fn, *args))
-
-    def finish(self, started: _Started, what: str) -> Any:
-        """Time stage ``started.name`` as the wait for its job; cache what the job returned."""
-        with self.log.stage(started.name, what):
-            if started.job is None:
-                result = started.result
+    start_ready()
+    for stage in table:
+        missing = [need for need in stage.needs if need not in run.done]
+        if missing:
+            raise RuntimeError(f"stage {stage.name} needs {missing}, declared after it")
+        what = stage.what.format(pairs=run.config.engine.study_pairs)
+        with run.log.stage(stage.name, what) as status:
+            if stage.background:
+                result = _finish(run, stage, started[stage.name])
             else:
-                result = started.job.result()
-                if started.key is not None:
-                    cache.store(
-                        self.cache_dir,
-                        started.name,
-                        started.key,
-                        result,
-                        allowed=ALLOWED,
-                        note=self._note,
-                    )
-            self.log.cache_hits[started.name] = started.hit
-        return result
+                result = _compute(run, stage, status)
+        run.done[stage.name] = result if stage.then is None else stage.then(run, result)
+        start_ready()
 
-    def may_hit(self, name: str) -> bool:
-        """Whether the cache holds any entry of stage ``name`` that this run may use."""
-        return not self.refresh and any(self.cache_dir.glob(f"{name}-*.npz"))
+
+def _compute(run: _Run, stage: Stage, status: Status) -> Any:
+    """Return a foreground stage's result: from its cache entry, or computed (and stored)."""
+    key = None if stage.key is None else stage.key(run)
+    run.keys[stage.name] = key
+    if stage.expected is None:
+        return stage.compute(run, status)
+    result, hit = cache.cached(
+        None if key is None else run.cache_dir,
+        stage.name,
+        key or "",
+        lambda: stage.compute(run, status),
+        stage.expected,
+        allowed=ALLOWED,
+        refresh=run.refresh,
+        note=run.log.note,
+    )
+    run.log.cache_hits[stage.name] = hit
+    return result
+
+
+def _start(run: _Run, stage: Stage) -> _Started:
+    """Start a background stage on the executor unless its result is cached (or it has no job)."""
+    key = None if stage.key is None else stage.key(run)
+    run.keys[stage.name] = key
+    hit, result = cache.lookup(
+        None if key is None else run.cache_dir,
+        stage.name,
+        key or "",
+        stage.expected,
+        allowed=ALLOWED,
+        refresh=run.refresh,
+        note=run.log.note,
+    )
+    if hit:
+        return _Started(None, None, result, hit=True)
+    call = stage.compute(run, lambda detail: None)
+    return _Started(key, None if call is None else run.jobs.submit(call[0], *call[1]))
+
+
+def _finish(run: _Run, stage: Stage, started: _Started) -> Any:
+    """Wait for a background stage's job; store what it returned in the cache."""
+    result = started.result
+    if started.job is not None:
+        result = started.job.result()
+        if started.key is not None:
+            cache.store(
+                run.cache_dir, stage.name, started.key, result, allowed=ALLOWED, note=run.log.note
+            )
+    if stage.expected is not None:
+        run.log.cache_hits[stage.name] = started.hit
+    return result
+
+
+# -- 1. demonstrations ----------------------------------------------------------------------------
+
+
+def _demonstrations(run: _Run, status: Status) -> Demonstrations:
+    config = run.config
+    folder_text = str(run.data_dir) if run.data_dir is not None else config.data.folder
+    if folder_text:
+        folder = Path(folder_text)
+        if not folder.is_dir():
+            raise InputError(folder, "data folder", "a folder of C3D trials")
+    else:
+        cache_root = config.data.cache_dir or None
+        folder = demos.default_dataset(cache_root, seed=config.data.generator_seed)
+    inputs = demos.input_files(folder, config.demos)
+    n_files = sum(1 for p in inputs if p.name != config.demos.participants_file)
+    run.log.detail(f"{folder}: {n_files} trial files")
+    return Demonstrations(folder, tuple(_fingerprint(folder, inputs)), n_files)
+
+
+# -- 2. ingest ------------------------------------------------------------------------------------
+
+
+def _ingest_key(run: _Run) -> str:
+    fingerprint = [list(row) for row in run.done["demonstrations"].fingerprint]
+    return cache_key("ingest", fingerprint, run.config.demos.model_dump(mode="json"))
+
+
+def _ingest(run: _Run, status: Status) -> demos.DemoSet:
+    return demos.load_demonstrations(run.done["demonstrations"].folder, run.config.demos)
+
+
+def _said_ingest(run: _Run, demo_set: demos.DemoSet) -> demos.DemoSet:
+    kind = "GENERATED" if demo_set.generated else "recorded"
+    run.log.info(
+        f"  demonstrations ({kind}): {len(demo_set.trials)} trials used, "
+        f"{len(demo_set.excluded)} excluded — {run.done['demonstrations'].folder}"
+    )
+    for ex in demo_set.excluded:
+        run.log.detail(f"excluded {ex.file}: {ex.reason}")
+    return demo_set
+
+
+# -- 3. human behaviour ---------------------------------------------------------------------------
+
+
+def _rtpm_key(run: _Run) -> str:
+    config = run.config
+    settings = {
+        **config.rtpm.model_dump(mode="json"),
+        "human": config.human.model_dump(mode="json"),
+    }
+    return cache_key("rtpm", run.keys["ingest"], settings)
+
+
+def _rtpm(run: _Run, status: Status) -> behaviour.BehaviourResult:
+    config = run.config
+    return behaviour.human_behaviour(run.done["ingest"], config.rtpm, config.human)
+
+
+def _said_rtpm(run: _Run, human: behaviour.BehaviourResult) -> behaviour.BehaviourResult:
+    run.figures.human(human)
+    if human.groups is not None:
+        g = human.groups
+        run.log.info(f"  group split: e = {g.e:.4f}, Pe = {100 * g.pe:.4f} %, p = {g.p_value:.3f}")
+    return human
+
+
+# -- 4. robot identification (a background stage: it needs only the HOAP-3 recordings) -----------
+
+
+def _identify_key(run: _Run) -> str | None:
+    rec = run.recordings
+    if rec is None:
+        return None
+    fingerprint = _fingerprint(rec.folder, rec.files())
+    return cache_key("identify", fingerprint, run.config.identify.model_dump(mode="json"))
+
+
+def _identify(run: _Run, status: Status) -> tuple[Callable[..., Any], tuple[Any, ...]] | None:
+    rec = run.recordings
+    return None if rec is None else (rec.identify, (run.config.identify,))
+
+
+def _said_identify(
+    run: _Run, identification: hoap3.Identification | None
+) -> hoap3.Identification | None:
+    run.figures.identification(identification)
+    robot = run.robot
+    if robot.note is not None:
+        run.note(robot.note)
+    if identification is not None:
+        run.log.info(
+            f"  identification: ZMP RMSE {1000 * identification.zmp_rmse_m:.1f} mm "
+            f"(Table 1: {1000 * identification.table1_zmp_rmse_m:.1f} mm)"
+        )
+    torque = robot.limits.torque_nm[0]
+    run.log.info(f"  robot chain: {robot.name}; torque limits {torque:.2f} N·m per joint")
+    return identification
+
+
+# -- 5. imitation and innovation ------------------------------------------------------------------
+
+
+def _robot_key(run: _Run) -> str:
+    robot, settings = run.robot, run.config.engine.model_dump(mode="json")
+    return cache_key("robot", run.keys["rtpm"], repr(robot.chain), repr(robot.limits), settings)
+
+
+def _imitation(run: _Run, status: Status) -> engine.MotionResult:
+    settings, robot = run.config.engine, run.robot
+    verify = fullbody_verifier(settings)
+    return engine.imitate(run.template, settings, robot.chain, robot.limits, verify=verify)
+
+
+def _innovation(run: _Run, status: Status) -> engine.MotionResult:
+    settings = run.config.engine
+    verify = fullbody_verifier(settings)
+    return engine.innovate(run.done["imitation"], run.template, settings, verify=verify)
+
+
+def _said_motions(run: _Run, innovation: engine.MotionResult) -> engine.MotionResult:
+    demo_set, imitation = run.done["ingest"], run.done["imitation"]
+    run.figures.animation(demo_set.trials[0], demo_set.generated, imitation, innovation)
+    for res in (imitation, innovation):
+        state = "feasible" if res.feasible else "INFEASIBLE"
+        run.log.info(f"  {res.kind}: mean reward {res.mean_reward:.4f}, {state}")
+    return innovation
+
+
+# -- 6. generality study --------------------------------------------------------------------------
+
+
+def _study(run: _Run, status: Status) -> engine.StudyResult:
+    settings, robot = run.config.engine, run.robot
+    return engine.posture_study(
+        run.template,
+        settings,
+        robot.chain,
+        robot.limits,
+        progress=lambda done, total: status(f"imitation {done} of {total}"),
+        map_tasks=run.map_study(),
+        verify=fullbody_verifier(settings),
+    )
+
+
+def _said_study(run: _Run, study: engine.StudyResult) -> engine.StudyResult:
+    run.log.info(
+        f"  robot vs human RTPM: e = {study.e:.4f}, Pe = {100 * study.pe:.4f} %"
+        + (f", p = {study.p_value:.3f}" if study.p_value is not None else "")
+    )
+    human = run.done["rtpm"]
+    run.figures.robot(run.done["imitation"], run.done["innovation"], study, human.generated)
+    return study
+
+
+# -- 7. the objective, baselines and the front (not cached: they keep whole simulations) ---------
+
+
+def _objective(
+    run: _Run, status: Status
+) -> tuple[objective.ObjectiveValidation | None, objective.MethodComparison]:
+    """Validate the objective (two or more participants), compare the methods, sweep the front."""
+    config, demo_set, robot = run.config, run.done["ingest"], run.robot
+    validation = None
+    if len({t.participant for t in demo_set.trials}) >= 2:
+        validation = objective.validate_objective(
+            demo_set, config.rtpm, config.objective, config.human, config.engine
+        )
+        for row in validation.rows:
+            if row.horizon == config.engine.horizon:
+                run.log.info(
+                    f"  objective '{validation.fitness}' at the run's horizon {row.horizon}: "
+                    f"rank AUC {row.auc:.3f} "
+                    f"human vs non-human, {100 * row.better_than_median:.0f} % of non-human "
+                    "motions better than the median human"
+                )
+    else:
+        run.note("objective validation skipped: it leaves one participant out of two or more")
+    comparison = compare_methods(
+        [t.q for t in demo_set.trials],
+        run.template,
+        config.engine,
+        robot.chain,
+        robot.limits,
+        run.done["imitation"],
+        run.done["innovation"],
+        config.front,
+        config.baselines,
+        verify=fullbody_verifier(config.engine),
+    )
+    return validation, comparison
+
+
+# -- 8. full-body physics (a background stage beside the objective) -------------------------------
+
+
+def _fullbody_job(run: _Run, status: Status) -> tuple[Callable[..., Any], tuple[Any, ...]] | None:
+    rec = run.recordings
+    if rec is None or rec.mass_properties is None:
+        return None
+    done = run.done
+    args = (done["imitation"], done["innovation"], done["study"], run.staged, run.config.output)
+    return _fullbody, (rec, done["identify"], *args)
+
+
+def _fullbody(
+    rec: hoap3.Recordings,
+    identification: hoap3.Identification | None,
+    imitation: engine.MotionResult,
+    innovation: engine.MotionResult,
+    study: engine.StudyResult,
+    out: Path,
+    output: OutputConfig,
+) -> tuple[physics.FullBodyResult, list[Path]]:
+    """Replay the recording, execute every plan in MuJoCo and draw the stage's figures (a job)."""
+    chain_zmp = None
+    chains = None
+    if identification is not None:
+        chain_zmp = {
+            "identified": identification.zmp_identified,
+            "table1": identification.zmp_table1,
+        }
+        # the replay compares the full-body COM with both chains' (standing and seated)
+        chains = {"identified": identification.chain, "table1": hoap3_table1()}
+    result = physics.execute_run(
+        imitation,
+        innovation,
+        study.results,
+        chain_zmp=chain_zmp,
+        chains=chains,
+        mass_properties=rec.mass_properties,
+        recordings=rec.folder,
+    )
+    return result, outputs.fullbody_figures(result, out, output)
+
+
+def _said_fullbody(
+    run: _Run, job: tuple[physics.FullBodyResult, list[Path]] | None
+) -> physics.FullBodyResult | None:
+    if job is None:
+        run.note(
+            "full-body execution skipped: the HOAP-3 mass properties (mass_properties.json) "
+            "were not found"
+        )
+        return None
+    result, paths = job
+    run.figures.include(paths)
+    outcomes = {o.name: o for o in result.outcomes}
+    for name in ("imitation", "innovation"):
+        if name in outcomes:
+            run.log.info(f"  full-body physics: {name} {outcomes[name].outcome}")
+    stood = sum(o.stood for name, o in outcomes.items() if name.startswith("posture_"))
+    n_postures = len(run.done["study"].results)
+    run.log.info(f"  full-body physics: {stood} of {n_postures} study postures stood")
+    return result
+
+
+# -- 9. outputs -----------------------------------------------------------------------------------
+
+
+def _results(run: _Run) -> RunResults:
+    done = run.done
+    validation, comparison = done["objective"]
+    return RunResults(
+        demonstrations=done["demonstrations"],
+        demo_set=done["ingest"],
+        human=done["rtpm"],
+        identification=done["identify"],
+        robot=run.robot,
+        imitation=done["imitation"],
+        innovation=done["innovation"],
+        study=done["study"],
+        validation=validation,
+        comparison=comparison,
+        fullbody=done["fullbody"],
+        notes=tuple(run.notes),
+    )
+
+
+def _outputs(run: _Run, status: Status) -> list[Path]:
+    log = run.log
+    return outputs.write_all(
+        _results(run),
+        run.config,
+        run.staged,
+        timings=log.timings,
+        cache_hits=log.cache_hits,
+        versions=_versions(),
+        figures=run.figures,
+    )
+
+
+_TABLE: tuple[Stage, ...] = (
+    Stage("demonstrations", "demonstrations", _demonstrations),
+    Stage(
+        "ingest", "ingest the trials", _ingest,
+        key=_ingest_key, expected=demos.DemoSet, needs=("demonstrations",), then=_said_ingest,
+    ),
+    Stage(
+        "rtpm", "rewards and RTPM of the humans", _rtpm,
+        key=_rtpm_key, expected=behaviour.BehaviourResult, needs=("ingest",), then=_said_rtpm,
+    ),
+    Stage(
+        "identify", "robot identification", _identify,
+        key=_identify_key, expected=hoap3.Identification, background=True, then=_said_identify,
+    ),
+    Stage(
+        "imitation", "imitation (differential evolution)", _imitation,
+        key=_robot_key, expected=engine.MotionResult, needs=("rtpm", "identify"),
+    ),
+    Stage(
+        "innovation", "innovation (differential evolution)", _innovation,
+        key=_robot_key, expected=engine.MotionResult, needs=("imitation",), then=_said_motions,
+    ),
+    Stage(
+        "study", "{pairs}-posture study", _study,
+        key=_robot_key, expected=engine.StudyResult, needs=("rtpm", "identify", "innovation"),
+        then=_said_study,
+    ),
+    Stage(
+        "objective", "objective validation, baselines and the front", _objective,
+        needs=("ingest", "rtpm", "identify", "imitation", "innovation"),
+    ),
+    Stage(
+        "fullbody", "plans executed on a full-body HOAP-3 (MuJoCo)", _fullbody_job,
+        needs=("identify", "imitation", "innovation", "study"), background=True,
+        then=_said_fullbody,
+    ),
+    Stage(
+        "outputs", "figures, trajectories, animation, report", _outputs,
+        needs=("demonstrations", "ingest", "rtpm", "identify", "imitation", "innovation",
+               "study", "objective", "fullbody"),
+    ),
+)  # fmt: skip
+"""The stages of a run, in the order they finish (the order of :data:`STAGES`)."""
+
+STAGES = tuple(stage.name for stage in _TABLE)
 
 
 def run(
@@ -378,25 +720,17 @@ def run(
     InputError
         If the output folder cannot be written or is in use, or an input is bad.
     """
-    from rewardlfd.util.outdir import (
-        JOURNAL,
-        check_output_dir,
-        output_lock,
-        publish,
-        recover,
-        staging_dir,
-    )
-
     check_config(config)
     out = check_output_dir(out_dir, "output folder")
     log = _Log(quiet=quiet, verbose=verbose)
     with output_lock(out):
         for line in recover(out):
-            log.info(f"  note: {line}")
-        stages = _Stages(log, out / ".cache", refresh=not use_cache)
+            log.note(line)
         staged = staging_dir(out)
         try:
-            summary = _run_stages(config, data_dir, staged, stages)
+            summary = _run_stages(
+                config, data_dir, staged, log, out / ".cache", refresh=not use_cache
+            )
             files = publish(staged, out)
         finally:
             # kept while a publication is under way: the next run completes it from there
@@ -407,338 +741,25 @@ def run(
 
 
 def _run_stages(
-    config: RunConfig, data_dir: str | Path | None, staged: Path, stages: _Stages
-) -> dict[str, Any]:
+    config: RunConfig, data_dir: str | Path | None, staged: Path, log: _Log, cache_dir: Path,
+    refresh: bool,
+) -> dict[str, Any]:  # fmt: skip
     """Every stage of :func:`run`, writing the result files into ``staged``."""
-    with ExitStack() as stack:
-        jobs = _Jobs()  # forked first, before the study's cluster starts its threads
-        stack.callback(jobs.close)
-        return _stages_with(config, data_dir, staged, stages, jobs, stack)
-
-
-def _stages_with(
-    config: RunConfig,
-    data_dir: str | Path | None,
-    staged: Path,
-    stages: _Stages,
-    jobs: _Jobs,
-    stack: ExitStack,
-) -> dict[str, Any]:
-    from rewardlfd import hoap3
-    from rewardlfd import human as behaviour
-    from rewardlfd import mocap as demos
-    from rewardlfd import optimise as engine
-    from rewardlfd.app import sweep
-    from rewardlfd.report import outputs
-
-    log = stages.log
-    notes: list[str] = []
-    figures = outputs.Figures(staged, config.output, jobs.submit)
-
-    # 4. robot identification, started now: it needs only the HOAP-3 recordings ------------------
-    hoap3_folder, rec = hoap3.find_recordings(config.robot.hoap3_dir)
-    if rec is None:
-        identify = _Started("identify", None, None)
-    else:
-        identify = stages.start(
-            "identify",
-            cache_key(
-                "identify",
-                _fingerprint(rec.folder, rec.files()),
-                config.identify.model_dump(mode="json"),
-            ),
-            hoap3.Identification,
-            jobs,
-            rec.identify,
-            config.identify,
-        )
-    study_tasks = stack.enter_context(sweep.StudyTasks(config.engine))
-
-    # 1. demonstrations ---------------------------------------------------------------------
-    with log.stage("demonstrations", "demonstrations"):
-        folder_text = str(data_dir) if data_dir is not None else config.data.folder
-        if folder_text:
-            folder = Path(folder_text)
-            if not folder.is_dir():
-                raise InputError(folder, "data folder", "a folder of C3D trials")
-        else:
-            cache_root = config.data.cache_dir or None
-            folder = demos.default_dataset(cache_root, seed=config.data.generator_seed)
-        inputs = demos.input_files(folder, config.demos)
-        fingerprint = _fingerprint(folder, inputs)
-        n_trial_files = sum(1 for p in inputs if p.name != config.demos.participants_file)
-        log.detail(f"{folder}: {n_trial_files} trial files")
-
-    # 2. ingest -------------------------------------------------------------------------------
-    ingest_key = cache_key("ingest", fingerprint, config.demos.model_dump(mode="json"))
-    demo_set = stages.run(
-        "ingest",
-        "ingest the trials",
-        ingest_key,
-        lambda _: demos.load_demonstrations(folder, config.demos),
-        demos.DemoSet,
-    )
-    kind = "GENERATED" if demo_set.generated else "recorded"
-    log.info(
-        f"  demonstrations ({kind}): {len(demo_set.trials)} trials used, "
-        f"{len(demo_set.excluded)} excluded — {folder}"
-    )
-    for ex in demo_set.excluded:
-        log.detail(f"excluded {ex.file}: {ex.reason}")
-
-    # 3. human behaviour ------------------------------------------------------------------------
-    rtpm_key = cache_key(
-        "rtpm",
-        ingest_key,
-        {**config.rtpm.model_dump(mode="json"), "human": config.human.model_dump(mode="json")},
-    )
-    human = stages.run(
-        "rtpm",
-        "rewards and RTPM of the humans",
-        rtpm_key,
-        lambda _: behaviour.human_behaviour(demo_set, config.rtpm, config.human),
-        behaviour.BehaviourResult,
-    )
-    figures.human(human)
-    if not stages.may_hit("study"):
-        # the study's cluster opens and warms up beside the stages up to the study (from the
-        # start of the run it would compete with the ingest and the identification)
-        study_tasks.start()
-    if human.groups is not None:
-        g = human.groups
-        log.info(f"  group split: e = {g.e:.4f}, Pe = {100 * g.pe:.4f} %, p = {g.p_value:.3f}")
-
-    # 4. robot identification (its result) ----------------------------------------------------
-    identification = stages.finish(identify, "robot identification")
-    figures.identification(identification)
-    robot = hoap3.robot_chain(config.robot.chain, config.identify, identification, hoap3_folder)
-    if robot.note is not None:
-        notes.append(robot.note)
-        log.info(f"  note: {robot.note}")
-    if identification is not None:
-        log.info(
-            f"  identification: ZMP RMSE {1000 * identification.zmp_rmse_m:.1f} mm "
-            f"(Table 1: {1000 * identification.table1_zmp_rmse_m:.1f} mm)"
-        )
-    chain, limits = robot.chain, robot.limits
-    log.info(f"  robot chain: {robot.name}; torque limits {limits.torque_nm[0]:.2f} N·m per joint")
-
-    # 5. imitation and innovation --------------------------------------------------------------
-    template = engine.HumanTemplate.from_rtpm(human.rtpm)
-    robot_key = cache_key(
-        "robot", rtpm_key, repr(chain), repr(limits), config.engine.model_dump(mode="json")
-    )
-    imitation = stages.run(
-        "imitation",
-        "imitation (differential evolution)",
-        robot_key,
-        lambda _: engine.imitate(
-            template, config.engine, chain, limits, verify=fullbody_verifier(config.engine)
-        ),
-        engine.MotionResult,
-    )
-    innovation = stages.run(
-        "innovation",
-        "innovation (differential evolution)",
-        robot_key,
-        lambda _: engine.innovate(
-            imitation, template, config.engine, verify=fullbody_verifier(config.engine)
-        ),
-        engine.MotionResult,
-    )
-    figures.animation(demo_set.trials[0], demo_set.generated, imitation, innovation)
-    for res in (imitation, innovation):
-        state = "feasible" if res.feasible else "INFEASIBLE"
-        log.info(f"  {res.kind}: mean reward {res.mean_reward:.4f}, {state}")
-
-    # 6. generality study -----------------------------------------------------------------------
-    study = stages.run(
-        "study",
-        f"{config.engine.study_pairs}-posture study",
-        robot_key,
-        lambda update: engine.posture_study(
-            template,
-            config.engine,
-            chain,
-            limits,
-            progress=lambda done, total: update(f"imitation {done} of {total}"),
-            map_tasks=study_tasks,
-            verify=fullbody_verifier(config.engine),
-        ),
-        engine.StudyResult,
-    )
-    study_tasks.release()  # the cluster closes in the background
-    log.info(
-        f"  robot vs human RTPM: e = {study.e:.4f}, Pe = {100 * study.pe:.4f} %"
-        + (f", p = {study.p_value:.3f}" if study.p_value is not None else "")
-    )
-
-    # 8. full-body physics, started now: it runs beside the objective stage --------------------
-    fullbody_job = None
-    if rec is not None and rec.mass_properties is not None:
-        fullbody_job = jobs.submit(
-            _fullbody, rec, identification, imitation, innovation, study, staged, config.output
-        )
-    figures.robot(imitation, innovation, study, human.generated)
-
-    # 7. the objective, baselines and the front (not cached: they keep whole simulations) ------
-    with log.stage("objective", "objective validation, baselines and the front"):
-        validation, comparison = _objective_stage(
-            config, demo_set, template, chain, limits, imitation, innovation, notes, log
-        )
-
-    # 8. full-body physics (its result) -----------------------------------------------------------
-    with log.stage("fullbody", "plans executed on a full-body HOAP-3 (MuJoCo)"):
-        fullbody = _fullbody_stage(fullbody_job, figures, len(study.results), notes, log)
-
-    # 9. outputs --------------------------------------------------------------------------------
-    with log.stage("outputs", "figures, trajectories, animation, report"):
-        summary = {
-            "rewardlfd": __version__,
-            "seed": config.seed,
-            "demonstrations": {
-                "generated": bool(demo_set.generated),
-                "label": "GENERATED (not recorded)" if demo_set.generated else "recorded",
-                "folder": str(folder),
-                "n_files": n_trial_files,
-                "trials": [
-                    {
-                        "file": Path(t.file).name,
-                        "rise": t.rise,
-                        "participant": t.participant,
-                        "data": "generated" if t.generated else "recorded",
-                        "onset_s": t.onset_s,
-                        "seat_off_s": float(t.t[t.seat_off]),
-                        "seat_off_source": t.seat_off_source,
-                        "duration_s": float(t.t[-1]),
-                    }
-                    for t in demo_set.trials
-                ],
-            },
-            "notes": notes,
-        }
-        outputs.write_all(
-            staged,
+    # forked first, before any other thread of the run exists (the compiled engine's threads)
+    with Jobs() as jobs:
+        hoap3_folder, recordings = hoap3.find_recordings(config.robot.hoap3_dir)
+        run = _Run(
             config=config,
-            config_text=config_toml(config),
-            summary=summary,
-            demo_set=demo_set,
-            human=human,
-            identification=identification,
-            chain_name=robot.name,
-            imitation=imitation,
-            innovation=innovation,
-            study=study,
-            fullbody=fullbody,
-            validation=validation,
-            comparison=comparison,
-            timings=log.timings,
-            cache_hits=log.cache_hits,
-            versions=_versions(),
-            figures=figures,
+            data_dir=data_dir,
+            staged=staged,
+            log=log,
+            jobs=jobs,
+            cache_dir=cache_dir,
+            refresh=refresh,
+            figures=Figures(staged, config.output, jobs.submit),
+            hoap3_folder=hoap3_folder,
+            recordings=recordings,
         )
+        _execute(run, _TABLE)
     # the outputs stage's own time is known only now; rewrite summary.json with it
     return outputs.finish_summary(staged, log.timings, log.cache_hits)
-
-
-def _objective_stage(
-    config: RunConfig,
-    demo_set: DemoSet,
-    template: HumanTemplate,
-    chain: Chain,
-    limits: RobotLimits,
-    imitation: MotionResult,
-    innovation: MotionResult,
-    notes: list[str],
-    log: _Log,
-) -> tuple[ObjectiveValidation | None, MethodComparison]:
-    """Validate the objective (two or more participants), compare the methods, sweep the front."""
-    from rewardlfd import evaluation as objective
-    from rewardlfd.evaluation._baselines import compare_methods
-
-    validation = None
-    if len({t.participant for t in demo_set.trials}) >= 2:
-        validation = objective.validate_objective(
-            demo_set, config.rtpm, config.objective, config.human, config.engine
-        )
-        for row in validation.rows:
-            if row.horizon == config.engine.horizon:
-                log.info(
-                    f"  objective '{validation.fitness}' at the run's horizon {row.horizon}: "
-                    f"rank AUC {row.auc:.3f} "
-                    f"human vs non-human, {100 * row.better_than_median:.0f} % of non-human "
-                    "motions better than the median human"
-                )
-    else:
-        notes.append("objective validation skipped: it leaves one participant out of two or more")
-        log.info(f"  note: {notes[-1]}")
-    comparison = compare_methods(
-        [t.q for t in demo_set.trials],
-        template,
-        config.engine,
-        chain,
-        limits,
-        imitation,
-        innovation,
-        config.front,
-        config.baselines,
-        verify=fullbody_verifier(config.engine),
-    )
-    return validation, comparison
-
-
-def _fullbody(
-    rec: Recordings,
-    identification: Identification | None,
-    imitation: MotionResult,
-    innovation: MotionResult,
-    study: StudyResult,
-    out: Path,
-    output: OutputConfig,
-) -> tuple[FullBodyResult, list[Path]]:
-    """Replay the recording, execute every plan in MuJoCo and draw the stage's figures (a job)."""
-    from rewardlfd import fullbody as robot
-    from rewardlfd.app.outputs import fullbody_figures
-    from rewardlfd.model import hoap3_table1
-
-    chain_zmp = None
-    chains = None
-    if identification is not None:
-        chain_zmp = {
-            "identified": identification.zmp_identified,
-            "table1": identification.zmp_table1,
-        }
-        # the replay compares the full-body COM with both chains' (standing and seated)
-        chains = {"identified": identification.chain, "table1": hoap3_table1()}
-    result = robot.execute_run(
-        imitation,
-        innovation,
-        study.results,
-        chain_zmp=chain_zmp,
-        chains=chains,
-        mass_properties=rec.mass_properties,
-        recordings=rec.folder,
-    )
-    return result, fullbody_figures(result, out, output)
-
-
-def _fullbody_stage(
-    job: Pending | None, figures: Figures, n_postures: int, notes: list[str], log: _Log
-) -> FullBodyResult | None:
-    """Wait for the full-body job; without the mass properties note that it was skipped."""
-    if job is None:
-        notes.append(
-            "full-body execution skipped: the HOAP-3 mass properties (mass_properties.json) "
-            "were not found"
-        )
-        log.info(f"  note: {notes[-1]}")
-        return None
-    result, paths = job.result()
-    figures.include(paths)
-    outcomes = {o.name: o for o in result.outcomes}
-    for name in ("imitation", "innovation"):
-        if name in outcomes:
-            log.info(f"  full-body physics: {name} {outcomes[name].outcome}")
-    stood = sum(o.stood for name, o in outcomes.items() if name.startswith("posture_"))
-    log.info(f"  full-body physics: {stood} of {n_postures} study postures stood")
-    return result

@@ -1,0 +1,41 @@
+"""The run's executor: jobs and mapped tasks in forked workers or in this process."""
+
+from __future__ import annotations
+
+import operator
+
+import pytest
+
+from rewardlfd.errors import InputError
+from rewardlfd.util.jobs import Jobs, Later
+
+
+def _bad(item: int, field: str) -> int:
+    if item == 2:
+        raise InputError("f.csv", field, "an odd number", str(item))
+    return item
+
+
+@pytest.mark.parametrize("workers", [1, 2])
+def test_jobs_and_tasks_give_results_in_order_and_errors_as_themselves(workers: int) -> None:
+    with Jobs(workers) as jobs:
+        assert jobs.submit(operator.mul, 6, 7).result() == 42
+        done: list[tuple[int, int]] = []
+        got = jobs.map_tasks(operator.mul, [1, 2, 3], 10, progress=lambda k, n: done.append((k, n)))
+        assert got == [10, 20, 30]
+        assert done[-1] == (3, 3)
+        mixed = jobs.map_tasks(_bad, [1, 2, 3], "column x")
+        assert mixed[0] == 1 and mixed[2] == 3
+        assert isinstance(mixed[1], InputError) and mixed[1].field == "column x"
+        with pytest.raises(InputError, match="column y: expected an odd number, found 2"):
+            jobs.submit(_bad, 2, "column y").result()
+
+
+def test_one_worker_runs_each_job_here_when_its_result_is_asked_for() -> None:
+    calls: list[int] = []
+    with Jobs(1) as jobs:
+        job = jobs.submit(calls.append, 1)
+        assert isinstance(job, Later)
+        assert calls == []
+        job.result()
+    assert calls == [1]
