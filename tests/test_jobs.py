@@ -5,6 +5,7 @@ from __future__ import annotations
 import operator
 
 import pytest
+from numba import njit, prange
 
 from rewardlfd.errors import InputError
 from rewardlfd.util.jobs import Jobs, Later
@@ -39,3 +40,18 @@ def test_one_worker_runs_each_job_here_when_its_result_is_asked_for() -> None:
         assert calls == []
         job.result()
     assert calls == [1]
+
+
+@njit(parallel=True, cache=False)
+def _parallel_sum(n: int) -> float:
+    total = 0.0
+    for i in prange(n):
+        total += i
+    return total
+
+
+def test_workers_run_parallel_code_after_this_process_ran_it() -> None:
+    # forking a process whose GNU OpenMP threads run would kill the workers
+    assert _parallel_sum(100) == 4950.0
+    with Jobs(2) as jobs:
+        assert jobs.map_tasks(_parallel_sum, [10, 100]) == [45.0, 4950.0]

@@ -5,14 +5,17 @@ from __future__ import annotations
 import json
 import shutil
 import subprocess
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 import pytest
 
+from rewardlfd.app import sweep
 from rewardlfd.app.config import load_config
-from rewardlfd.app.run import STAGES, run
+from rewardlfd.app.run import _TABLE, STAGES, run
 from rewardlfd.cli import main
 from rewardlfd.mocap import generate_dataset
 
@@ -67,6 +70,12 @@ FIGURES = (
 )
 
 
+@contextmanager
+def _no_dask_cluster(*args: object) -> Iterator[None]:
+    raise AssertionError("a default run opens no dask cluster")
+    yield
+
+
 @pytest.fixture(scope="module")
 def workspace(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
     root = tmp_path_factory.mktemp("pipeline")
@@ -74,9 +83,12 @@ def workspace(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
     config_path = root / "reduced.toml"
     config_path.write_text(REDUCED + WITH_SVG, encoding="utf-8")
     out = root / "out"
-    status = main(
-        ["run", "--config", str(config_path), "--data", str(data), "--out", str(out), "--quiet"]
-    )
+    with pytest.MonkeyPatch.context() as patch:
+        # the study's searches are tasks of the run's executor: a default run opens no cluster
+        patch.setattr(sweep, "open_client", _no_dask_cluster)
+        status = main(
+            ["run", "--config", str(config_path), "--data", str(data), "--out", str(out), "--quiet"]
+        )
     assert status == 0
     return {"root": root, "data": data, "config": config_path, "out": out}
 
@@ -406,3 +418,11 @@ def test_a_run_killed_while_publishing_is_completed_by_the_next(
     assert not list(out.glob(".staging-*"))
     assert (out / "summary.json").is_file() and not (out / "report.html").exists()
     assert {p.relative_to(out).as_posix() for p in result.files} <= set(_hashes(out))
+
+
+def test_the_stages_are_declared_in_the_order_they_finish_each_after_what_it_needs() -> None:
+    names = [stage.name for stage in _TABLE]
+    assert tuple(names) == STAGES
+    for i, stage in enumerate(_TABLE):
+        assert set(stage.needs) <= set(names[:i]), stage.name
+    assert [stage.name for stage in _TABLE if stage.background] == ["identify", "fullbody"]

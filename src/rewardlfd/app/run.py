@@ -284,7 +284,9 @@ def _execute(run: _Run, table: tuple[Stage, ...]) -> None:
                 result = _finish(run, stage, started[stage.name])
             else:
                 result = _compute(run, stage, status)
-        run.done[stage.name] = result if stage.then is None else stage.then(run, result)
+        run.done[stage.name] = result
+        if stage.then is not None:
+            run.done[stage.name] = stage.then(run, result)
         start_ready()
 
 
@@ -741,9 +743,13 @@ def run(
 
 
 def _run_stages(
-    config: RunConfig, data_dir: str | Path | None, staged: Path, log: _Log, cache_dir: Path,
+    config: RunConfig,
+    data_dir: str | Path | None,
+    staged: Path,
+    log: _Log,
+    cache_dir: Path,
     refresh: bool,
-) -> dict[str, Any]:  # fmt: skip
+) -> dict[str, Any]:
     """Every stage of :func:`run`, writing the result files into ``staged``."""
     # forked first, before any other thread of the run exists (the compiled engine's threads)
     with Jobs() as jobs:

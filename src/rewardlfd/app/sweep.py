@@ -875,9 +875,11 @@ class StudyTasks:
 
     The tasks run on the scheduler at ``settings.study_scheduler`` or on a new local cluster of
     ``settings.study_workers`` workers (0: one per core), each worker warmed up first
-    (:func:`warm_engine`). :meth:`start` opens the cluster in a background thread, so that its
-    start and the workers' warm-up overlap the work before the study (a run starts it first);
-    calling the object opens it if that has not happened. :meth:`release` lets it close in the
+    (:func:`warm_engine`); ``rewardlfd run`` uses it only with a scheduler (its study's searches
+    are otherwise tasks of the run's executor, :meth:`rewardlfd.util.jobs.Jobs.map_tasks`).
+    :meth:`start` opens the cluster in a background thread, so that its start and the workers'
+    warm-up overlap the work before the study; calling the object opens it if that has not
+    happened. :meth:`release` lets it close in the
     background once the study is done; :meth:`close` (or leaving the ``with`` block) waits for
     that. When a local cluster cannot start its worker processes (a script that calls the run
     without an ``if __name__ == "__main__":`` guard, a sandbox without process creation), the

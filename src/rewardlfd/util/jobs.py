@@ -5,7 +5,10 @@ other thread of the process exists (the compiled engine's threads), one worker p
 four. Every parallel part of a run goes through it: :meth:`Jobs.submit` for single jobs and
 :meth:`Jobs.map_tasks` for many searches of one kind (the shape of ``map_tasks`` that
 :func:`rewardlfd.optimise.posture_study` takes). Where ``fork`` is not available or there is one
-core, a job is a :class:`Later`: it runs in this process when its result is asked for.
+core, a job is a :class:`Later`: it runs in this process when its result is asked for. When the
+process already runs numba's parallel threads (a second run in one process, a test session),
+forking it is unsafe (GNU OpenMP refuses it), so the workers are started by a ``forkserver``
+instead: fresh processes, the same results.
 
 A job's arguments, result and exception are pickled; :class:`rewardlfd.errors.InputError`
 pickles as itself.
@@ -15,6 +18,7 @@ from __future__ import annotations
 
 import multiprocessing as mp
 import os
+import sys
 from collections.abc import Callable, Sequence
 from concurrent.futures import Future, ProcessPoolExecutor, as_completed
 from typing import Any, Protocol
@@ -58,6 +62,18 @@ def _cores() -> int:
     return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else 1
 
 
+def _threads_started() -> bool:
+    """Whether numba's threading layer already runs in this process (then fork is unsafe)."""
+    numba = sys.modules.get("numba")
+    if numba is None:
+        return False
+    try:
+        numba.threading_layer()
+    except ValueError:  # not initialised yet
+        return False
+    return True
+
+
 class Jobs:
     """Independent jobs of a run in worker processes forked when the run starts.
 
@@ -65,7 +81,8 @@ class Jobs:
     ----------
     workers : int, optional
         Worker processes; default one per core up to four. Fewer than two (or no ``fork``):
-        every job runs in this process when its result is asked for.
+        every job runs in this process when its result is asked for. Forked, unless numba's
+        threads already run in this process (then started by a ``forkserver``).
 
     Attributes
     ----------
@@ -78,7 +95,8 @@ class Jobs:
         self.workers = wanted if "fork" in mp.get_all_start_methods() else 1
         self._pool: ProcessPoolExecutor | None = None
         if self.workers >= 2:
-            self._pool = ProcessPoolExecutor(self.workers, mp_context=mp.get_context("fork"))
+            method = "forkserver" if _threads_started() else "fork"
+            self._pool = ProcessPoolExecutor(self.workers, mp_context=mp.get_context(method))
             self._pool.submit(int)  # forks every worker now (a fork pool starts them all at once)
 
     def submit(self, fn: Callable[..., Any], *args: Any) -> Pending:
