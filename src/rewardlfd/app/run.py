@@ -74,6 +74,7 @@ from rewardlfd.evaluation._baselines import compare_methods
 from rewardlfd.model import hoap3_table1
 from rewardlfd.util import cache
 from rewardlfd.util.cache import cache_key
+from rewardlfd.util.extras import MissingExtra, require
 from rewardlfd.util.jobs import Jobs, Pending
 from rewardlfd.util.outdir import (
     JOURNAL,
@@ -190,6 +191,7 @@ class _Run:
     done: dict[str, Any] = field(default_factory=dict)
     keys: dict[str, str | None] = field(default_factory=dict)
     notes: list[str] = field(default_factory=list)
+    skipped: dict[str, str] = field(default_factory=dict)
 
     def note(self, text: str) -> None:
         """Say ``text`` now and keep it in the summary's notes."""
@@ -533,6 +535,8 @@ def _objective(
         config.baselines,
         verify=fullbody_verifier(config.engine),
     )
+    for text in comparison.notes:
+        run.note(text)
     return validation, comparison
 
 
@@ -542,6 +546,12 @@ def _objective(
 def _fullbody_job(run: _Run, status: Status) -> tuple[Callable[..., Any], tuple[Any, ...]] | None:
     rec = run.recordings
     if rec is None or rec.mass_properties is None:
+        run.skipped["fullbody"] = "the HOAP-3 mass properties (mass_properties.json) were not found"
+        return None
+    try:
+        require("mujoco", "fullbody", "the full-body check")
+    except MissingExtra as exc:
+        run.skipped["fullbody"] = str(exc)
         return None
     done = run.done
     args = (done["imitation"], done["innovation"], done["study"], run.staged, run.config.output)
@@ -583,10 +593,7 @@ def _said_fullbody(
     run: _Run, job: tuple[physics.FullBodyResult, list[Path]] | None
 ) -> physics.FullBodyResult | None:
     if job is None:
-        run.note(
-            "full-body execution skipped: the HOAP-3 mass properties (mass_properties.json) "
-            "were not found"
-        )
+        run.note(f"full-body execution skipped: {run.skipped['fullbody']}")
         return None
     result, paths = job
     run.figures.include(paths)
