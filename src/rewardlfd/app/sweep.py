@@ -43,10 +43,18 @@ from typing import TYPE_CHECKING, Any, Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
 
+from rewardlfd import hoap3
+from rewardlfd import mocap as demos
+from rewardlfd import optimise as engine
+from rewardlfd.app.config import RunConfig, load_config, with_seed
 from rewardlfd.app.motions import human_template
 from rewardlfd.app.verify import fullbody_verifier
 from rewardlfd.errors import InputError
-from rewardlfd.util.io import atomic_write_json, atomic_write_text
+from rewardlfd.model import hoap3_limits, hoap3_table1
+from rewardlfd.optimise import EngineSettings, default_postures, make_problem, synthetic_template
+from rewardlfd.optimise._study import draw_postures
+from rewardlfd.util.extras import require
+from rewardlfd.util.io import atomic_open, atomic_write_json, atomic_write_text, json_ready
 
 if TYPE_CHECKING:
     from rewardlfd.app.config import RunConfig
@@ -173,8 +181,6 @@ def load_sweep_config(path: str | Path) -> tuple[SweepConfig, RunConfig]:
     InputError
         Naming the file and the key, when the file cannot be read or a value is not allowed.
     """
-    from rewardlfd.app.config import RunConfig, load_config
-
     file = Path(path)
     try:
         raw = tomllib.loads(file.read_text(encoding="utf-8"))
@@ -206,8 +212,6 @@ def load_sweep_config(path: str | Path) -> tuple[SweepConfig, RunConfig]:
 
 def _with_overrides(base: RunConfig, overrides: dict[str, Any]) -> RunConfig:
     """Return the base configuration with ``{"section.key": value}`` replaced, validated."""
-    from rewardlfd.app.config import RunConfig
-
     data = base.model_dump(mode="json")
     for key, value in overrides.items():
         section, _, name = key.partition(".")
@@ -334,8 +338,6 @@ def run_cell(
     """
     import numba
 
-    from rewardlfd import optimise as engine
-
     numba.set_num_threads(max(1, min(int(threads), numba.config.NUMBA_NUM_THREADS)))  # type: ignore[attr-defined]
     start = time.perf_counter()
     s = engine_settings
@@ -402,9 +404,6 @@ def posture_pair(
     q0, q_end : ndarray, shape (3,)
         Initial and final posture, rad.
     """
-    from rewardlfd.optimise import default_postures
-    from rewardlfd.optimise._study import draw_postures
-
     a, b = default_postures()
     wanted = settings.model_copy(update={"study_pairs": max(index + 1, settings.study_pairs)})
     pairs, _ = draw_postures(
@@ -431,8 +430,6 @@ def open_client(scheduler: str | None = None, workers: int | None = None) -> Ite
         The client.
     """
     import os
-
-    from rewardlfd.util.extras import require
 
     distributed = require("distributed", "sweep", "dask.distributed tasks")
     Client, LocalCluster = distributed.Client, distributed.LocalCluster
@@ -498,8 +495,6 @@ def map_tasks(
     list
         The results in the order of ``items`` (an exception where a task failed).
     """
-    from rewardlfd.util.extras import require
-
     as_completed = require("distributed", "sweep", "dask.distributed tasks").as_completed
 
     if not items:
@@ -573,9 +568,6 @@ def _contexts(
     cells: Iterable[Cell], base: RunConfig, data_dir: str | Path | None
 ) -> tuple[dict[str, _Context], dict[str, str]]:
     """Build the human RTPM and the robot of every distinct setting; map cell id → context key."""
-    from rewardlfd import mocap as demos
-    from rewardlfd.app.config import with_seed
-
     templates: dict[str, tuple[Any, bool]] = {}
     robots: dict[str, tuple[Any, Any, str]] = {}
     contexts: dict[str, _Context] = {}
@@ -611,8 +603,6 @@ def _contexts(
 
 def _robot_chain(config: RunConfig) -> tuple[Chain, RobotLimits, str]:
     """Return the robot of a configuration, chosen as the run chooses it (`hoap3.robot_chain`)."""
-    from rewardlfd import hoap3
-
     folder, rec = hoap3.find_recordings(config.robot.hoap3_dir)
     identification = None
     if rec is not None and config.robot.chain == "identified":
@@ -624,14 +614,6 @@ def _robot_chain(config: RunConfig) -> tuple[Chain, RobotLimits, str]:
 def warm_engine() -> None:
     """Compile (or load from numba's cache) the engine kernel in this process, on one thread."""
     import numba
-
-    from rewardlfd.model import hoap3_limits, hoap3_table1
-    from rewardlfd.optimise import (
-        EngineSettings,
-        default_postures,
-        make_problem,
-        synthetic_template,
-    )
 
     numba.set_num_threads(1)
     q0, q1 = default_postures()
@@ -682,9 +664,6 @@ def sweep(
     SweepResult
         The table and the counts.
     """
-    from rewardlfd.app.config import with_seed
-    from rewardlfd.util.extras import require
-
     pd = require("pandas", "sweep", "a sweep (its table)")
     require("pyarrow", "sweep", "a sweep (its parquet file)")
     require("distributed", "sweep", "a sweep (its dask.distributed tasks)")
@@ -781,7 +760,6 @@ def _read_cell(path: Path) -> dict[str, Any] | None:
 
 
 def _jsonable(row: dict[str, Any]) -> dict[str, Any]:
-    from rewardlfd.util.io import json_ready
 
     result: dict[str, Any] = json_ready(row)
     return result
@@ -790,7 +768,6 @@ def _jsonable(row: dict[str, Any]) -> dict[str, Any]:
 def _write_table(
     out: Path, table: Any, config: SweepConfig, base: RunConfig, generated: bool | None
 ) -> tuple[Path, ...]:
-    from rewardlfd.util.io import atomic_open
 
     flat = table.drop(columns=["computed_now"]).copy()
     for column in flat.columns:
@@ -848,8 +825,6 @@ def scaling(
         speedup`` (against the first entry of ``workers`` at the same size).
     """
     import shutil
-
-    from rewardlfd.app.config import RunConfig
 
     out = Path(out_dir)
     base = RunConfig()

@@ -16,6 +16,7 @@ from rewardlfd.cli.demos import add_config_option
 from rewardlfd.mocap import default_dataset
 from rewardlfd.optimise import EngineSettings, bench, bench_checks, motion_summary, posture_study
 from rewardlfd.report.fig_robot import save_robot_figures, save_study_figure
+from rewardlfd.util.jobs import Jobs
 from rewardlfd.util.outdir import check_output_dir
 
 if TYPE_CHECKING:
@@ -154,15 +155,15 @@ def _innovate(args: argparse.Namespace) -> int:
 
 
 def _study(args: argparse.Namespace) -> int:
-
     human = _human(args)
     settings = _settings(args)
-    result = posture_study(
-        human.template,
-        settings,
-        map_tasks=study_tasks(settings),
-        verify=fullbody_verifier(settings),
-    )
+    with Jobs() as jobs:  # dask only with a scheduler, as in rewardlfd run
+        result = posture_study(
+            human.template,
+            settings,
+            map_tasks=study_tasks(settings) if settings.study_scheduler else jobs.map_tasks,
+            verify=fullbody_verifier(settings),
+        )
     data = write_study(result, args.out, human)
     save_study_figure(result, args.out, human.generated)
     common = data["e_common_states"]

@@ -5,6 +5,9 @@ from __future__ import annotations
 import argparse
 import sys
 
+from rewardlfd.app.config import config_toml, default_config_toml, load_config
+from rewardlfd.app.run import run
+
 __all__ = ["register"]
 
 
@@ -43,8 +46,6 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
 
 
 def _run(args: argparse.Namespace) -> int:
-    from rewardlfd.app.config import load_config
-    from rewardlfd.app.run import run
 
     if args.seed is not None and args.seed < 0:
         print("rewardlfd: error: --seed: expected a non-negative integer", file=sys.stderr)
@@ -62,7 +63,6 @@ def _run(args: argparse.Namespace) -> int:
 
 
 def _config(args: argparse.Namespace) -> int:
-    from rewardlfd.app.config import config_toml, default_config_toml, load_config
 
     if args.default:
         sys.stdout.write(default_config_toml())
