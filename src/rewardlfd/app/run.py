@@ -759,7 +759,7 @@ def _run_stages(
 ) -> dict[str, Any]:
     """Every stage of :func:`run`, writing the result files into ``staged``."""
     # forked first, before any other thread of the run exists (the compiled engine's threads)
-    with Jobs() as jobs:
+    with Jobs(config.engine.study_workers or None) as jobs:
         hoap3_folder, recordings = hoap3.find_recordings(config.robot.hoap3_dir)
         run = _Run(
             config=config,

@@ -157,7 +157,7 @@ def _innovate(args: argparse.Namespace) -> int:
 def _study(args: argparse.Namespace) -> int:
     human = _human(args)
     settings = _settings(args)
-    with Jobs() as jobs:  # dask only with a scheduler, as in rewardlfd run
+    with Jobs(settings.study_workers or None) as jobs:  # dask only with a scheduler
         result = posture_study(
             human.template,
             settings,

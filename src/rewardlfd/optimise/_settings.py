@@ -167,14 +167,13 @@ class EngineSettings(BaseModel):
         to ``[robot] hoap3_dir`` (leave it empty there); empty: ``REWARDLFD_HOAP3_DIR`` or
         ``../shared/data/hoap3`` beside the repository.
     study_workers : int
-        In ``rewardlfd run`` the study's imitations are tasks of the run's one executor (a
-        process per core); with ``study_scheduler`` set, or in ``rewardlfd study``, they are
-        ``dask.distributed`` tasks (:func:`~rewardlfd.app.sweep.map_tasks`) on that scheduler
-        or on a local cluster of this many workers, one thread each; 0: one per core. Where a
-        search runs does not change its result.
+        Worker processes of the one executor of ``rewardlfd run`` and ``rewardlfd study``, on
+        which the study's imitations run as tasks (with the run's other parallel work); 0: one
+        per core, up to four. Where a search runs does not change its result.
     study_scheduler : str
-        Address of a running ``dask.distributed`` scheduler (``tcp://host:port``) for the
-        study's imitations; empty: the run's own executor.
+        Address of a running ``dask.distributed`` scheduler (``tcp://host:port``): the study's
+        imitations run as its tasks (:func:`~rewardlfd.app.sweep.map_tasks`) instead; empty: on
+        the executor.
     n_permutations : int
         Relabellings of the human-vs-robot permutation test.
     """
