@@ -27,25 +27,44 @@ from rewardlfd.fullbody._execute import (
     OutcomeThresholds,
     Plan,
     Replay,
+    Robustness,
     check_log,
     classify,
     execute_log,
     execute_logs,
     execute_plans,
     first_standing,
+    most_robust,
     replay_recording,
     replay_summary,
     run_plans,
     table1_zmp,
+    verify_logs,
+    verify_plans,
 )
 from rewardlfd.fullbody._mass import LinkInertial, MassProperties, read_mass_properties
-from rewardlfd.fullbody._model import RobotModel, RobotSettings, build_model, kinematic_pose
+from rewardlfd.fullbody._model import (
+    ChairPlacement,
+    RobotModel,
+    RobotSettings,
+    build_model,
+    kinematic_pose,
+)
 from rewardlfd.fullbody._run import FullBodyResult, execute_run, plan_from_motion
 from rewardlfd.fullbody._simulate import PhysicsRun, simulate, simulate_batch
 from rewardlfd.fullbody._tree import JointSpec, hoap3_tree
+from rewardlfd.fullbody._variants import (
+    FullBodySettings,
+    Variant,
+    VariantSpread,
+    apply_variant,
+    draw_variants,
+)
 
 __all__ = [
+    "ChairPlacement",
     "Execution",
+    "FullBodySettings",
     "FullBodyResult",
     "JointSpec",
     "LinkInertial",
@@ -56,6 +75,7 @@ __all__ = [
     "Plan",
     "Replay",
     "RobotModel",
+    "Robustness",
     "RobotSettings",
     "build_model",
     "check_log",
@@ -75,5 +95,12 @@ __all__ = [
     "sensor_calibration",
     "simulate",
     "simulate_batch",
+    "Variant",
+    "VariantSpread",
+    "apply_variant",
+    "draw_variants",
+    "most_robust",
     "table1_zmp",
+    "verify_logs",
+    "verify_plans",
 ]

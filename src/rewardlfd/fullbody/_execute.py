@@ -14,7 +14,8 @@ outcome             when (thresholds of :class:`OutcomeThresholds`)
 ``sat back down``   the seat released and then carried weight again at the end
 ``foot lifted``     after lift-off a sole tilted more than ``sole_tilt_deg`` or a foot was
                     unloaded for longer than ``unloaded_s``
-``slipped``         an ankle moved horizontally more than ``slip_m``
+``slipped``         an ankle moved horizontally more than ``slip_m`` while seated (from the
+                    settled start to lift-off) or while standing (from lift-off on)
 ``stood``           none of the above
 ==================  ===========================================================================
 """
@@ -41,8 +42,10 @@ from rewardlfd.fullbody._model import (
     build_model,
     joint_values_from_counts,
     kinematic_pose,
+    servo_targets,
 )
 from rewardlfd.fullbody._simulate import PhysicsRun, simulate_batch
+from rewardlfd.fullbody._variants import Variant, VariantSpread, apply_variant, draw_variants
 from rewardlfd.fullbody._tree import LEG_RANGES_DEG
 from rewardlfd.hoap3 import (
     LOG_PERIOD_S,
@@ -65,16 +68,20 @@ __all__ = [
     "OutcomeThresholds",
     "Plan",
     "Replay",
+    "Robustness",
     "check_log",
     "classify",
     "execute_log",
     "execute_logs",
     "execute_plans",
     "first_standing",
+    "most_robust",
     "replay_recording",
     "replay_summary",
     "run_plans",
     "table1_zmp",
+    "verify_logs",
+    "verify_plans",
 ]
 
 FloatArray = NDArray[np.float64]
@@ -149,6 +156,17 @@ class Outcome:
         Largest horizontal ankle travel (m).
     max_sole_tilt_deg : float
         Largest sole tilt after lift-off (degrees).
+    seated_slip_m : float
+        Largest horizontal ankle travel from the settled start to lift-off (m).
+    standing_slip_m : float
+        Largest horizontal ankle travel from lift-off on (m).
+    peak_friction_demand : float
+        Largest ``|F_horizontal| / F_z`` of a loaded foot's floor force over the run (to be
+        compared with the friction coefficient).
+    max_tracking_error_deg : float
+        Largest ``|target − joint value|`` of any joint (degrees).
+    saturation_s : float
+        Time during which at least one motor was at its torque limit (s).
     seconds : float
         Wall-clock time of the execution: building the model, simulating, classifying (s);
         runs executed together (:func:`execute_logs`) share their time equally.
@@ -169,6 +187,30 @@ class Outcome:
     max_slip_m: float
     max_sole_tilt_deg: float
     seconds: float
+    seated_slip_m: float = float("nan")
+    standing_slip_m: float = float("nan")
+    peak_friction_demand: float = float("nan")
+    max_tracking_error_deg: float = float("nan")
+    saturation_s: float = float("nan")
+
+    def margins(self) -> dict[str, float | None]:
+        """The numbers behind the label, JSON-ready.
+
+        Returns
+        -------
+        dict
+            COP margin to the sole edges (m), peak friction demand, peak sole tilt (degrees),
+            tracking error (degrees), torque-saturation time (s), seated and standing slip (m).
+        """
+        return {
+            "cop_margin_m": self.cop_margin_m,
+            "peak_friction_demand": self.peak_friction_demand,
+            "max_sole_tilt_deg": self.max_sole_tilt_deg,
+            "max_tracking_error_deg": self.max_tracking_error_deg,
+            "saturation_s": self.saturation_s,
+            "seated_slip_m": self.seated_slip_m,
+            "standing_slip_m": self.standing_slip_m,
+        }
 
     def to_dict(self) -> dict[str, Any]:
         """Plain JSON-ready dict.
@@ -285,7 +327,15 @@ def classify(
     # COM relative to the mean ankle position (the ankle frame's origin).
     com_x = sim.com[:, 0] - sim.ankle_xy[:, :, 0].mean(axis=1)
     lean = np.degrees(np.abs(sim.trunk_pitch))
-    slip = float(np.max(np.linalg.norm(sim.ankle_xy - sim.ankle_xy[:1], axis=2)))
+    travel = np.linalg.norm(sim.ankle_xy - sim.ankle_xy[:1], axis=2)
+    slip = float(np.max(travel))
+    split = n if lift is None else lift
+    seated_slip = float(np.max(travel[: max(split, 1)]))
+    standing_slip = (
+        float(np.max(np.linalg.norm(sim.ankle_xy[split:] - sim.ankle_xy[split], axis=2)))
+        if lift is not None and split < n
+        else 0.0
+    )
     tilt = float(np.degrees(np.max(sim.sole_tilt[after]))) if lift is not None else 0.0
     unloaded = sim.pad_forces[after].sum(axis=2) < th.unloaded_share * sim.weight
     longest = max((_spells(unloaded[:, f]) for f in range(2)), default=0) * period
@@ -305,7 +355,7 @@ def classify(
         outcome = "sat back down"
     elif tilt > th.sole_tilt_deg or longest > th.unloaded_s:
         outcome = "foot lifted"
-    elif slip > th.slip_m:
+    elif seated_slip > th.slip_m or standing_slip > th.slip_m:
         outcome = "slipped"
     else:
         outcome = "stood"
@@ -321,6 +371,17 @@ def classify(
             rmse = float(np.sqrt(np.mean(diff**2)))
             worst = float(np.max(np.abs(diff)))
     tau = np.abs(sim.torque)
+    demand = float("nan")
+    if sim.foot_force is not None and sim.foot_force.size:
+        fz = sim.foot_force[..., 2]
+        horizontal = np.linalg.norm(sim.foot_force[..., :2], axis=2)
+        loaded = fz > th.unloaded_share * sim.weight
+        demand = float(np.max(horizontal[loaded] / fz[loaded])) if loaded.any() else 0.0
+    saturated = (
+        np.any(tau >= 0.999 * torque_limit_nm, axis=1)
+        if math.isfinite(torque_limit_nm)
+        else np.zeros(n, dtype=bool)
+    )
     flat = int(np.nanargmax(tau)) if tau.size else 0
     joint = joint_names[flat % tau.shape[1]] if joint_names and tau.size else ""
     return Outcome(
@@ -339,6 +400,15 @@ def classify(
         max_slip_m=slip,
         max_sole_tilt_deg=tilt,
         seconds=float(seconds),
+        seated_slip_m=seated_slip,
+        standing_slip_m=standing_slip,
+        peak_friction_demand=demand,
+        max_tracking_error_deg=(
+            float(np.degrees(np.nanmax(np.abs(sim.tracking_error))))
+            if sim.tracking_error.size
+            else 0.0
+        ),
+        saturation_s=float(np.count_nonzero(saturated) * period),
     )
 
 
@@ -462,7 +532,7 @@ def execute_logs(
     for record, _, _ in logs:
         check_log(record)
         model = build_model(props, record.raw[0], settings)
-        prepared.append((model, record.t, joint_values_from_counts(model.joints, record.raw)))
+        prepared.append((model, record.t, servo_targets(model.joints, record.raw, model.settings)))
     sims = simulate_batch(prepared, threads=threads)
     runs = []
     for (record, label, zmp), (model, _, _), sim in zip(logs, prepared, sims, strict=True):
@@ -931,3 +1001,285 @@ def replay_summary(
         entry["failures"] = {o.name: o.outcome for o in study if not o.stood}
         block["study"] = entry
     return block
+
+
+_WORST = {
+    "cop_margin_m": min,
+    "peak_friction_demand": max,
+    "max_sole_tilt_deg": max,
+    "max_tracking_error_deg": max,
+    "saturation_s": max,
+    "seated_slip_m": max,
+    "standing_slip_m": max,
+}
+
+
+@dataclass(frozen=True)
+class Robustness:
+    """A plan executed nominally and in every variant of the robot.
+
+    Parameters
+    ----------
+    name : str
+        The plan.
+    nominal : Outcome
+        Its outcome on the nominal model.
+    outcomes : tuple of Outcome
+        Its outcome in each variant, in draw order.
+    variants : tuple of Variant
+        The variants.
+    seconds_per_run : float
+        Wall-clock time per simulation (nominal and variants alike) of the whole batch (s).
+    """
+
+    name: str
+    nominal: Outcome
+    outcomes: tuple[Outcome, ...]
+    variants: tuple[Variant, ...]
+    seconds_per_run: float
+
+    @property
+    def stood(self) -> int:
+        """Variants in which it stood."""
+        return sum(o.stood for o in self.outcomes)
+
+    @property
+    def share_stood(self) -> float | None:
+        """Share of the variants in which it stood (None without variants)."""
+        return self.stood / len(self.outcomes) if self.outcomes else None
+
+    def worst(self) -> dict[str, float | None]:
+        """The worst of each margin over the nominal run and every variant.
+
+        Returns
+        -------
+        dict
+            As :meth:`Outcome.margins`, smallest COP margin (None when a run never lifted
+            off), largest of the others.
+        """
+        runs = (self.nominal, *self.outcomes)
+        out: dict[str, float | None] = {}
+        for key, pick in _WORST.items():
+            values = [o.margins()[key] for o in runs]
+            if key == "cop_margin_m" and any(v is None for v in values):
+                out[key] = None
+                continue
+            finite = [float(v) for v in values if v is not None and math.isfinite(v)]
+            out[key] = pick(finite) if finite else None
+        return out
+
+    def worst_cop_margin(self) -> float:
+        """Smallest COP margin over the runs, −inf when one did not stand or never lifted.
+
+        Returns
+        -------
+        float
+            The ranking key of :func:`most_robust` (m).
+        """
+        runs = (self.nominal, *self.outcomes)
+        if not all(o.stood for o in runs):
+            return -math.inf
+        margin = self.worst()["cop_margin_m"]
+        return -math.inf if margin is None else float(margin)
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain JSON-ready dict.
+
+        Returns
+        -------
+        dict
+            ``name``, ``nominal``, ``variants`` (count), ``stood``, ``share_stood``,
+            ``worst`` margins, ``failures`` (variant index → outcome), ``seconds_per_run``.
+        """
+        return {
+            "name": self.name,
+            "nominal": self.nominal.to_dict(),
+            "variants": len(self.outcomes),
+            "stood": self.stood,
+            "share_stood": self.share_stood,
+            "worst": self.worst(),
+            "failures": {
+                str(v.index): o.outcome
+                for v, o in zip(self.variants, self.outcomes, strict=True)
+                if not o.stood
+            },
+            "seconds_per_run": self.seconds_per_run,
+        }
+
+
+def verify_plans(
+    plans: Iterable[Plan],
+    mass_properties: MassProperties | str | Path | None = None,
+    settings: RobotSettings | None = None,
+    thresholds: OutcomeThresholds | None = None,
+    template: HoapLog | None = None,
+    *,
+    variants: int = 20,
+    seed: int = 0,
+    spread: VariantSpread | None = None,
+    threads: int | None = None,
+) -> list[Robustness]:
+    """Execute plans nominally and in ``variants`` variants of the robot (:func:`draw_variants`).
+
+    Every plan meets the same variants (one draw of ``(variants, seed)``); all the runs go to
+    :func:`~rewardlfd.fullbody.simulate_batch` together (``mujoco.rollout`` on threads).
+
+    Parameters
+    ----------
+    plans, mass_properties, settings, thresholds, template
+        As for :func:`execute_plans`.
+    variants : int, optional
+        How many variants beside the nominal run.
+    seed : int, optional
+        Seed of the draw.
+    spread : VariantSpread, optional
+        Ranges of the draw.
+    threads : int, optional
+        Threads of the simulation.
+
+    Returns
+    -------
+    list of Robustness
+        One per plan, in order; a plan the log format refuses has its refusal as nominal
+        outcome and in every variant.
+    """
+    plan_list = list(plans)
+    logs: list[tuple[HoapLog, str, FloatArray | None] | Outcome] = []
+    limit = (settings or RobotSettings()).torque_limit_nm
+    for plan in plan_list:
+        try:
+            record, zmp = _plan_log(plan, template)
+            check_log(record)
+        except (ValueError, InputError) as exc:
+            logs.append(_refused(plan.name, str(exc), limit))
+            continue
+        logs.append((record, plan.name, zmp))
+    return verify_logs(
+        logs,
+        mass_properties,
+        settings,
+        thresholds,
+        variants=variants,
+        seed=seed,
+        spread=spread,
+        threads=threads,
+    )
+
+
+def verify_logs(
+    logs: Sequence[tuple[HoapLog, str, FloatArray | None] | Outcome],
+    mass_properties: MassProperties | str | Path | None = None,
+    settings: RobotSettings | None = None,
+    thresholds: OutcomeThresholds | None = None,
+    *,
+    variants: int = 20,
+    seed: int = 0,
+    spread: VariantSpread | None = None,
+    threads: int | None = None,
+) -> list[Robustness]:
+    """Play joint logs nominally and in ``variants`` variants (:func:`verify_plans`).
+
+    Parameters
+    ----------
+    logs : sequence of (HoapLog, str, ndarray or None) or Outcome
+        Each log, its label and its 3-link ZMP (m), as for :func:`execute_logs`; an
+        :class:`Outcome` stands for a log refused beforehand, reported as such.
+    mass_properties, settings, thresholds
+        As for :func:`execute_log`.
+    variants, seed, spread, threads
+        As for :func:`verify_plans`.
+
+    Returns
+    -------
+    list of Robustness
+        One per log, in order.
+    """
+    start = time.perf_counter()
+    props = _props(mass_properties)
+    base = settings or RobotSettings()
+    draws = draw_variants(variants, seed, spread, sum(len(v) for v in props.links.values()))
+    worlds = [(props, base)] + [apply_variant(v, props, base) for v in draws]
+    prepared = []
+    slots: list[tuple[int, str, FloatArray | None]] = []
+    for p, entry in enumerate(logs):
+        if isinstance(entry, Outcome):
+            continue
+        record, name, zmp = entry
+        check_log(record)
+        for w_props, w_settings in worlds:
+            model = build_model(w_props, record.raw[0], w_settings)
+            prepared.append(
+                (model, record.t, servo_targets(model.joints, record.raw, model.settings))
+            )
+            slots.append((p, name, zmp))
+    sims = simulate_batch(prepared, threads=threads)
+    results: dict[int, list[Outcome]] = {}
+    for (p, name, zmp), (model, _, _), sim in zip(slots, prepared, sims, strict=True):
+        results.setdefault(p, []).append(
+            classify(
+                sim,
+                model.settings.sole_x_m,
+                zmp,
+                thresholds,
+                name=name,
+                torque_limit_nm=model.settings.torque_limit_nm,
+                joint_names=[j.name for j in model.joints],
+            )
+        )
+    per_run = (time.perf_counter() - start) / max(1, len(prepared))
+    out = []
+    for p, entry in enumerate(logs):
+        if isinstance(entry, Outcome):
+            runs = [entry] * len(worlds)
+        else:
+            runs = [dataclasses.replace(o, seconds=per_run) for o in results[p]]
+        name = runs[0].name
+        out.append(Robustness(name, runs[0], tuple(runs[1:]), draws, per_run))
+    return out
+
+
+def most_robust(
+    plans: Sequence[Plan],
+    mass_properties: MassProperties | str | Path | None = None,
+    settings: RobotSettings | None = None,
+    thresholds: OutcomeThresholds | None = None,
+    *,
+    variants: int = 20,
+    seed: int = 0,
+    spread: VariantSpread | None = None,
+) -> tuple[int | None, list[Robustness]]:
+    """Among candidates, the one with the best worst-case COP margin over the variants.
+
+    A candidate qualifies when it stands nominally and in every variant; among those the
+    largest smallest COP margin wins (ties: the earlier, i.e. the better fitness). When none
+    qualifies, the one standing in the most variants (and nominally) is kept, else none.
+
+    Parameters
+    ----------
+    plans : sequence of Plan
+        Candidates, best fitness first.
+    mass_properties, settings, thresholds
+        As for :func:`execute_plans`.
+    variants, seed, spread
+        As for :func:`verify_plans`.
+
+    Returns
+    -------
+    index : int or None
+        The kept candidate.
+    tried : list of Robustness
+        Every candidate's verification.
+    """
+    tried = verify_plans(
+        plans, mass_properties, settings, thresholds, variants=variants, seed=seed, spread=spread
+    )
+    if not tried:
+        return None, tried
+    keys = [r.worst_cop_margin() for r in tried]
+    best = int(np.argmax(keys))
+    if math.isfinite(keys[best]):
+        return best, tried
+    standing = [(r.stood, -i) for i, r in enumerate(tried) if r.nominal.stood]
+    if not standing:
+        return None, tried
+    return -max(standing)[1], tried

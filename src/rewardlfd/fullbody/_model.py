@@ -53,12 +53,14 @@ from rewardlfd.model import hoap3_limits
 
 __all__ = [
     "PAD_NAMES",
+    "ChairPlacement",
     "RobotModel",
     "RobotSettings",
     "build_model",
     "joint_values_from_counts",
     "kinematic_pose",
     "seated_values",
+    "servo_targets",
 ]
 
 FloatArray = NDArray[np.float64]
@@ -97,7 +99,43 @@ class RobotSettings:
     friction : float
         Sole-floor and seat friction coefficient.
     seat_depth_m : float
-        Seat depth behind the front of the hip contact (m).
+        Depth of the chair's seat plate behind its front edge (m).
+    impratio : float
+        Ratio of frictional to normal constraint impedance (MuJoCo ``impratio``). At 1 the
+        friction constraint is as soft as the contact and a standing robot creeps under a
+        horizontal push well inside its friction cone; at 10 it holds (the push test of
+        :func:`rewardlfd.fullbody.push_test`).
+    noslip_iterations : int
+        Iterations of MuJoCo's no-slip post-solver (0: off), which removes the remaining
+        creep of the soft friction constraint.
+    seat_edge_clearance_m : float
+        Horizontal clearance between the chair's front edge and the point where the thighs'
+        undersides come down to the seat's height in the recorded seated posture (m): the
+        thighs overhang the edge by this much and never rest on it, the buttocks rest on the
+        plate behind it.
+    chair_offset_m : float
+        Chair height above the one fitted to the seated posture (m): an uncertain chair. A
+        higher chair starts the robot raised by as much (it settles onto the chair, its feet
+        then hang until the plan brings them down); a lower one lets it settle down onto it.
+    settle_s : float
+        The robot holds the log's first row under its servos on the chair this long before the
+        log's clock starts (s): every run starts from the settled seated statics, not a drop.
+    flat_soles : bool
+        Hold hip and ankle roll at zero. The recording holds them constant at a small offset
+        (0.2° hip, −1.6° ankle) that rolls each sole by ~1.8° and lifts its inner pads off the
+        floor in this rigid-sole model; zero roll keeps every pad on the floor.
+    trunk_com_back_m : float
+        The chest link's frame placed this far behind the waist joint (m). The manual's COM
+        of body link 1 is read in a frame on the waist joint (0) or, as in the author's static
+        model, one ``BODY_LINK2`` (35 mm) further back; the two readings move the whole-body
+        COM by ~13 mm.
+    thigh_radius_m : float
+        Radius of the thighs' collision capsules (m).
+    buttock_radius_m : float
+        Radius of the buttocks' collision capsule across the pelvis (m).
+    leg_pitch_offsets_rad : tuple of 6 float
+        Offset of each leg pitch joint from its encoder (rad), right hip, knee, ankle, then
+        left: the joint turns to the commanded value plus this.
     """
 
     timestep_s: float = 0.001
@@ -110,6 +148,16 @@ class RobotSettings:
     pad_radius_m: float = 0.002
     friction: float = 1.0
     seat_depth_m: float = 0.08
+    impratio: float = 10.0
+    noslip_iterations: int = 3
+    seat_edge_clearance_m: float = 0.01
+    chair_offset_m: float = 0.0
+    settle_s: float = 0.5
+    flat_soles: bool = True
+    trunk_com_back_m: float = 0.0
+    thigh_radius_m: float = 0.018
+    buttock_radius_m: float = 0.02
+    leg_pitch_offsets_rad: tuple[float, ...] = (0.0,) * 6
 
     def __post_init__(self) -> None:
         positive = {
@@ -130,6 +178,32 @@ class RobotSettings:
         ):
             if not (math.isfinite(value) and value >= 0):
                 raise ValueError(f"RobotSettings.{name} must be >= 0, got {value}")
+        for name, value in (
+            ("impratio", self.impratio),
+            ("thigh_radius_m", self.thigh_radius_m),
+            ("buttock_radius_m", self.buttock_radius_m),
+        ):
+            if not (math.isfinite(value) and value > 0):
+                raise ValueError(f"RobotSettings.{name} must be positive, got {value}")
+        for name, value in (
+            ("seat_edge_clearance_m", self.seat_edge_clearance_m),
+            ("settle_s", self.settle_s),
+            ("noslip_iterations", float(self.noslip_iterations)),
+            ("trunk_com_back_m", self.trunk_com_back_m),
+        ):
+            if not (math.isfinite(value) and value >= 0):
+                raise ValueError(f"RobotSettings.{name} must be >= 0, got {value}")
+        if not math.isfinite(self.chair_offset_m) or abs(self.chair_offset_m) > 0.05:
+            raise ValueError(
+                f"RobotSettings.chair_offset_m must be within ±0.05 m, got {self.chair_offset_m}"
+            )
+        if len(self.leg_pitch_offsets_rad) != 6 or not all(
+            math.isfinite(v) for v in self.leg_pitch_offsets_rad
+        ):
+            raise ValueError(
+                "RobotSettings.leg_pitch_offsets_rad must be 6 finite numbers, got "
+                f"{self.leg_pitch_offsets_rad}"
+            )
         if not self.sole_x_m[0] < 0 < self.sole_x_m[1]:
             raise ValueError(f"RobotSettings.sole_x_m must straddle the ankle, got {self.sole_x_m}")
 
@@ -156,6 +230,8 @@ class RobotModel:
         Its parameters.
     seat_top_z : float
         Height of the chair's seat (m).
+    chair : ChairPlacement, optional
+        The chair's placement under the seated posture.
     """
 
     xml: str
@@ -166,6 +242,7 @@ class RobotModel:
     mass: float
     settings: RobotSettings
     seat_top_z: float
+    chair: ChairPlacement | None = None
 
     def compile(self) -> Any:
         """Compile the MJCF.
@@ -201,6 +278,44 @@ def joint_values_from_counts(joints: tuple[JointSpec, ...], counts: NDArray[Any]
     return np.asarray(np.deg2rad(signs * raw[..., cols] / COUNTS_PER_DEGREE), dtype=float)
 
 
+# Leg link indices of the roll and pitch joints (hip roll, ankle roll; hip, knee, ankle pitch).
+_ROLLS = (1, 5)
+_PITCHES = (2, 3, 4)
+
+
+def servo_targets(
+    joints: tuple[JointSpec, ...], counts: NDArray[Any], settings: RobotSettings
+) -> FloatArray:
+    """Joint values the servos are driven to from log rows: flat soles and joint offsets applied.
+
+    Parameters
+    ----------
+    joints : tuple of JointSpec
+        The hinges.
+    counts : ndarray, shape (..., 25)
+        Log rows (encoder counts).
+    settings : RobotSettings
+        ``flat_soles`` zeroes hip and ankle roll; ``leg_pitch_offsets_rad`` are added to the
+        leg pitch joints (right hip, knee, ankle, then left).
+
+    Returns
+    -------
+    ndarray, shape (..., len(joints))
+        rad.
+    """
+    values = joint_values_from_counts(joints, counts).copy()
+    offsets = iter(settings.leg_pitch_offsets_rad)
+    for limb in ("right_leg", "left_leg"):
+        for k, j in enumerate(joints):
+            if j.limb != limb:
+                continue
+            if settings.flat_soles and j.index in _ROLLS:
+                values[..., k] = 0.0
+            if j.index in _PITCHES:
+                values[..., k] += next(offsets)
+    return values
+
+
 def _forward(
     joints: tuple[JointSpec, ...], values: FloatArray, base_r: FloatArray, base_p: FloatArray
 ) -> dict[str, tuple[FloatArray, FloatArray]]:
@@ -219,14 +334,19 @@ def _upright_base(lengths: dict[str, float]) -> tuple[FloatArray, FloatArray]:
     return WORLD_FROM_TREE @ rot.T, WORLD_FROM_TREE @ pos
 
 
-def _trunk_inertial(props: MassProperties) -> tuple[float, FloatArray, FloatArray]:
+def _trunk_inertial(
+    props: MassProperties, chest_back_m: float = 0.0
+) -> tuple[float, FloatArray, FloatArray]:
     """Mass, COM and inertia about the COM of everything the trunk carries (trunk frame).
 
     Body links 1-2 and head links 1-2, each placed in its own frame
     (:func:`~rewardlfd.fullbody._tree.trunk_link_frames`) and combined with the parallel-axis
-    theorem.
+    theorem; ``chest_back_m`` moves the chest's (body link 1) frame that far back
+    (:attr:`RobotSettings.trunk_com_back_m`).
     """
-    frames = trunk_link_frames(props.lengths)
+    frames = dict(trunk_link_frames(props.lengths))
+    rot, origin = frames["body[0]"]
+    frames["body[0]"] = (rot, origin - np.array([chest_back_m, 0.0, 0.0]))
     parts = [
         (link, frames[f"{limb}[{i}]"])
         for limb in ("body", "head")
@@ -357,8 +477,10 @@ def _quat(rot: FloatArray) -> FloatArray:
 
 # Seat contact under the hips, in the upright zero pose's world axes (m): the hips' midpoint
 # plus this offset is its centre, with these half sizes. The HOAP-3 sits on its hip blocks.
-_SEAT_OFFSET = np.array([-0.015, 0.0, -0.025])
-_SEAT_HALF = np.array([0.025, 0.05, 0.005])
+_SEAT_OFFSET = np.array([-0.015, 0.0, -0.030])
+_SEAT_HALF_WIDTH = 0.035
+_CHAIR_THICKNESS = 0.02
+_CHAIR_HALF_WIDTH = 0.1
 _LINK_RADIUS = 0.012
 
 
@@ -385,6 +507,11 @@ class _Layout:
     seat_local: FloatArray
 
     @property
+    def seated(self) -> dict[str, tuple[FloatArray, FloatArray]]:
+        """World pose of the trunk and every link in the seated placement."""
+        return _forward(self.joints, self.values, self.base_r, self.base_p)
+
+    @property
     def seat_axes(self) -> FloatArray:
         """The world's axes in trunk coordinates (as columns), upright."""
         return self.base_r0.T
@@ -394,12 +521,14 @@ def _layout(props: MassProperties, first_row: FloatArray, settings: RobotSetting
     """Lay out the upright zero posture and the seated posture of the first row."""
     lengths = props.lengths
     joints = hoap3_tree(lengths)
-    values = seated_values(joints, first_row)
+    values = servo_targets(joints, np.asarray(first_row, dtype=float), settings)
     pads = _pads_local(joints, lengths, settings)
     base_r0, base_p0 = _upright_base(lengths)
     upright = _forward(joints, np.zeros(len(joints)), base_r0, base_p0)
     hips = np.mean([upright[f"{f}_leg_hip_pitch"][1] for f in _FEET], axis=0)
-    seat_local = base_r0.T @ (hips + _SEAT_OFFSET - base_p0)
+    # The buttocks' capsule axis, its lowest point on the seat offset below the hips.
+    axis = hips + _SEAT_OFFSET + np.array([0.0, 0.0, settings.buttock_radius_m])
+    seat_local = base_r0.T @ (axis - base_p0)
     base_r, base_p = _place(joints, lengths, values, pads, settings.pad_radius_m)
     return _Layout(
         joints, lengths, values, pads, base_r0, base_p0, upright, base_r, base_p, hips, seat_local
@@ -420,6 +549,8 @@ def _add_options(root: ET.Element, settings: RobotSettings) -> None:
         timestep=f"{settings.timestep_s:.9g}",
         integrator="implicitfast",
         cone="elliptic",
+        impratio=f"{settings.impratio:.9g}",
+        noslip_iterations=str(int(settings.noslip_iterations)),
     )
     visual = ET.SubElement(root, "visual")
     ET.SubElement(visual, "global", offwidth="640", offheight="480")
@@ -456,27 +587,92 @@ def _add_floor(root: ET.Element, settings: RobotSettings) -> ET.Element:
     return world
 
 
-def _add_chair(world: ET.Element, lay: _Layout, settings: RobotSettings) -> float:
-    """Add the chair, its top under the seated seat contact; return the top's height (m)."""
-    seat_now = lay.base_r @ lay.seat_local + lay.base_p
-    corners = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)])
-    corner_world = (lay.base_r @ lay.seat_axes @ (corners * _SEAT_HALF).T).T + seat_now
-    seat_top = float(corner_world[:, 2].min())
-    front = float(corner_world[:, 0].max())
-    chair_half = np.array([settings.seat_depth_m / 2, 0.1, seat_top / 2])
+@dataclass(frozen=True)
+class ChairPlacement:
+    """Where the chair goes, from the recorded seated posture (world frame, m).
+
+    Parameters
+    ----------
+    top_z : float
+        Seat height: the buttocks' lowest point in the seated posture, plus
+        :attr:`RobotSettings.chair_offset_m`.
+    front_x : float
+        The seat's front edge: :attr:`RobotSettings.seat_edge_clearance_m` behind the point
+        where the thighs' undersides come down to the seat's height.
+    buttock_x : float
+        Where the buttocks rest on the seat (their lowest point).
+    thigh_cross_x : float
+        Where the thighs' undersides reach the seat's height.
+    """
+
+    top_z: float
+    front_x: float
+    buttock_x: float
+    thigh_cross_x: float
+
+    @property
+    def edge_distance_m(self) -> float:
+        """How far behind the front edge the buttocks rest (m)."""
+        return self.front_x - self.buttock_x
+
+
+def _chair_placement(lay: _Layout, settings: RobotSettings) -> ChairPlacement:
+    """Place the chair under the recorded seated posture (:class:`ChairPlacement`)."""
+    seated = lay.seated
+    r_trunk, p_trunk = seated["trunk"]
+    centre = r_trunk @ lay.seat_local + p_trunk
+    top = float(centre[2] - settings.buttock_radius_m)
+    cross = []
+    for foot in _FEET:
+        hip = seated[f"{foot}_leg_hip_pitch"][1]
+        knee = seated[f"{foot}_leg_knee_pitch"][1]
+        # The underside of the thigh capsule, sphere by sphere along its axis.
+        s = np.linspace(0.0, 1.0, 201)
+        points = hip[None] + s[:, None] * (knee - hip)[None]
+        under = points[:, 2] - settings.thigh_radius_m
+        above = under >= top
+        # Forward along the thigh until its underside comes down to the seat.
+        k = int(np.argmin(above)) if not above.all() else len(s) - 1
+        cross.append(float(points[max(k - 1, 0), 0]) if above[0] else float(hip[0]))
+    thigh_cross = min(cross)
+    return ChairPlacement(
+        top_z=top + settings.chair_offset_m,
+        front_x=thigh_cross - settings.seat_edge_clearance_m,
+        buttock_x=float(centre[0]),
+        thigh_cross_x=thigh_cross,
+    )
+
+
+def _add_chair(world: ET.Element, lay: _Layout, settings: RobotSettings) -> ChairPlacement:
+    """Add the chair: a seat plate on a rear support, placed by :func:`_chair_placement`."""
+    place = _chair_placement(lay, settings)
+    half = np.array([settings.seat_depth_m / 2, _CHAIR_HALF_WIDTH, _CHAIR_THICKNESS / 2])
+    y = float(lay.seated["trunk"][1][1])
     ET.SubElement(
         world,
         "geom",
         name="chair",
         type="box",
-        size=_fmt(chair_half),
-        pos=_fmt([front - chair_half[0], seat_now[1], seat_top / 2]),
+        size=_fmt(half),
+        pos=_fmt([place.front_x - half[0], y, place.top_z - half[2]]),
         contype="2",
         conaffinity="2",
         friction=_friction(settings),
         rgba=".55 .35 .2 1",
     )
-    return seat_top
+    # The support, at the back of the plate (behind the feet); drawn, not colliding.
+    leg_half = np.array([0.01, _CHAIR_HALF_WIDTH, (place.top_z - _CHAIR_THICKNESS) / 2])
+    ET.SubElement(
+        world,
+        "geom",
+        type="box",
+        size=_fmt(leg_half),
+        pos=_fmt([place.front_x - settings.seat_depth_m + leg_half[0], y, leg_half[2]]),
+        contype="0",
+        conaffinity="0",
+        rgba=".55 .35 .2 1",
+    )
+    return place
 
 
 def _add_trunk(
@@ -487,7 +683,7 @@ def _add_trunk(
         world, "body", name="trunk", pos=_fmt(lay.base_p0), quat=_fmt(_quat(lay.base_r0))
     )
     ET.SubElement(trunk, "freejoint", name="root")
-    _inertial(trunk, *_trunk_inertial(props))
+    _inertial(trunk, *_trunk_inertial(props, settings.trunk_com_back_m))
     world_axes = _fmt(np.concatenate([lay.seat_axes[:, 0], lay.seat_axes[:, 1]]))
     shoulders = np.mean([lay.upright[f"{f}_arm_1"][1] for f in _FEET], axis=0)
     torso_mid = (lay.hips + shoulders) / 2 + np.array([0.0, 0.0, 0.02])
@@ -517,30 +713,35 @@ def _add_trunk(
 
 
 def _add_seat(trunk: ET.Element, lay: _Layout, settings: RobotSettings) -> None:
-    """Add the seat contact under the hips and the site of its touch sensor."""
-    world_axes = _fmt(np.concatenate([lay.seat_axes[:, 0], lay.seat_axes[:, 1]]))
+    """Add the buttocks: a capsule across the pelvis under the hips, resting on the seat."""
+    lateral = lay.seat_axes[:, 1] * _SEAT_HALF_WIDTH
     ET.SubElement(
         trunk,
         "geom",
         name="seat_contact",
-        type="box",
-        size=_fmt(_SEAT_HALF),
-        pos=_fmt(lay.seat_local),
-        xyaxes=world_axes,
+        type="capsule",
+        size=f"{settings.buttock_radius_m:.9g}",
+        fromto=_fmt(np.concatenate([lay.seat_local - lateral, lay.seat_local + lateral])),
         contype="2",
         conaffinity="0",
         friction=_friction(settings),
         rgba=".3 .3 .3 1",
     )
+
+
+def _add_thigh(body: ET.Element, knee: FloatArray, side: str, settings: RobotSettings) -> None:
+    """Add a thigh's collision capsule, hip to knee, which rests on the chair if it comes down."""
     ET.SubElement(
-        trunk,
-        "site",
-        name="seat_sensor",
-        type="box",
-        size=_fmt(_SEAT_HALF + 0.003),
-        pos=_fmt(lay.seat_local),
-        xyaxes=world_axes,
-        rgba="0 0 0 0",
+        body,
+        "geom",
+        name=f"{side}_thigh",
+        type="capsule",
+        size=f"{settings.thigh_radius_m:.9g}",
+        fromto=_fmt(np.concatenate([np.zeros(3), knee])),
+        contype="2",
+        conaffinity="0",
+        friction=_friction(settings),
+        rgba=".6 .6 .7 1",
     )
 
 
@@ -648,6 +849,9 @@ def _add_limbs(
             _add_capsule(body, [0, 0, 0], [0, lay.lengths["ARM_LINK3"], 0])
         if _is_foot(j):
             _add_foot(body, j, lay, settings)
+        if j.limb.endswith("leg") and j.index == 2:
+            (knee,) = children[j.name]
+            _add_thigh(body, knee.offset, j.limb.split("_")[0], settings)
         elements[j.name] = body
 
 
@@ -677,7 +881,26 @@ def _add_sensors(root: ET.Element, joints: tuple[JointSpec, ...]) -> None:
             ET.SubElement(sensors, "touch", name=f"{foot}_{name}", site=f"{foot}_{name}_sensor")
     for j in joints:
         ET.SubElement(sensors, "actuatorfrc", name=f"{j.name}_torque", actuator=j.name)
-    ET.SubElement(sensors, "touch", name="seat", site="seat_sensor")
+    # Net force of the chair on the robot and of the floor on each foot, world axes (N).
+    ET.SubElement(
+        sensors,
+        "contact",
+        name="seat",
+        subtree1="trunk",
+        geom2="chair",
+        data="force",
+        reduce="netforce",
+    )
+    for foot in _FEET:
+        ET.SubElement(
+            sensors,
+            "contact",
+            name=f"{foot}_grf",
+            body1=f"{foot}_leg_ankle_roll",
+            geom2="floor",
+            data="force",
+            reduce="netforce",
+        )
     ET.SubElement(sensors, "subtreecom", name="com", body="trunk")
     ET.SubElement(sensors, "framequat", name="trunk_quat", objtype="xbody", objname="trunk")
     for foot in _FEET:
@@ -715,7 +938,7 @@ def build_model(
     root = ET.Element("mujoco", model="hoap3")
     _add_options(root, settings)
     world = _add_floor(root, settings)
-    seat_top = _add_chair(world, lay, settings)
+    chair = _add_chair(world, lay, settings)
     trunk = _add_trunk(world, props, lay, settings)
     _add_seat(trunk, lay, settings)
     _add_limbs(trunk, props, lay, settings)
@@ -726,11 +949,18 @@ def build_model(
         xml=ET.tostring(root, encoding="unicode"),
         joints=lay.joints,
         pad_x=np.array([[lo] * 2 + [hi] * 2] * 2),
-        initial_qpos=np.concatenate([lay.base_p, _quat(lay.base_r), lay.values]),
+        initial_qpos=np.concatenate(
+            [
+                lay.base_p + np.array([0.0, 0.0, max(settings.chair_offset_m, 0.0)]),
+                _quat(lay.base_r),
+                lay.values,
+            ]
+        ),
         trunk_up_local=lay.base_r0.T @ np.array([0.0, 0.0, 1.0]),
         mass=props.total_mass,
         settings=settings,
-        seat_top_z=seat_top,
+        seat_top_z=chair.top_z,
+        chair=chair,
     )
 
 
@@ -763,7 +993,7 @@ def kinematic_pose(
     pads = _pads_local(joints, props.lengths, settings)
     base_r, base_p = _place(joints, props.lengths, values, pads, settings.pad_radius_m)
     poses = _forward(joints, values, base_r, base_p)
-    mass, com, _ = _trunk_inertial(props)
+    mass, com, _ = _trunk_inertial(props, settings.trunk_com_back_m)
     total = mass * (base_r @ com + base_p)
     for j in joints:
         rot, pos = poses[j.name]

@@ -38,7 +38,7 @@ class PhysicsRun:
     pad_forces : ndarray, shape (n, 2, 4)
         Normal force of each pad (N), feet (right, left), pads :data:`PAD_NAMES`.
     seat_force : ndarray, shape (n,)
-        Normal force on the seat (N).
+        Vertical force of the chair on the robot (N).
     cop : ndarray, shape (n, 2)
         Sagittal COP of each foot in its ankle frame (m); NaN when the foot is unloaded.
     com : ndarray, shape (n, 3)
@@ -53,6 +53,9 @@ class PhysicsRun:
         Motor torques (N·m).
     tracking_error : ndarray, shape (n, 20)
         Target minus joint value (rad).
+    foot_force : ndarray, shape (n, 2, 3)
+        Net force of the floor on each foot, world axes (N), feet (right, left); zeros
+        when the model has no such sensor.
     qpos : ndarray, shape (n, nq)
         MuJoCo's generalised positions (for drawing frames).
     weight : float
@@ -77,6 +80,7 @@ class PhysicsRun:
     weight: float
     diverged_at: int | None
     warnings: tuple[str, ...] = ()
+    foot_force: FloatArray | None = None
 
     @property
     def cop_mean(self) -> FloatArray:
@@ -206,6 +210,11 @@ def _start(mujoco: Any, m: Any, model: RobotModel, t: FloatArray, targets: Float
     d.qpos[:] = model.initial_qpos
     d.ctrl[:] = targets[0]
     mujoco.mj_forward(m, d)
+    # Settle seated under the servos holding the first row, then start the log's clock.
+    for _ in range(round(model.settings.settle_s / m.opt.timestep)):
+        mujoco.mj_step(m, d)
+    d.time = 0.0
+    mujoco.mj_forward(m, d)
     state = np.empty(mujoco.mj_stateSize(m, mujoco.mjtState.mjSTATE_FULLPHYSICS))
     mujoco.mj_getState(m, d, state, mujoco.mjtState.mjSTATE_FULLPHYSICS)
     substeps = max(1, round(float(t[1] - t[0]) / m.opt.timestep))
@@ -329,7 +338,7 @@ def _simulation(
     return PhysicsRun(
         t=np.asarray(t[:stop], dtype=float),
         pad_forces=pads,
-        seat_force=read("seat")[:, 0],
+        seat_force=np.abs(read("seat")[:, 2]),
         cop=cop,
         com=read("com"),
         trunk_pitch=np.arctan2(trunk_up[:, 0], trunk_up[:, 2]),
@@ -341,6 +350,7 @@ def _simulation(
         weight=weight,
         diverged_at=diverged,
         warnings=warnings,
+        foot_force=np.abs(np.stack([read(f"{f}_grf") for f in _FEET], axis=1)),
     )
 
 
