@@ -10,7 +10,7 @@ import json
 from pathlib import Path
 from typing import Any
 
-from rewardlfd.fullbody import Execution, execute_log, replay_recording, table1_zmp
+from rewardlfd.fullbody import Execution, execute_log, replay_recording, table1_zmp, verify_logs
 from rewardlfd.hoap3 import identify_hoap3, read_log
 from rewardlfd.model import hoap3_table1
 from rewardlfd.report.fig_fullbody import save_frames, save_replay_figure
@@ -38,6 +38,8 @@ def execution_record(
     *,
     identify: bool = False,
     figures_dir: str | Path | None = None,
+    variants: int = 0,
+    seed: int = 0,
 ) -> tuple[dict[str, Any], list[Path]]:
     """Execute one log file: replay it against the sensors if it has them, else as a plan.
 
@@ -54,11 +56,17 @@ def execution_record(
         Replay: identify the 3-link chain too (its RMSE on the same samples).
     figures_dir : str or Path, optional
         Write the figures of :mod:`rewardlfd.report.fig_fullbody` there.
+    variants : int, optional
+        Also play the log in this many variants of the robot
+        (:func:`rewardlfd.fullbody.verify_logs`): ``robustness`` in the record.
+    seed : int, optional
+        Seed of the variants.
 
     Returns
     -------
     record : dict
-        ``outcome`` (and ``replay`` for a recording, ``note`` on the data's provenance).
+        ``outcome`` (and ``replay`` for a recording, ``note`` on the data's provenance,
+        ``robustness`` with variants).
     figures : list of Path
         Files written.
     """
@@ -68,6 +76,7 @@ def execution_record(
     figures: list[Path] = []
     execution: Execution
     record: dict[str, Any]
+    replay_zmp = None
     if left.is_file() and right.is_file():
         chain_zmp = chains = None
         if identify:
@@ -91,8 +100,18 @@ def execution_record(
         if zmp is None:
             zmp, source = table1_zmp(record_log), "3-link ZMP of the Table 1 chain from the log"
         execution = execute_log(record_log, mass_properties, zmp=zmp, name=path.stem)
+        replay_zmp = zmp
         note = "; ".join(s for s in (_generated_note(path), source) if s)
         record = {"outcome": execution.outcome.to_dict(), "replay": None, "note": note}
+    if variants > 0:
+        zmp_nominal = None if replay_zmp is None else replay_zmp
+        (robust,) = verify_logs(
+            [(execution.log, execution.outcome.name, zmp_nominal)],
+            mass_properties,
+            variants=variants,
+            seed=seed,
+        )
+        record["robustness"] = robust.to_dict()
     if figures_dir is not None:
         figures.append(save_frames(execution, Path(figures_dir), execution.outcome.name))
     return record, figures

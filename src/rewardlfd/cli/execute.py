@@ -9,6 +9,7 @@ from pathlib import Path
 from typing import Any
 
 from rewardlfd.app.execute import execution_record
+from rewardlfd.errors import InputError
 from rewardlfd.util.io import atomic_write_json, json_ready
 from rewardlfd.util.outdir import check_output_dir
 
@@ -49,6 +50,17 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
         "--identify",
         action="store_true",
         help="replay: also identify the 3-link chain for its RMSE on the same samples (~25 s)",
+    )
+    parser.add_argument(
+        "--variants",
+        metavar="N",
+        type=int,
+        default=0,
+        help="also execute every log in N variants of the robot (masses, friction, servo gains, "
+        "chair height, joint offsets, trunk COM): share that stood and worst margins",
+    )
+    parser.add_argument(
+        "--seed", metavar="S", type=int, default=0, help="seed of the variants (default 0)"
     )
     parser.add_argument("--json", action="store_true", help="print the results as JSON")
     parser.add_argument(
@@ -162,11 +174,46 @@ def _text(results: list[dict[str, Any]]) -> str:
         if r.get("note"):
             lines.append(f"  ({r['note']})")
         lines.append(_row(r["outcome"]))
+        lines.append(_margins(r["outcome"]))
+        if r.get("robustness"):
+            lines.append(_robustness(r["robustness"]))
     return "\n".join(lines)
+
+
+def _number(value: float | None, fmt: str) -> str:
+    return "n/a" if value is None else format(value, fmt)
+
+
+def _margins(o: dict[str, Any]) -> str:
+    """Write the margins behind an outcome's label."""
+    return (
+        f"    margins: COP {_mm(o.get('cop_margin_m'))}, friction demand "
+        f"{_number(o.get('peak_friction_demand'), '.2f')}, sole tilt "
+        f"{_number(o.get('max_sole_tilt_deg'), '.1f')}°, tracking error "
+        f"{_number(o.get('max_tracking_error_deg'), '.2f')}°, torque saturated "
+        f"{_number(o.get('saturation_s'), '.3f')} s, slip seated {_mm(o.get('seated_slip_m'))} "
+        f"/ standing {_mm(o.get('standing_slip_m'))}"
+    )
+
+
+def _robustness(rb: dict[str, Any]) -> str:
+    """Write the share of variants that stood and the worst margins."""
+    w = rb["worst"]
+    fails = ", ".join(f"#{k} {v}" for k, v in rb["failures"].items())
+    return (
+        f"    variants: stood in {rb['stood']} of {rb['variants']}; worst COP margin "
+        f"{_mm(w['cop_margin_m'])}, friction demand {_number(w['peak_friction_demand'], '.2f')}, "
+        f"sole tilt {_number(w['max_sole_tilt_deg'], '.1f')}°, tracking error "
+        f"{_number(w['max_tracking_error_deg'], '.2f')}°, torque saturated "
+        f"{_number(w['saturation_s'], '.3f')} s; {rb['seconds_per_run']:.2f} s per run"
+        + (f"; failed: {fails}" if fails else "")
+    )
 
 
 def run(args: argparse.Namespace) -> int:
     """Execute every log; print a table or JSON; write results under ``args.out``."""
+    if args.variants < 0:
+        raise InputError(None, "--variants", "a count >= 0", str(args.variants))
     if args.out is not None:
         check_output_dir(args.out, "--out")  # before any work
     results = []
@@ -179,6 +226,8 @@ def run(args: argparse.Namespace) -> int:
             args.mass_properties,
             identify=args.identify,
             figures_dir=args.out,
+            variants=args.variants,
+            seed=args.seed,
         )
         results.append(record)
         figures.extend(made)

@@ -45,8 +45,8 @@ from rewardlfd.fullbody._model import (
     servo_targets,
 )
 from rewardlfd.fullbody._simulate import PhysicsRun, simulate_batch
-from rewardlfd.fullbody._variants import Variant, VariantSpread, apply_variant, draw_variants
 from rewardlfd.fullbody._tree import LEG_RANGES_DEG
+from rewardlfd.fullbody._variants import Variant, VariantSpread, apply_variant, draw_variants
 from rewardlfd.hoap3 import (
     LOG_PERIOD_S,
     HoapLog,
@@ -194,7 +194,7 @@ class Outcome:
     saturation_s: float = float("nan")
 
     def margins(self) -> dict[str, float | None]:
-        """The numbers behind the label, JSON-ready.
+        """Return the numbers behind the label, JSON-ready.
 
         Returns
         -------
@@ -1039,6 +1039,16 @@ class Robustness:
     seconds_per_run: float
 
     @property
+    def outcome(self) -> str:
+        """Return the nominal outcome and the variants' share in words."""
+        margin = self.worst()["cop_margin_m"]
+        text = "n/a" if margin is None else f"{1000 * margin:.1f} mm"
+        return (
+            f"{self.nominal.outcome} nominally, stood in {self.stood} of {len(self.outcomes)} "
+            f"variants (worst COP margin {text})"
+        )
+
+    @property
     def stood(self) -> int:
         """Variants in which it stood."""
         return sum(o.stood for o in self.outcomes)
@@ -1049,7 +1059,7 @@ class Robustness:
         return self.stood / len(self.outcomes) if self.outcomes else None
 
     def worst(self) -> dict[str, float | None]:
-        """The worst of each margin over the nominal run and every variant.
+        """Return the worst of each margin over the nominal run and every variant.
 
         Returns
         -------

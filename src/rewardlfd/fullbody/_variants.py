@@ -163,7 +163,7 @@ def draw_variants(
 def apply_variant(
     variant: Variant, props: MassProperties, settings: RobotSettings
 ) -> tuple[MassProperties, RobotSettings]:
-    """The mass properties and settings of a variant of the model.
+    """Return the mass properties and settings of a variant of the model.
 
     Parameters
     ----------
@@ -251,7 +251,7 @@ class FullBodySettings(BaseModel):
         return self
 
     def spread(self) -> VariantSpread:
-        """The ranges as a :class:`VariantSpread`.
+        """Return the ranges as a :class:`VariantSpread`.
 
         Returns
         -------
