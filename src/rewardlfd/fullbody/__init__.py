@@ -50,6 +50,7 @@ from rewardlfd.fullbody._model import (
     build_model,
     kinematic_pose,
 )
+from rewardlfd.fullbody._push import push_test
 from rewardlfd.fullbody._run import FullBodyResult, execute_run, plan_from_motion
 from rewardlfd.fullbody._simulate import PhysicsRun, simulate, simulate_batch
 from rewardlfd.fullbody._tree import JointSpec, hoap3_tree
@@ -93,6 +94,7 @@ __all__ = [
     "kinematic_pose",
     "most_robust",
     "plan_from_motion",
+    "push_test",
     "read_mass_properties",
     "replay_recording",
     "replay_summary",
