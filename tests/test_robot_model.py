@@ -18,7 +18,7 @@ from rewardlfd.fullbody import (
     read_mass_properties,
 )
 from rewardlfd.fullbody._mass import LIMB_LINKS, REQUIRED_LENGTHS
-from rewardlfd.fullbody._model import PAD_NAMES, joint_values_from_counts
+from rewardlfd.fullbody._model import PAD_NAMES, joint_values_from_counts, servo_targets
 from rewardlfd.hoap3 import ROBOT_MASS_KG, read_log
 
 mujoco = pytest.importorskip("mujoco", reason="MuJoCo is a dependency: pip install -e .")
@@ -131,7 +131,7 @@ def test_standing_com_matches_the_mass_properties(props, log) -> None:
     d = mujoco.MjData(m)
     d.qpos[:] = model.initial_qpos
     mujoco.mj_forward(m, d)
-    values = joint_values_from_counts(model.joints, log.raw[-1])
+    values = servo_targets(model.joints, log.raw[-1], model.settings)
     com, pitch = kinematic_pose(props, values)
     # Two independent summations of the same data agree to floating-point rounding.
     assert d.subtree_com[1] == pytest.approx(com, abs=1e-9)
@@ -148,18 +148,36 @@ def test_seated_on_the_chair_with_flat_feet(props, log) -> None:
     d = mujoco.MjData(m)
     d.qpos[:] = model.initial_qpos
     mujoco.mj_forward(m, d)
-    values = joint_values_from_counts(model.joints, log.raw[0])
-    assert d.qpos[7:] == pytest.approx(values)
-    pads = [m.geom(f"{f}_{p}").id for f in ("right", "left") for p in ("heel_out", "toe_in")]
-    # Every pad centre one radius above the floor (a sole flat to the recording's ~2° of roll).
+    values = servo_targets(model.joints, log.raw[0], model.settings)
+    raw = joint_values_from_counts(model.joints, log.raw[0])
+    # Flat soles: hip and ankle roll zeroed (the recording holds them at 0.2° and −1.6°).
+    rolls = [k for k, j in enumerate(model.joints) if j.limb.endswith("leg") and j.index in (1, 5)]
+    assert np.all(values[rolls] == 0.0) and np.any(raw[rolls] != 0.0)
+    others = [k for k in range(len(values)) if k not in rolls]
+    assert d.qpos[7:] == pytest.approx(values) and values[others] == pytest.approx(raw[others])
+    pads = [m.geom(f"{f}_{p}").id for f in ("right", "left") for p in PAD_NAMES]
+    # Every pad centre one radius above the floor: all eight touch.
     heights = d.geom_xpos[pads, 2] - model.settings.pad_radius_m
-    assert np.all(np.abs(heights) < 0.003)
-    # The chair's top meets the seat contact at the buttocks (no gap, no overlap).
+    assert np.all(np.abs(heights) < 1e-9)
+    # The chair's top meets the buttocks (no gap, no overlap) ...
     gap = mujoco.mj_geomDistance(
         m, d, m.geom("seat_contact").id, m.geom("chair").id, 0.01, np.zeros(6)
     )
     assert abs(gap) < 1e-6
     assert 0.05 < model.seat_top_z < 0.25
+    # ... behind its front edge, which the thighs clear by the documented clearance; the
+    # chair overlaps neither thighs nor feet.
+    chair = model.chair
+    assert chair is not None
+    assert chair.edge_distance_m > 0.01
+    assert chair.front_x == pytest.approx(
+        chair.thigh_cross_x - model.settings.seat_edge_clearance_m
+    )
+    for name in ("right_thigh", "left_thigh", *(mujoco.mj_id2name(m, 5, g) for g in pads)):
+        distance = mujoco.mj_geomDistance(
+            m, d, m.geom(name).id, m.geom("chair").id, 0.05, np.zeros(6)
+        )
+        assert distance > 0.0, name
     # Seated, the COM is further back than standing up (the hips behind the ankles).
     seated = kinematic_pose(props, values)[0][0]
     standing = kinematic_pose(props, joint_values_from_counts(model.joints, log.raw[-1]))[0][0]
@@ -198,13 +216,12 @@ def test_trunk_carries_body_and_head_in_their_own_frames(props, log) -> None:
 
 
 # SHA-256 of ``build_model(props, log.raw[0]).xml`` (UTF-8) for the default settings, with
-# ``props`` and ``log`` read from the shared ``mass_properties.json`` and ``levantate.csv``. It
-# was computed with the single-function ElementTree build of the MJCF and checked equal after
-# that build was split into one function per part (same bytes for the first, middle and last
-# rows and for non-default settings). Numbers are written to 9 significant digits, so another
-# NumPy or BLAS could in principle move a last digit: if only this assertion fails, compare the
-# XML before suspecting the build.
-DEFAULT_SEATED_XML_SHA256 = "7669d150a8ef842b0ab3a8f3f57ebc070fbeb02c8fcf14a252081c265285b2e2"
+# ``props`` and ``log`` read from the shared ``mass_properties.json`` and ``levantate.csv``:
+# the model with the seat plate placed from the seated posture, buttock and thigh collision,
+# flat soles and the friction model of impratio 10 with no-slip iterations. Numbers are
+# written to 9 significant digits, so another NumPy or BLAS could in principle move a last
+# digit: if only this assertion fails, compare the XML before suspecting the build.
+DEFAULT_SEATED_XML_SHA256 = "4fd5b01be57dbe4d652c01a04637fa8cf817a3516376b501133886a65141592b"
 
 
 def test_default_mjcf_is_unchanged(props, log) -> None:
@@ -243,17 +260,20 @@ def test_mjcf_parts_are_all_there(hoap3_data: Path, props, log, settings, row: i
         *pads,
         *(f"{n}_torque" for n in names),
         "seat",
+        "right_grf",
+        "left_grf",
         "com",
         "trunk_quat",
         *(f"{f}_foot_{what}" for f in feet for what in ("pos", "quat")),
     ]
     geoms = [g for g in named(mujoco.mjtObj.mjOBJ_GEOM, m.ngeom) if g]
-    assert sorted(geoms) == sorted(["floor", "chair", "seat_contact", *pads])
-    # Nothing else collides: the floor, the chair, the seat contact and the pads.
+    contacts = ["floor", "chair", "seat_contact", "right_thigh", "left_thigh", *pads]
+    assert sorted(geoms) == sorted(contacts)
+    # Nothing else collides: the floor, the chair, buttocks, thighs and the pads.
     touching = {
         mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, g) for g in np.flatnonzero(m.geom_contype)
     }
-    assert touching == {"floor", "chair", "seat_contact", *pads}
+    assert touching == set(contacts)
     # The bodies carry exactly the links of the file, mass by mass.
     data = json.loads((hoap3_data / "mass_properties.json").read_text(encoding="utf-8"))
     file_mass = sum(link["mass"] for links in data["links"].values() for link in links)
