@@ -20,7 +20,7 @@ sensors; :func:`sensor_calibration` the sensors' affine calibration, a diagnosti
 optimiser candidates), :func:`replay_summary` (the ``summary.json`` block).
 """
 
-from rewardlfd.fullbody._calibration import sensor_calibration
+from rewardlfd.fullbody._calibration import sensor_calibration, static_calibration
 from rewardlfd.fullbody._execute import (
     Execution,
     Outcome,
@@ -28,6 +28,7 @@ from rewardlfd.fullbody._execute import (
     Plan,
     Replay,
     Robustness,
+    calibrate_chair,
     check_log,
     classify,
     execute_log,
@@ -82,6 +83,7 @@ __all__ = [
     "VariantSpread",
     "apply_variant",
     "build_model",
+    "calibrate_chair",
     "check_log",
     "classify",
     "draw_variants",
@@ -102,6 +104,7 @@ __all__ = [
     "sensor_calibration",
     "simulate",
     "simulate_batch",
+    "static_calibration",
     "table1_zmp",
     "verify_logs",
     "verify_plans",

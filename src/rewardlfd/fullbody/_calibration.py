@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-__all__ = ["MIN_HALF_SAMPLES", "sensor_calibration"]
+__all__ = ["MIN_HALF_SAMPLES", "sensor_calibration", "static_calibration"]
 
 FloatArray = NDArray[np.float64]
 
@@ -145,4 +145,96 @@ def sensor_calibration(
         "b": float(b_all),
         "rmse_m": _rmse(a_all + b_all * x[idx] - y[idx]),
     }
+    return out
+
+
+def static_calibration(
+    simulated: ArrayLike,
+    measured: ArrayLike,
+    static: ArrayLike,
+    *,
+    first_sample: int = 0,
+    min_half_samples: int = MIN_HALF_SAMPLES,
+) -> dict[str, Any]:
+    """Fit each foot's sensors ``measured ≈ a + b · simulated`` on quasi-static samples.
+
+    The samples (both series finite) are split in two contiguous halves in time; fold 1 fits
+    ``a, b`` of each foot on the quasi-static samples of the first half (where the ZMP equals
+    the COM's projection: the sensors see the weight alone, not the accelerations) and
+    predicts every sample of the second half, fold 2 the other way round. Both feet's
+    calibrated COPs are averaged as the recordings' ZMP is (the mean of the feet).
+
+    Parameters
+    ----------
+    simulated, measured : array-like, shape (n, 2)
+        Simulated COP and the sensors' ZMP of the right and left foot (m), NaN where undefined.
+    static : array-like of bool, shape (n,)
+        The quasi-static samples.
+    first_sample : int, optional
+        Index of the first sample in the log, for the halves' sample ranges.
+    min_half_samples : int, optional
+        Fewest quasi-static samples to fit in each half.
+
+    Returns
+    -------
+    dict
+        ``samples``; ``skipped`` (the reason) or ``folds`` (per fold and foot ``a_m``, ``b``,
+        ``fit_samples`` count, ``test_samples`` range) and ``held_out`` (``right``, ``left``,
+        ``both``: ``calibrated`` and ``raw`` statistics over every sample predicted by the
+        fold that did not fit it).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> sim = np.column_stack([np.linspace(-0.02, 0.04, 200)] * 2)
+    >>> meas = np.column_stack([0.01 + 1.2 * sim[:, 0], -0.03 + 1.7 * sim[:, 1]])
+    >>> out = static_calibration(sim, meas, np.ones(200, bool))
+    >>> round(out["held_out"]["both"]["calibrated"]["rmse_m"], 9)
+    0.0
+    """
+    x = np.asarray(simulated, dtype=float)
+    y = np.asarray(measured, dtype=float)
+    still = np.asarray(static, dtype=bool)
+    if x.shape != y.shape or x.ndim != 2 or x.shape[1] != 2 or still.shape != x.shape[:1]:
+        raise ValueError(
+            f"simulated, measured (n, 2) and static (n,): got {x.shape}, {y.shape}, {still.shape}"
+        )
+    ok = np.all(np.isfinite(x) & np.isfinite(y), axis=1)
+    idx = np.flatnonzero(ok)
+    out: dict[str, Any] = {"samples": int(idx.size), "static_samples": int(np.sum(ok & still))}
+    half = idx.size // 2
+    halves = (idx[:half], idx[half:])
+    for k, part in enumerate(halves):
+        fit = part[still[part]]
+        if fit.size < min_half_samples:
+            out["skipped"] = (
+                f"too few quasi-static samples in half {k + 1}: {fit.size} "
+                f"(at least {min_half_samples})"
+            )
+            return out
+    predicted = np.full(x.shape, np.nan)
+    folds = []
+    for fit_part, test in (halves, halves[::-1]):
+        fit = fit_part[still[fit_part]]
+        fold: dict[str, Any] = {
+            "fit_samples": int(fit.size),
+            "test_samples": _span(test, first_sample),
+        }
+        for f, foot in enumerate(("right", "left")):
+            b, a = np.polyfit(x[fit, f], y[fit, f], 1)
+            predicted[test, f] = a + b * x[test, f]
+            fold[foot] = {"a_m": float(a), "b": float(b)}
+        folds.append(fold)
+    out["folds"] = folds
+    held: dict[str, Any] = {}
+    for f, foot in enumerate(("right", "left")):
+        held[foot] = {
+            "calibrated": _stats(predicted[idx, f] - y[idx, f]),
+            "raw": _stats(x[idx, f] - y[idx, f]),
+        }
+    held["both"] = {
+        "calibrated": _stats(predicted[idx].mean(axis=1) - y[idx].mean(axis=1)),
+        "raw": _stats(x[idx].mean(axis=1) - y[idx].mean(axis=1)),
+    }
+    out["held_out"] = held
     return out

@@ -34,12 +34,13 @@ import numpy as np
 from numpy.typing import NDArray
 
 from rewardlfd.errors import InputError
-from rewardlfd.fullbody._calibration import sensor_calibration
+from rewardlfd.fullbody._calibration import sensor_calibration, static_calibration
 from rewardlfd.fullbody._mass import MassProperties, read_mass_properties
 from rewardlfd.fullbody._model import (
     RobotModel,
     RobotSettings,
     build_model,
+    buttock_heights,
     joint_values_from_counts,
     kinematic_pose,
     servo_targets,
@@ -69,6 +70,7 @@ __all__ = [
     "Plan",
     "Replay",
     "Robustness",
+    "calibrate_chair",
     "check_log",
     "classify",
     "execute_log",
@@ -745,6 +747,20 @@ class Replay:
         :func:`rewardlfd.fullbody.sensor_calibration` (``measured ≈ a + b · simulated`` fitted on
         one half after lift-off, evaluated on the other, both ways). The model's number is the
         raw one (``cop_rmse_m``, ``feet``).
+    chair_calibration : dict
+        The chair height fitted to the recording (:func:`calibrate_chair`): ``offset_m``
+        above the seated posture's, ``buttock_rise_m``, the ``grid`` tried.
+    release : dict
+        ``simulated_s`` (the seat's release in the replay), ``recorded_s`` (lift-off of the
+        measured ZMP, :func:`rewardlfd.hoap3.liftoff_index`), ``difference_s``.
+    static_calibration : dict
+        Each foot's sensor gain and offset fitted on quasi-static samples of one half after
+        lift-off, tested on the other (:func:`rewardlfd.fullbody.static_calibration`).
+    trunk_com : dict of str to dict
+        The replay under both readings of the trunk COM (``waist_joint``: the chest frame on
+        the waist joint; ``back_35mm``: 35 mm further back): ``trunk_com_back_m``,
+        ``cop_rmse_m`` (raw, both feet), ``standing_com_x_m``, ``seated_com_x_m``,
+        ``release_s``, ``outcome``.
     """
 
     execution: Execution
@@ -764,6 +780,10 @@ class Replay:
     standing_com_x_m: dict[str, float] = field(default_factory=dict)
     seated_com_x_m: dict[str, float] = field(default_factory=dict)
     calibration: dict[str, dict[str, Any]] = field(default_factory=dict)
+    chair_calibration: dict[str, Any] = field(default_factory=dict)
+    release: dict[str, Any] = field(default_factory=dict)
+    static_calibration: dict[str, Any] = field(default_factory=dict)
+    trunk_com: dict[str, dict[str, Any]] = field(default_factory=dict)
 
     def to_dict(self) -> dict[str, Any]:
         """Headline numbers, JSON-ready.
@@ -794,6 +814,10 @@ class Replay:
             "final_trunk_pitch_deg": o.final_trunk_pitch_deg,
             "reference_trunk_pitch_deg": self.reference_trunk_pitch_deg,
             "sensor_calibration": self.calibration,
+            "chair_calibration": self.chair_calibration,
+            "release": self.release,
+            "static_calibration": self.static_calibration,
+            "trunk_com": self.trunk_com,
         }
 
 
@@ -811,8 +835,17 @@ def replay_recording(
     settings: RobotSettings | None = None,
     chain_zmp: dict[str, FloatArray] | None = None,
     chains: Mapping[str, Chain] | None = None,
+    *,
+    calibrate: bool = False,
 ) -> Replay:
     """Replay the real stand-up and compare the simulated sole COP with the measured ZMP.
+
+    What the recording does not measure is calibrated from it: the chair's height from the
+    seated hip motion (:func:`calibrate_chair`, reported; the replay runs on it with
+    ``calibrate``, else on the chair of the seated posture that the plans run on), each foot's
+    sensor gain and offset on quasi-static samples of one half after lift-off, tested on the
+    other (:func:`~rewardlfd.fullbody.static_calibration`). The replay is run under both
+    readings of the trunk COM (:attr:`Replay.trunk_com`).
 
     Parameters
     ----------
@@ -825,6 +858,9 @@ def replay_recording(
     chain_zmp : dict of str to ndarray, shape (n,), optional
         3-link chains' ZMP of the recording (e.g. ``{"identified": ..., "table1": ...}`` from
         :class:`rewardlfd.hoap3.Identification`); the Table 1 chain is computed when omitted.
+    calibrate : bool, optional
+        Replay on the chair fitted to the recording (else on the chair of the seated
+        posture; the fit is reported either way).
     chains : mapping of str to Chain, optional
         3-link chains whose COM is compared too (:attr:`Replay.decomposition`,
         :attr:`Replay.standing_com_x_m`); Table 1 when omitted.
@@ -856,8 +892,13 @@ def replay_recording(
     props = _props(mass_properties)
     # The chain the plans are optimised on is compared with the simulated COP as for a plan.
     first_chain = next(iter(chain_zmp.values()))
-    run = execute_log(record, props, settings, first_chain, name="levantate_replay")
     lift = liftoff_index(measured)
+    chair = calibrate_chair(record, props, settings, lift)
+    if calibrate:
+        settings = dataclasses.replace(
+            settings or RobotSettings(), chair_offset_m=float(chair["offset_m"])
+        )
+    run = execute_log(record, props, settings, first_chain, name="levantate_replay")
     sim = run.simulation
     n = len(sim.t)
     after = slice(lift, n)
@@ -916,7 +957,139 @@ def replay_recording(
         standing_com_x_m=standing,
         seated_com_x_m=seated,
         calibration=calibration,
+        chair_calibration=chair,
+        release={
+            "simulated_s": run.outcome.liftoff_s,
+            "recorded_s": float(record.t[lift]),
+            "recorded_source": "lift-off of the measured ZMP (rewardlfd.hoap3.liftoff_index)",
+            "difference_s": (
+                None
+                if run.outcome.liftoff_s is None
+                else float(run.outcome.liftoff_s - record.t[lift])
+            ),
+            "chair_offset_m": run.model.settings.chair_offset_m,
+            "calibrated_chair": next(
+                g for g in chair["grid"] if g["offset_m"] == chair["offset_m"]
+            ),
+        },
+        static_calibration=_static_sensors(sim, feet, lift),
+        trunk_com=_trunk_readings(record, props, run.model.settings, run, measured, lift),
     )
+
+
+# Quasi-static: the simulated COP of both feet within this of the COM's projection (m).
+_STATIC_M = 0.003
+
+
+def _static_sensors(sim: PhysicsRun, feet: FloatArray, lift: int) -> dict[str, Any]:
+    """Each foot's sensor calibration on quasi-static samples after both lift-offs."""
+    release = np.flatnonzero(sim.seat_force > 0.01 * sim.weight)
+    start = max(lift, int(release[-1]) + 1 if release.size else 0)
+    com_x = sim.com[:, 0] - sim.ankle_xy[:, :, 0].mean(axis=1)
+    n = len(sim.t)
+    with np.errstate(invalid="ignore"):
+        still = np.abs(sim.cop_both - com_x) < _STATIC_M
+    return static_calibration(sim.cop[start:n], feet[start:n], still[start:n], first_sample=start)
+
+
+def _trunk_readings(
+    record: HoapLog,
+    props: MassProperties,
+    settings: RobotSettings,
+    run: Execution,
+    measured: FloatArray,
+    lift: int,
+) -> dict[str, dict[str, Any]]:
+    """Replay under both readings of the trunk COM, side by side."""
+    readings = {"waist_joint": 0.0, "back_35mm": props.lengths["BODY_LINK2"]}
+    first, last = servo_targets(run.model.joints, record.raw[[0, -1]], settings)
+    out = {}
+    for name, back in readings.items():
+        varied = dataclasses.replace(settings, trunk_com_back_m=back)
+        this = (
+            run
+            if back == settings.trunk_com_back_m
+            else execute_log(record, props, varied, name=f"levantate_{name}")
+        )
+        sim = this.simulation
+        diff = sim.cop_mean[lift:] - measured[lift : len(sim.t)]
+        diff = diff[np.isfinite(diff)]
+        out[name] = {
+            "trunk_com_back_m": back,
+            "cop_rmse_m": float(np.sqrt(np.mean(diff**2))) if diff.size else None,
+            "standing_com_x_m": float(kinematic_pose(props, last, varied)[0][0]),
+            "seated_com_x_m": float(kinematic_pose(props, first, varied)[0][0]),
+            "release_s": this.outcome.liftoff_s,
+            "outcome": this.outcome.outcome,
+        }
+    return out
+
+
+def calibrate_chair(
+    record: HoapLog,
+    props: MassProperties,
+    settings: RobotSettings | None,
+    liftoff: int,
+    steps: int = 8,
+) -> dict[str, Any]:
+    """Fit the chair's height to a recording from its seated hip motion.
+
+    Seated on a rigid chair with the soles flat, the buttocks' height
+    (:func:`~rewardlfd.fullbody._model.buttock_heights`, kinematics of the encoder log) rises
+    by ``buttock_rise_m`` between the first row and the recorded lift-off: the chair's top
+    lies between the first row's buttocks (offset 0) and theirs at lift-off. ``steps`` chair
+    heights evenly over that range are simulated; the one whose seat releases closest to the
+    recorded lift-off is kept.
+
+    Parameters
+    ----------
+    record : HoapLog
+        The recording.
+    props : MassProperties
+        Mass properties.
+    settings : RobotSettings or None
+        Model settings (their ``chair_offset_m`` is replaced).
+    liftoff : int
+        The recorded lift-off (sample).
+    steps : int, optional
+        Chair heights tried.
+
+    Returns
+    -------
+    dict
+        ``offset_m`` (kept), ``buttock_rise_m``, ``grid`` (``offset_m``, ``release_s``,
+        ``outcome`` of each), ``recorded_s``, ``method``.
+    """
+    base = settings or RobotSettings()
+    heights = buttock_heights(props, record.raw[: liftoff + 1], base)
+    rise = max(0.0, float(np.max(heights) - heights[0]))
+    offsets = np.linspace(0.0, rise, max(2, steps))
+    prepared = []
+    for offset in offsets:
+        model = build_model(
+            props, record.raw[0], dataclasses.replace(base, chair_offset_m=float(offset))
+        )
+        prepared.append((model, record.t, servo_targets(model.joints, record.raw, model.settings)))
+    grid = []
+    for offset, (model, _, _), sim in zip(offsets, prepared, simulate_batch(prepared), strict=True):
+        o = classify(sim, model.settings.sole_x_m, torque_limit_nm=base.torque_limit_nm)
+        grid.append({"offset_m": float(offset), "release_s": o.liftoff_s, "outcome": o.outcome})
+    recorded = float(record.t[liftoff])
+    best = min(
+        grid,
+        key=lambda g: math.inf if g["release_s"] is None else abs(g["release_s"] - recorded),
+    )
+    return {
+        "offset_m": best["offset_m"],
+        "buttock_rise_m": rise,
+        "grid": grid,
+        "recorded_s": recorded,
+        "method": (
+            "chair heights from the first row's buttocks up to theirs at the recorded lift-off "
+            "(kinematics, soles flat); kept: the one whose simulated seat releases closest to "
+            "the recorded lift-off"
+        ),
+    }
 
 
 def _difference(diff: FloatArray) -> dict[str, float]:

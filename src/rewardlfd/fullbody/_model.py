@@ -57,6 +57,7 @@ __all__ = [
     "RobotModel",
     "RobotSettings",
     "build_model",
+    "buttock_heights",
     "joint_values_from_counts",
     "kinematic_pose",
     "seated_values",
@@ -136,6 +137,11 @@ class RobotSettings:
     leg_pitch_offsets_rad : tuple of 6 float
         Offset of each leg pitch joint from its encoder (rad), right hip, knee, ankle, then
         left: the joint turns to the commanded value plus this.
+    seat_stiffness_n_per_m : float
+        0: a rigid seat (MuJoCo's default contact). Positive: a cushioned seat of this
+        stiffness (N/m, critically damped for the robot's mass), whose top is where the
+        buttocks leave it; a higher chair then compresses the cushion in the seated posture
+        instead of lifting the robot off its feet.
     """
 
     timestep_s: float = 0.001
@@ -158,6 +164,7 @@ class RobotSettings:
     thigh_radius_m: float = 0.018
     buttock_radius_m: float = 0.02
     leg_pitch_offsets_rad: tuple[float, ...] = (0.0,) * 6
+    seat_stiffness_n_per_m: float = 0.0
 
     def __post_init__(self) -> None:
         positive = {
@@ -190,6 +197,7 @@ class RobotSettings:
             ("settle_s", self.settle_s),
             ("noslip_iterations", float(self.noslip_iterations)),
             ("trunk_com_back_m", self.trunk_com_back_m),
+            ("seat_stiffness_n_per_m", self.seat_stiffness_n_per_m),
         ):
             if not (math.isfinite(value) and value >= 0):
                 raise ValueError(f"RobotSettings.{name} must be >= 0, got {value}")
@@ -505,6 +513,7 @@ class _Layout:
     base_p: FloatArray
     hips: FloatArray
     seat_local: FloatArray
+    mass: float = 0.0
 
     @property
     def seated(self) -> dict[str, tuple[FloatArray, FloatArray]]:
@@ -531,7 +540,18 @@ def _layout(props: MassProperties, first_row: FloatArray, settings: RobotSetting
     seat_local = base_r0.T @ (axis - base_p0)
     base_r, base_p = _place(joints, lengths, values, pads, settings.pad_radius_m)
     return _Layout(
-        joints, lengths, values, pads, base_r0, base_p0, upright, base_r, base_p, hips, seat_local
+        joints,
+        lengths,
+        values,
+        pads,
+        base_r0,
+        base_p0,
+        upright,
+        base_r,
+        base_p,
+        hips,
+        seat_local,
+        props.total_mass,
     )
 
 
@@ -648,6 +668,13 @@ def _add_chair(world: ET.Element, lay: _Layout, settings: RobotSettings) -> Chai
     place = _chair_placement(lay, settings)
     half = np.array([settings.seat_depth_m / 2, _CHAIR_HALF_WIDTH, _CHAIR_THICKNESS / 2])
     y = float(lay.seated["trunk"][1][1])
+    attrs = {}
+    k = settings.seat_stiffness_n_per_m
+    if k > 0:
+        # Direct stiffness and damping (MuJoCo's negative solref), critically damped for
+        # the robot's mass resting on the seat.
+        attrs["solref"] = _fmt([-k, -2.0 * math.sqrt(k * lay.mass)])
+        attrs["solimp"] = "0.99 0.99 0.001"
     ET.SubElement(
         world,
         "geom",
@@ -659,6 +686,7 @@ def _add_chair(world: ET.Element, lay: _Layout, settings: RobotSettings) -> Chai
         conaffinity="2",
         friction=_friction(settings),
         rgba=".55 .35 .2 1",
+        **attrs,
     )
     # The support, at the back of the plate (behind the feet); drawn, not colliding.
     leg_half = np.array([0.01, _CHAIR_HALF_WIDTH, (place.top_z - _CHAIR_THICKNESS) / 2])
@@ -951,7 +979,16 @@ def build_model(
         pad_x=np.array([[lo] * 2 + [hi] * 2] * 2),
         initial_qpos=np.concatenate(
             [
-                lay.base_p + np.array([0.0, 0.0, max(settings.chair_offset_m, 0.0)]),
+                lay.base_p
+                + np.array(
+                    [
+                        0.0,
+                        0.0,
+                        max(settings.chair_offset_m, 0.0)
+                        if settings.seat_stiffness_n_per_m == 0
+                        else 0.0,
+                    ]
+                ),
                 _quat(lay.base_r),
                 lay.values,
             ]
@@ -962,6 +999,39 @@ def build_model(
         seat_top_z=chair.top_z,
         chair=chair,
     )
+
+
+def buttock_heights(
+    props: MassProperties, counts: NDArray[Any], settings: RobotSettings | None = None
+) -> FloatArray:
+    """Height of the buttocks' lowest point along a log, soles flat on the floor (m).
+
+    From kinematics alone (the placement of :func:`build_model` row by row): while the robot
+    sits, a rise of this height is the hips lifting the buttocks off a rigid seat.
+
+    Parameters
+    ----------
+    props : MassProperties
+        Mass properties (link lengths).
+    counts : ndarray, shape (n, 25)
+        Log rows (encoder counts).
+    settings : RobotSettings, optional
+        Sole geometry, flat soles, buttock radius.
+
+    Returns
+    -------
+    ndarray, shape (n,)
+        Heights above the floor (m).
+    """
+    settings = settings or RobotSettings()
+    rows = np.atleast_2d(np.asarray(counts, dtype=float))
+    lay = _layout(props, rows[0], settings)
+    out = np.empty(len(rows))
+    for k, row in enumerate(rows):
+        values = servo_targets(lay.joints, row, settings)
+        base_r, base_p = _place(lay.joints, lay.lengths, values, lay.pads, settings.pad_radius_m)
+        out[k] = (base_r @ lay.seat_local + base_p)[2] - settings.buttock_radius_m
+    return out
 
 
 def kinematic_pose(

@@ -1,4 +1,4 @@
-"""The push test of the friction model: does a standing robot creep under a horizontal push?
+"""The push test of the friction model: a standing robot pushed horizontally, its creep.
 
 The robot stands in a log row's posture (the recording's last row) with its servos holding it,
 no chair; after ``settle_s`` a horizontal force of ``share`` of its weight, split equally
