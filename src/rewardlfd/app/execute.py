@@ -77,6 +77,7 @@ def execution_record(
     execution: Execution
     record: dict[str, Any]
     replay_zmp = None
+    model_settings = None
     if left.is_file() and right.is_file():
         chain_zmp = chains = None
         if identify:
@@ -87,6 +88,7 @@ def execution_record(
             path, left, right, mass_properties, chain_zmp=chain_zmp, chains=chains
         )
         execution = replay.execution
+        model_settings = execution.model.settings
         record = {
             "outcome": replay.execution.outcome.to_dict(),
             "replay": replay.to_dict(),
@@ -104,10 +106,10 @@ def execution_record(
         note = "; ".join(s for s in (_generated_note(path), source) if s)
         record = {"outcome": execution.outcome.to_dict(), "replay": None, "note": note}
     if variants > 0:
-        zmp_nominal = None if replay_zmp is None else replay_zmp
         (robust,) = verify_logs(
-            [(execution.log, execution.outcome.name, zmp_nominal)],
+            [(execution.log, execution.outcome.name, replay_zmp)],
             mass_properties,
+            model_settings,
             variants=variants,
             seed=seed,
         )

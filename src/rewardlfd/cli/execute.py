@@ -122,6 +122,60 @@ def _calibration(cal: dict[str, dict[str, Any]]) -> list[str]:
     return lines
 
 
+def _s(value: float | None) -> str:
+    return "-" if value is None else f"{value:.3f} s"
+
+
+def _validation(rp: dict[str, Any]) -> list[str]:
+    """Write the replay's validation: seat release, chair fit, sensors, trunk COM readings."""
+    lines = []
+    rel = rp.get("release") or {}
+    if rel:
+        cal = rel.get("calibrated_chair") or {}
+        lines.append(
+            f"  seat release: simulated {_s(rel['simulated_s'])} (chair "
+            f"{_mm(rel['chair_offset_m'])} above the seated posture's), recorded "
+            f"{_s(rel['recorded_s'])} ({rel['recorded_source']}); on the chair fitted to the "
+            f"recording ({_mm(cal.get('offset_m'))}): {_s(cal.get('release_s'))}, "
+            f"{cal.get('outcome', '-')}"
+        )
+    chair = rp.get("chair_calibration") or {}
+    if chair:
+        lines.append(
+            f"  chair fit: the buttocks rise {_mm(chair['buttock_rise_m'])} while seated; "
+            + "; ".join(
+                f"{_mm(g['offset_m'])} → {_s(g['release_s'])} {g['outcome']}" for g in chair["grid"]
+            )
+        )
+    sc = rp.get("static_calibration") or {}
+    if "held_out" in sc:
+        h = sc["held_out"]
+        gains = "; ".join(
+            f"fit {k + 1} ({f['fit_samples']} quasi-static samples): right a "
+            f"{_mm(f['right']['a_m'])} b {f['right']['b']:.2f}, left a {_mm(f['left']['a_m'])} "
+            f"b {f['left']['b']:.2f}"
+            for k, f in enumerate(sc["folds"])
+        )
+        lines.append(
+            "  sensors calibrated on quasi-static samples of one half, held-out RMSE: "
+            + ", ".join(
+                f"{foot} {_mm(h[foot]['calibrated']['rmse_m'])} (raw "
+                f"{_mm(h[foot]['raw']['rmse_m'])})"
+                for foot in ("right", "left", "both")
+            )
+            + f"; {gains}"
+        )
+    elif "skipped" in sc:
+        lines.append(f"  sensors' static calibration skipped: {sc['skipped']}")
+    for name, r in (rp.get("trunk_com") or {}).items():
+        lines.append(
+            f"  trunk COM {name} ({_mm(r['trunk_com_back_m'])} back): COP RMSE "
+            f"{_mm(r['cop_rmse_m'])}, standing COM {_mm(r['standing_com_x_m'])}, seated "
+            f"{_mm(r['seated_com_x_m'])}, release {_s(r['release_s'])}, {r['outcome']}"
+        )
+    return lines
+
+
 def _row(o: dict[str, Any]) -> str:
     return (
         f"  {o['name']:<22s} {o['outcome']:<16s} lift-off "
@@ -171,6 +225,7 @@ def _text(results: list[dict[str, Any]]) -> str:
             ]
             if rp.get("sensor_calibration"):
                 lines += _calibration(rp["sensor_calibration"])
+            lines += _validation(rp)
         if r.get("note"):
             lines.append(f"  ({r['note']})")
         lines.append(_row(r["outcome"]))
