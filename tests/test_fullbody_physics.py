@@ -205,3 +205,43 @@ def test_plans_verified_under_variants(props, recording) -> None:
     assert results[1].to_dict()["share_stood"] == results[1].stood / 3
     index, tried = most_robust([fast, recorded], props, variants=3, seed=2)
     assert index == 1 and len(tried) == 2
+
+
+@pytest.mark.slow
+def test_robust_verifier_keeps_the_candidate_standing_in_every_variant(
+    hoap3_data: Path, recording
+) -> None:
+    from types import SimpleNamespace
+
+    from rewardlfd.app.verify import FullBodyVerifier
+    from rewardlfd.errors import InputError
+
+    zmp = np.zeros(len(recording.t))
+    fast = SimpleNamespace(t=recording.t / 5, q=recording.q, zmp=zmp)
+    slow = SimpleNamespace(t=recording.t, q=recording.q, zmp=zmp)
+    verify = FullBodyVerifier(hoap3_data / "mass_properties.json", "robust", variants=2)
+    index, tried = verify([("member 1", fast), ("member 2", slow)])  # type: ignore[list-item]
+    assert index == 1
+    assert [t.name for t in tried] == ["member 1", "member 2"]  # the kept one last
+    assert "of 2 variants" in tried[-1].outcome and tried[-1].nominal.stood
+    with pytest.raises(InputError, match="verify mode"):
+        FullBodyVerifier(hoap3_data / "mass_properties.json", "best")
+
+
+@pytest.mark.slow
+def test_execute_command_with_variants(tmp_path: Path, hoap3_data: Path, capsys) -> None:
+    import json
+
+    from rewardlfd.cli import main
+    from rewardlfd.hoap3 import write_log
+
+    recorded = read_log(hoap3_data / "levantate.csv")
+    log = write_log(tmp_path / "plan_hoap3.csv", recorded.t, recorded.q, recorded)
+    assert main(["execute", "--log", str(log), "--variants", "2", "--json"]) == 0
+    (entry,) = json.loads(capsys.readouterr().out)["executions"]
+    rb = entry["robustness"]
+    assert rb["variants"] == 2 and 0 <= rb["stood"] <= 2
+    assert rb["worst"]["cop_margin_m"] <= entry["outcome"]["cop_margin_m"]
+    assert main(["execute", "--log", str(log), "--variants", "1"]) == 0
+    text = capsys.readouterr().out
+    assert "variants: stood in" in text and "margins: COP" in text

@@ -209,6 +209,28 @@ def test_replay_of_the_recording(recorded_replay) -> None:
     # Seated the COM is further back than standing, in both models.
     for name, standing in replay.standing_com_x_m.items():
         assert replay.seated_com_x_m[name] < standing - 0.01, name
+    # The chair fitted from the seated hip motion: heights between the first row's buttocks
+    # and theirs at the recorded lift-off; a higher chair releases later.
+    chair = replay.chair_calibration
+    assert 0.0 < chair["buttock_rise_m"] < 0.02
+    offsets = [g["offset_m"] for g in chair["grid"]]
+    assert offsets[0] == 0.0 and offsets[-1] == pytest.approx(chair["buttock_rise_m"])
+    releases = [g["release_s"] for g in chair["grid"]]
+    assert releases[-1] > releases[0]
+    kept = replay.release["calibrated_chair"]
+    assert abs(kept["release_s"] - replay.release["recorded_s"]) <= min(
+        abs(r - replay.release["recorded_s"]) for r in releases
+    )
+    assert replay.release["recorded_s"] == pytest.approx(
+        replay.execution.simulation.t[replay.liftoff_index]
+    )
+    # The two readings of the trunk COM, side by side: 35 mm back moves the standing COM back.
+    waist, back = replay.trunk_com["waist_joint"], replay.trunk_com["back_35mm"]
+    assert back["trunk_com_back_m"] == pytest.approx(0.035) and waist["trunk_com_back_m"] == 0
+    assert 0.008 < waist["standing_com_x_m"] - back["standing_com_x_m"] < 0.02
+    assert waist["cop_rmse_m"] == pytest.approx(replay.cop_rmse_m)
+    held = replay.static_calibration["held_out"]
+    assert set(held) == {"right", "left", "both"}
 
 
 def test_execute_command(tmp_path: Path, hoap3_data: Path, capsys) -> None:
