@@ -1070,15 +1070,14 @@ def calibrate_chair(
             props, record.raw[0], dataclasses.replace(base, chair_offset_m=float(offset))
         )
         prepared.append((model, record.t, servo_targets(model.joints, record.raw, model.settings)))
-    grid = []
+    grid: list[dict[str, Any]] = []
+    recorded = float(record.t[liftoff])
+    miss = []
     for offset, (model, _, _), sim in zip(offsets, prepared, simulate_batch(prepared), strict=True):
         o = classify(sim, model.settings.sole_x_m, torque_limit_nm=base.torque_limit_nm)
         grid.append({"offset_m": float(offset), "release_s": o.liftoff_s, "outcome": o.outcome})
-    recorded = float(record.t[liftoff])
-    best = min(
-        grid,
-        key=lambda g: math.inf if g["release_s"] is None else abs(g["release_s"] - recorded),
-    )
+        miss.append(math.inf if o.liftoff_s is None else abs(o.liftoff_s - recorded))
+    best = grid[int(np.argmin(miss))]
     return {
         "offset_m": best["offset_m"],
         "buttock_rise_m": rise,

@@ -668,16 +668,14 @@ def _add_chair(world: ET.Element, lay: _Layout, settings: RobotSettings) -> Chai
     place = _chair_placement(lay, settings)
     half = np.array([settings.seat_depth_m / 2, _CHAIR_HALF_WIDTH, _CHAIR_THICKNESS / 2])
     y = float(lay.seated["trunk"][1][1])
-    attrs = {}
+    attrs: dict[str, str] = {}
     k = settings.seat_stiffness_n_per_m
     if k > 0:
         # Direct stiffness and damping (MuJoCo's negative solref), critically damped for
         # the robot's mass resting on the seat.
         attrs["solref"] = _fmt([-k, -2.0 * math.sqrt(k * lay.mass)])
         attrs["solimp"] = "0.99 0.99 0.001"
-    ET.SubElement(
-        world,
-        "geom",
+    attrs.update(
         name="chair",
         type="box",
         size=_fmt(half),
@@ -686,8 +684,8 @@ def _add_chair(world: ET.Element, lay: _Layout, settings: RobotSettings) -> Chai
         conaffinity="2",
         friction=_friction(settings),
         rgba=".55 .35 .2 1",
-        **attrs,
     )
+    ET.SubElement(world, "geom", attrs)
     # The support, at the back of the plate (behind the feet); drawn, not colliding.
     leg_half = np.array([0.01, _CHAIR_HALF_WIDTH, (place.top_z - _CHAIR_THICKNESS) / 2])
     ET.SubElement(
