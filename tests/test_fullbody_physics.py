@@ -245,3 +245,25 @@ def test_execute_command_with_variants(tmp_path: Path, hoap3_data: Path, capsys)
     assert main(["execute", "--log", str(log), "--variants", "1"]) == 0
     text = capsys.readouterr().out
     assert "variants: stood in" in text and "margins: COP" in text
+
+
+@pytest.mark.slow
+def test_the_run_stage_reports_every_plan_under_variants(props, recording) -> None:
+    from types import SimpleNamespace
+
+    from rewardlfd.fullbody import execute_run
+
+    zmp = np.zeros(len(recording.t))
+    slow = SimpleNamespace(t=recording.t, q=recording.q, zmp=zmp, feasible=True)
+    fast = SimpleNamespace(t=recording.t / 5, q=recording.q, zmp=zmp, feasible=True)
+    result = execute_run(
+        slow, fast, mass_properties=props, fullbody=FullBodySettings(variants=2, seed=4)
+    )
+    assert [r.name for r in result.robustness] == ["imitation", "innovation"]
+    block = result.summary()["variants"]
+    assert block["n"] == 2 and block["plans"] == 2 and block["replay"] is None
+    assert block["share_stood"]["innovation"] == 0.0
+    assert block["at_least_95_percent"] == int(block["share_stood"]["imitation"] >= 0.95)
+    rows = {r["name"]: r for r in result.table()}
+    assert rows["innovation"]["variants_stood"] == 0 and rows["imitation"]["variants"] == 2
+    assert [v["index"] for v in block["variants"]] == [0, 1]

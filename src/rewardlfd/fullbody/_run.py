@@ -16,13 +16,17 @@ from rewardlfd.fullbody._execute import (
     Outcome,
     Plan,
     Replay,
+    Robustness,
     _props,
     replay_recording,
     replay_summary,
     run_plans,
+    verify_logs,
+    verify_plans,
 )
 from rewardlfd.fullbody._mass import MassProperties
 from rewardlfd.fullbody._model import RobotSettings
+from rewardlfd.fullbody._variants import FullBodySettings
 from rewardlfd.hoap3 import read_log
 
 if TYPE_CHECKING:
@@ -61,6 +65,11 @@ class FullBodyResult:
         Wall-clock time of the whole stage (s).
     executions : dict of str to Execution
         The simulations of imitation and innovation (for their frames).
+    robustness : tuple of Robustness
+        Every plan executed in the variants of ``[fullbody]`` (empty with ``variants = 0``),
+        in the order of :attr:`outcomes`.
+    replay_robustness : Robustness or None
+        The recording played in the same variants.
     """
 
     replay: Replay | None
@@ -68,6 +77,8 @@ class FullBodyResult:
     chain_feasible: dict[str, bool]
     seconds: float
     executions: dict[str, Execution]
+    robustness: tuple[Robustness, ...] = ()
+    replay_robustness: Robustness | None = None
 
     def table(self) -> list[dict[str, Any]]:
         """One row per plan: outcome, margins, torque, ZMP–COP difference, both verdicts.
@@ -77,10 +88,17 @@ class FullBodyResult:
         list of dict
             Rows in the order of :attr:`outcomes`.
         """
+        robust = {r.name: r for r in self.robustness}
         rows = []
         for o in self.outcomes:
             row = o.to_dict()
             row["feasible_chain"] = self.chain_feasible.get(o.name)
+            if o.name in robust:
+                r = robust[o.name]
+                row["variants"] = len(r.outcomes)
+                row["variants_stood"] = r.stood
+                row["share_stood"] = r.share_stood
+                row["worst"] = r.worst()
             rows.append(row)
         return rows
 
@@ -158,6 +176,21 @@ class FullBodyResult:
         feasible = [bool(self.chain_feasible.get(o.name)) for o in study] if study else None
         block = replay_summary(self.replay, self.outcomes, feasible)
         block["plans"] = self.table()
+        if self.robustness:
+            shares = {r.name: r.share_stood for r in self.robustness}
+            block["variants"] = {
+                "n": len(self.robustness[0].outcomes),
+                "variants": [v.to_dict() for v in self.robustness[0].variants],
+                "share_stood": shares,
+                "at_least_95_percent": sum(
+                    1 for r in self.robustness if r.nominal.stood and (r.share_stood or 0) >= 0.95
+                ),
+                "plans": len(self.robustness),
+                "seconds_per_run": self.robustness[0].seconds_per_run,
+                "replay": None
+                if self.replay_robustness is None
+                else self.replay_robustness.to_dict(),
+            }
         block["disagreements"] = self.disagreements()
         block["seconds"] = self.seconds
         return block
@@ -193,6 +226,7 @@ def execute_run(
     mass_properties: MassProperties | str | Path | None = None,
     recordings: Path | None = None,
     settings: RobotSettings | None = None,
+    fullbody: FullBodySettings | None = None,
 ) -> FullBodyResult:
     """Replay the recording and execute imitation, innovation and the study's postures.
 
@@ -213,6 +247,9 @@ def execute_run(
         Folder with ``levantate.csv`` and the ZMP files; the replay is skipped without it.
     settings : RobotSettings, optional
         Model parameters.
+    fullbody : FullBodySettings, optional
+        ``[fullbody]``: with ``variants > 0`` every plan (and the recording) is also executed
+        in that many seeded variants (:func:`~rewardlfd.fullbody.verify_plans`).
 
     Returns
     -------
@@ -242,6 +279,29 @@ def execute_run(
     named += [(f"posture_{i + 1:02d}", m) for i, m in enumerate(study)]
     plans = [plan_from_motion(name, m) for name, m in named]
     runs = run_plans(plans, props, settings, template=template)
+    robust: tuple[Robustness, ...] = ()
+    replay_robust = None
+    if fullbody is not None and fullbody.variants > 0:
+        robust = tuple(
+            verify_plans(
+                plans,
+                props,
+                settings,
+                template=template,
+                variants=fullbody.variants,
+                seed=fullbody.seed,
+                spread=fullbody.spread(),
+            )
+        )
+        if replay is not None:
+            (replay_robust,) = verify_logs(
+                [(replay.execution.log, replay.execution.outcome.name, None)],
+                props,
+                replay.execution.model.settings,
+                variants=fullbody.variants,
+                seed=fullbody.seed,
+                spread=fullbody.spread(),
+            )
     kept = {"imitation", "innovation"}
     return FullBodyResult(
         replay=replay,
@@ -251,4 +311,6 @@ def execute_run(
         executions={
             r.outcome.name: r for r in runs if isinstance(r, Execution) and r.outcome.name in kept
         },
+        robustness=robust,
+        replay_robustness=replay_robust,
     )
