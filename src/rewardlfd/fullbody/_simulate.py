@@ -164,16 +164,20 @@ def simulate_batch(
             if model.xml not in by_xml:
                 by_xml[model.xml] = model.compile()
             compiled.append(by_xml[model.xml])
-    starts = [_start(mujoco, m, *run) for m, run in zip(compiled, runs, strict=True)]
     out: list[PhysicsRun | None] = [None] * len(runs)
     groups: dict[tuple[int, int], list[int]] = {}
-    for i, (start, (_, t, _)) in enumerate(zip(starts, runs, strict=True)):
-        groups.setdefault((len(t), start.substeps), []).append(i)
     messages: list[str] = []
     previous = mujoco.get_mju_user_warning()
     # MuJoCo's own handler appends warnings to MUJOCO_LOG.TXT in the working directory.
     mujoco.set_mju_user_warning(messages.append)
     try:
+        # The settle before each run's clock; a run unstable there is stepped alone below.
+        starts = []
+        for i, (m, run) in enumerate(zip(compiled, runs, strict=True)):
+            before = len(messages)
+            starts.append(_start(mujoco, m, *run))
+            if len(messages) == before:
+                groups.setdefault((len(run[1]), starts[-1].substeps), []).append(i)
         for members in groups.values():
             messages.clear()
             rolled = _roll_out(
