@@ -9,6 +9,7 @@ from pathlib import Path
 from typing import Any
 
 from rewardlfd.app.execute import execution_record
+from rewardlfd.errors import InputError
 from rewardlfd.util.io import atomic_write_json, json_ready
 from rewardlfd.util.outdir import check_output_dir
 
@@ -49,6 +50,17 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
         "--identify",
         action="store_true",
         help="replay: also identify the 3-link chain for its RMSE on the same samples (~25 s)",
+    )
+    parser.add_argument(
+        "--variants",
+        metavar="N",
+        type=int,
+        default=0,
+        help="also execute every log in N variants of the robot (masses, friction, servo gains, "
+        "chair height, joint offsets, trunk COM): share that stood and worst margins",
+    )
+    parser.add_argument(
+        "--seed", metavar="S", type=int, default=0, help="seed of the variants (default 0)"
     )
     parser.add_argument("--json", action="store_true", help="print the results as JSON")
     parser.add_argument(
@@ -110,6 +122,60 @@ def _calibration(cal: dict[str, dict[str, Any]]) -> list[str]:
     return lines
 
 
+def _s(value: float | None) -> str:
+    return "-" if value is None else f"{value:.3f} s"
+
+
+def _validation(rp: dict[str, Any]) -> list[str]:
+    """Write the replay's validation: seat release, chair fit, sensors, trunk COM readings."""
+    lines = []
+    rel = rp.get("release") or {}
+    if rel:
+        cal = rel.get("calibrated_chair") or {}
+        lines.append(
+            f"  seat release: simulated {_s(rel['simulated_s'])} (chair "
+            f"{_mm(rel['chair_offset_m'])} above the seated posture's), recorded "
+            f"{_s(rel['recorded_s'])} ({rel['recorded_source']}); on the chair fitted to the "
+            f"recording ({_mm(cal.get('offset_m'))}): {_s(cal.get('release_s'))}, "
+            f"{cal.get('outcome', '-')}"
+        )
+    chair = rp.get("chair_calibration") or {}
+    if chair:
+        lines.append(
+            f"  chair fit: the buttocks rise {_mm(chair['buttock_rise_m'])} while seated; "
+            + "; ".join(
+                f"{_mm(g['offset_m'])} → {_s(g['release_s'])} {g['outcome']}" for g in chair["grid"]
+            )
+        )
+    sc = rp.get("static_calibration") or {}
+    if "held_out" in sc:
+        h = sc["held_out"]
+        gains = "; ".join(
+            f"fit {k + 1} ({f['fit_samples']} quasi-static samples): right a "
+            f"{_mm(f['right']['a_m'])} b {f['right']['b']:.2f}, left a {_mm(f['left']['a_m'])} "
+            f"b {f['left']['b']:.2f}"
+            for k, f in enumerate(sc["folds"])
+        )
+        lines.append(
+            "  sensors calibrated on quasi-static samples of one half, held-out RMSE: "
+            + ", ".join(
+                f"{foot} {_mm(h[foot]['calibrated']['rmse_m'])} (raw "
+                f"{_mm(h[foot]['raw']['rmse_m'])})"
+                for foot in ("right", "left", "both")
+            )
+            + f"; {gains}"
+        )
+    elif "skipped" in sc:
+        lines.append(f"  sensors' static calibration skipped: {sc['skipped']}")
+    for name, r in (rp.get("trunk_com") or {}).items():
+        lines.append(
+            f"  trunk COM {name} ({_mm(r['trunk_com_back_m'])} back): COP RMSE "
+            f"{_mm(r['cop_rmse_m'])}, standing COM {_mm(r['standing_com_x_m'])}, seated "
+            f"{_mm(r['seated_com_x_m'])}, release {_s(r['release_s'])}, {r['outcome']}"
+        )
+    return lines
+
+
 def _row(o: dict[str, Any]) -> str:
     return (
         f"  {o['name']:<22s} {o['outcome']:<16s} lift-off "
@@ -159,14 +225,50 @@ def _text(results: list[dict[str, Any]]) -> str:
             ]
             if rp.get("sensor_calibration"):
                 lines += _calibration(rp["sensor_calibration"])
+            lines += _validation(rp)
         if r.get("note"):
             lines.append(f"  ({r['note']})")
         lines.append(_row(r["outcome"]))
+        lines.append(_margins(r["outcome"]))
+        if r.get("robustness"):
+            lines.append(_robustness(r["robustness"]))
     return "\n".join(lines)
+
+
+def _number(value: float | None, fmt: str) -> str:
+    return "n/a" if value is None else format(value, fmt)
+
+
+def _margins(o: dict[str, Any]) -> str:
+    """Write the margins behind an outcome's label."""
+    return (
+        f"    margins: COP {_mm(o.get('cop_margin_m'))}, friction demand "
+        f"{_number(o.get('peak_friction_demand'), '.2f')}, sole tilt "
+        f"{_number(o.get('max_sole_tilt_deg'), '.1f')}°, tracking error "
+        f"{_number(o.get('max_tracking_error_deg'), '.2f')}°, torque saturated "
+        f"{_number(o.get('saturation_s'), '.3f')} s, slip seated {_mm(o.get('seated_slip_m'))} "
+        f"/ standing {_mm(o.get('standing_slip_m'))}"
+    )
+
+
+def _robustness(rb: dict[str, Any]) -> str:
+    """Write the share of variants that stood and the worst margins."""
+    w = rb["worst"]
+    fails = ", ".join(f"#{k} {v}" for k, v in rb["failures"].items())
+    return (
+        f"    variants: stood in {rb['stood']} of {rb['variants']}; worst COP margin "
+        f"{_mm(w['cop_margin_m'])}, friction demand {_number(w['peak_friction_demand'], '.2f')}, "
+        f"sole tilt {_number(w['max_sole_tilt_deg'], '.1f')}°, tracking error "
+        f"{_number(w['max_tracking_error_deg'], '.2f')}°, torque saturated "
+        f"{_number(w['saturation_s'], '.3f')} s; {rb['seconds_per_run']:.2f} s per run"
+        + (f"; failed: {fails}" if fails else "")
+    )
 
 
 def run(args: argparse.Namespace) -> int:
     """Execute every log; print a table or JSON; write results under ``args.out``."""
+    if args.variants < 0:
+        raise InputError(None, "--variants", "a count >= 0", str(args.variants))
     if args.out is not None:
         check_output_dir(args.out, "--out")  # before any work
     results = []
@@ -179,6 +281,8 @@ def run(args: argparse.Namespace) -> int:
             args.mass_properties,
             identify=args.identify,
             figures_dir=args.out,
+            variants=args.variants,
+            seed=args.seed,
         )
         results.append(record)
         figures.extend(made)

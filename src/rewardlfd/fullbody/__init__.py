@@ -20,33 +20,54 @@ sensors; :func:`sensor_calibration` the sensors' affine calibration, a diagnosti
 optimiser candidates), :func:`replay_summary` (the ``summary.json`` block).
 """
 
-from rewardlfd.fullbody._calibration import sensor_calibration
+from rewardlfd.fullbody._calibration import sensor_calibration, static_calibration
 from rewardlfd.fullbody._execute import (
     Execution,
     Outcome,
     OutcomeThresholds,
     Plan,
     Replay,
+    Robustness,
+    calibrate_chair,
     check_log,
     classify,
     execute_log,
     execute_logs,
     execute_plans,
     first_standing,
+    most_robust,
     replay_recording,
     replay_summary,
     run_plans,
     table1_zmp,
+    verify_logs,
+    verify_plans,
 )
 from rewardlfd.fullbody._mass import LinkInertial, MassProperties, read_mass_properties
-from rewardlfd.fullbody._model import RobotModel, RobotSettings, build_model, kinematic_pose
+from rewardlfd.fullbody._model import (
+    ChairPlacement,
+    RobotModel,
+    RobotSettings,
+    build_model,
+    kinematic_pose,
+)
+from rewardlfd.fullbody._push import push_test
 from rewardlfd.fullbody._run import FullBodyResult, execute_run, plan_from_motion
 from rewardlfd.fullbody._simulate import PhysicsRun, simulate, simulate_batch
 from rewardlfd.fullbody._tree import JointSpec, hoap3_tree
+from rewardlfd.fullbody._variants import (
+    FullBodySettings,
+    Variant,
+    VariantSpread,
+    apply_variant,
+    draw_variants,
+)
 
 __all__ = [
+    "ChairPlacement",
     "Execution",
     "FullBodyResult",
+    "FullBodySettings",
     "JointSpec",
     "LinkInertial",
     "MassProperties",
@@ -57,9 +78,15 @@ __all__ = [
     "Replay",
     "RobotModel",
     "RobotSettings",
+    "Robustness",
+    "Variant",
+    "VariantSpread",
+    "apply_variant",
     "build_model",
+    "calibrate_chair",
     "check_log",
     "classify",
+    "draw_variants",
     "execute_log",
     "execute_logs",
     "execute_plans",
@@ -67,7 +94,9 @@ __all__ = [
     "first_standing",
     "hoap3_tree",
     "kinematic_pose",
+    "most_robust",
     "plan_from_motion",
+    "push_test",
     "read_mass_properties",
     "replay_recording",
     "replay_summary",
@@ -75,5 +104,8 @@ __all__ = [
     "sensor_calibration",
     "simulate",
     "simulate_batch",
+    "static_calibration",
     "table1_zmp",
+    "verify_logs",
+    "verify_plans",
 ]

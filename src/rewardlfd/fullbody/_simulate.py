@@ -38,7 +38,7 @@ class PhysicsRun:
     pad_forces : ndarray, shape (n, 2, 4)
         Normal force of each pad (N), feet (right, left), pads :data:`PAD_NAMES`.
     seat_force : ndarray, shape (n,)
-        Normal force on the seat (N).
+        Vertical force of the chair on the robot (N).
     cop : ndarray, shape (n, 2)
         Sagittal COP of each foot in its ankle frame (m); NaN when the foot is unloaded.
     com : ndarray, shape (n, 3)
@@ -53,6 +53,9 @@ class PhysicsRun:
         Motor torques (N·m).
     tracking_error : ndarray, shape (n, 20)
         Target minus joint value (rad).
+    foot_force : ndarray, shape (n, 2, 3)
+        Net force of the floor on each foot, world axes (N), feet (right, left); zeros
+        when the model has no such sensor.
     qpos : ndarray, shape (n, nq)
         MuJoCo's generalised positions (for drawing frames).
     weight : float
@@ -77,6 +80,7 @@ class PhysicsRun:
     weight: float
     diverged_at: int | None
     warnings: tuple[str, ...] = ()
+    foot_force: FloatArray | None = None
 
     @property
     def cop_mean(self) -> FloatArray:
@@ -160,16 +164,20 @@ def simulate_batch(
             if model.xml not in by_xml:
                 by_xml[model.xml] = model.compile()
             compiled.append(by_xml[model.xml])
-    starts = [_start(mujoco, m, *run) for m, run in zip(compiled, runs, strict=True)]
     out: list[PhysicsRun | None] = [None] * len(runs)
     groups: dict[tuple[int, int], list[int]] = {}
-    for i, (start, (_, t, _)) in enumerate(zip(starts, runs, strict=True)):
-        groups.setdefault((len(t), start.substeps), []).append(i)
     messages: list[str] = []
     previous = mujoco.get_mju_user_warning()
     # MuJoCo's own handler appends warnings to MUJOCO_LOG.TXT in the working directory.
     mujoco.set_mju_user_warning(messages.append)
     try:
+        # The settle before each run's clock; a run unstable there is stepped alone below.
+        starts = []
+        for i, (m, run) in enumerate(zip(compiled, runs, strict=True)):
+            before = len(messages)
+            starts.append(_start(mujoco, m, *run))
+            if len(messages) == before:
+                groups.setdefault((len(run[1]), starts[-1].substeps), []).append(i)
         for members in groups.values():
             messages.clear()
             rolled = _roll_out(
@@ -205,6 +213,11 @@ def _start(mujoco: Any, m: Any, model: RobotModel, t: FloatArray, targets: Float
     d = mujoco.MjData(m)
     d.qpos[:] = model.initial_qpos
     d.ctrl[:] = targets[0]
+    mujoco.mj_forward(m, d)
+    # Settle seated under the servos holding the first row, then start the log's clock.
+    for _ in range(round(model.settings.settle_s / m.opt.timestep)):
+        mujoco.mj_step(m, d)
+    d.time = 0.0
     mujoco.mj_forward(m, d)
     state = np.empty(mujoco.mj_stateSize(m, mujoco.mjtState.mjSTATE_FULLPHYSICS))
     mujoco.mj_getState(m, d, state, mujoco.mjtState.mjSTATE_FULLPHYSICS)
@@ -329,7 +342,7 @@ def _simulation(
     return PhysicsRun(
         t=np.asarray(t[:stop], dtype=float),
         pad_forces=pads,
-        seat_force=read("seat")[:, 0],
+        seat_force=np.abs(read("seat")[:, 2]),
         cop=cop,
         com=read("com"),
         trunk_pitch=np.arctan2(trunk_up[:, 0], trunk_up[:, 2]),
@@ -341,6 +354,7 @@ def _simulation(
         weight=weight,
         diverged_at=diverged,
         warnings=warnings,
+        foot_force=np.abs(np.stack([read(f"{f}_grf") for f in _FEET], axis=1)),
     )
 
 
