@@ -25,6 +25,7 @@ from rewardlfd.errors import InputError
 from rewardlfd.evaluation import ObjectiveSettings
 from rewardlfd.evaluation._baselines import BaselineSettings
 from rewardlfd.evaluation._front import FrontSettings
+from rewardlfd.fullbody import FullBodySettings
 from rewardlfd.hoap3 import SEATED_Q, STANDING_Q, IdentifySettings
 from rewardlfd.human import HumanSettings, RtpmSettings
 from rewardlfd.mocap import DemoSettings
@@ -149,6 +150,10 @@ class RunConfig(BaseModel):
         The imitation-innovation front: the combined fitness (14) over ``rhos``.
     baselines : BaselineSettings
         Kinematic retargeting, the DMP and the reward-only spline, under the same robot.
+    fullbody : FullBodySettings
+        The full-body check under uncertainty: every plan executed in seeded variants of the
+        robot (masses, friction, servo gains, chair height, joint offsets, trunk COM, sensors);
+        ``[engine] verify = "fullbody"`` keeps the member with the best worst-case margin.
     output : OutputConfig
         Figures, animation and report.
     """
@@ -166,6 +171,7 @@ class RunConfig(BaseModel):
     objective: ObjectiveSettings = ObjectiveSettings()
     front: FrontSettings = FrontSettings()
     baselines: BaselineSettings = BaselineSettings()
+    fullbody: FullBodySettings = FullBodySettings()
     output: OutputConfig = OutputConfig()
 
     @model_validator(mode="after")

@@ -11,6 +11,7 @@ Layout of the output folder::
     trajectories/           imitation.csv, innovation.csv (units in the column names),
                             *_hoap3.csv (the robot's joint-log format), and their sidecars
                             imitation.json, innovation.json (columns, provenance, results)
+    trajectories/study/     posture_01 … of the posture study, the same three files each
 """
 
 from __future__ import annotations
@@ -334,6 +335,8 @@ def write_all(
     provenance = HumanSource.from_behaviour(results.human).provenance()
     written += engine.write_motion(imitation, traj, "imitation", provenance)
     written += engine.write_motion(innovation, traj, "innovation", provenance)
+    for i, motion in enumerate(results.study.results):  # each plan can be executed on its own
+        written += engine.write_motion(motion, traj / "study", f"posture_{i + 1:02d}", provenance)
 
     objective_figures: list[tuple[Path, str]] = []
     if config.output.figures:

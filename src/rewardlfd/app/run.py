@@ -455,13 +455,13 @@ def _robot_key(run: _Run) -> str:
 
 def _imitation(run: _Run, status: Status) -> engine.MotionResult:
     settings, robot = run.config.engine, run.robot
-    verify = fullbody_verifier(settings)
+    verify = fullbody_verifier(settings, run.config.fullbody)
     return engine.imitate(run.template, settings, robot.chain, robot.limits, verify=verify)
 
 
 def _innovation(run: _Run, status: Status) -> engine.MotionResult:
     settings = run.config.engine
-    verify = fullbody_verifier(settings)
+    verify = fullbody_verifier(settings, run.config.fullbody)
     return engine.innovate(run.done["imitation"], run.template, settings, verify=verify)
 
 
@@ -486,7 +486,7 @@ def _study(run: _Run, status: Status) -> engine.StudyResult:
         robot.limits,
         progress=lambda done, total: status(f"imitation {done} of {total}"),
         map_tasks=run.map_study(),
-        verify=fullbody_verifier(settings),
+        verify=fullbody_verifier(settings, run.config.fullbody),
     )
 
 
@@ -533,7 +533,7 @@ def _objective(
         run.done["innovation"],
         config.front,
         config.baselines,
-        verify=fullbody_verifier(config.engine),
+        verify=fullbody_verifier(config.engine, config.fullbody),
     )
     for text in comparison.notes:
         run.note(text)
@@ -554,8 +554,9 @@ def _fullbody_job(run: _Run, status: Status) -> tuple[Callable[..., Any], tuple[
         run.skipped["fullbody"] = str(exc)
         return None
     done = run.done
-    args = (done["imitation"], done["innovation"], done["study"], run.staged, run.config.output)
-    return _fullbody, (rec, done["identify"], *args)
+    config = run.config
+    args = (done["imitation"], done["innovation"], done["study"], run.staged, config.output)
+    return _fullbody, (rec, done["identify"], *args, config.fullbody)
 
 
 def _fullbody(
@@ -566,6 +567,7 @@ def _fullbody(
     study: engine.StudyResult,
     out: Path,
     output: OutputConfig,
+    fullbody: physics.FullBodySettings,
 ) -> tuple[physics.FullBodyResult, list[Path]]:
     """Replay the recording, execute every plan in MuJoCo and draw the stage's figures (a job)."""
     chain_zmp = None
@@ -585,6 +587,7 @@ def _fullbody(
         chains=chains,
         mass_properties=rec.mass_properties,
         recordings=rec.folder,
+        fullbody=fullbody,
     )
     return result, outputs.fullbody_figures(result, out, output)
 

@@ -16,8 +16,10 @@ from pathlib import Path
 
 from rewardlfd.errors import InputError
 from rewardlfd.fullbody import (
+    FullBodySettings,
     Outcome,
     Robustness,
+    VariantSpread,
     first_standing,
     most_robust,
     plan_from_motion,
@@ -47,12 +49,15 @@ class FullBodyVerifier:
         Variants of the robust mode.
     seed : int, optional
         Seed of the variants.
+    spread : VariantSpread, optional
+        Their ranges (default those of :class:`~rewardlfd.fullbody.FullBodySettings`).
     """
 
     mass_properties: Path
     mode: str = "first"
     variants: int = 20
     seed: int = 0
+    spread: VariantSpread | None = None
 
     def __post_init__(self) -> None:
         if self.mode not in VERIFY_MODES:
@@ -78,6 +83,7 @@ class FullBodyVerifier:
             self.mass_properties,
             variants=self.variants,
             seed=self.seed,
+            spread=self.spread,
         )
         if index is None:
             return None, tried
@@ -85,7 +91,7 @@ class FullBodyVerifier:
 
 
 def fullbody_verifier(
-    settings: EngineSettings, mode: str = "first", variants: int = 20, seed: int = 0
+    settings: EngineSettings, fullbody: FullBodySettings | None = None
 ) -> Verifier | None:
     """Return the full-body check that ``settings.verify`` asks for, or None for ``"chain"``.
 
@@ -93,10 +99,10 @@ def fullbody_verifier(
     ----------
     settings : EngineSettings
         Its ``verify`` and ``verify_hoap3_dir`` (a run's ``[robot] hoap3_dir``).
-    mode : {"first", "robust"}, optional
-        :attr:`FullBodyVerifier.mode`.
-    variants, seed : int, optional
-        The robust mode's variants (a run's ``[fullbody] variants`` and ``seed``).
+    fullbody : FullBodySettings, optional
+        A run's ``[fullbody]``: with ``variants > 0`` the verifier keeps, among the members
+        that stand nominally, the one with the best worst-case margin over that many variants
+        (``mode = "robust"``); with none (or 0 variants) the first member that stands.
 
     Returns
     -------
@@ -118,4 +124,6 @@ def fullbody_verifier(
             "the HOAP-3 recordings with mass_properties.json for the full-body check "
             "([robot] hoap3_dir, REWARDLFD_HOAP3_DIR or ../shared/data/hoap3)",
         )
-    return FullBodyVerifier(rec.mass_properties, mode, variants, seed)
+    fb = FullBodySettings() if fullbody is None else fullbody
+    mode = "robust" if fb.variants > 0 else "first"
+    return FullBodyVerifier(rec.mass_properties, mode, fb.variants, fb.seed, fb.spread())

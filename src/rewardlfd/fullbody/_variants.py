@@ -231,16 +231,16 @@ class FullBodySettings(BaseModel):
 
     model_config = ConfigDict(extra="forbid", frozen=True)
 
-    variants: int = Field(20, ge=0, le=1000)
+    variants: int = Field(default=3, ge=0, le=1000)
     seed: int = 0
-    mass_rel: float = Field(0.05, ge=0.0, lt=1.0)
-    servo_rel: float = Field(0.2, ge=0.0, lt=1.0)
-    friction_min: float = Field(0.6, gt=0.0)
-    friction_max: float = Field(1.0, gt=0.0)
-    chair_m: float = Field(0.005, ge=0.0, le=0.05)
-    pitch_offset_deg: float = Field(0.5, ge=0.0, le=10.0)
-    trunk_com_back_max_m: float = Field(0.035, ge=0.0, le=0.1)
-    sensor_offset_m: float = Field(0.005, ge=0.0, le=0.05)
+    mass_rel: float = Field(default=0.05, ge=0.0, lt=1.0)
+    servo_rel: float = Field(default=0.2, ge=0.0, lt=1.0)
+    friction_min: float = Field(default=0.6, gt=0.0)
+    friction_max: float = Field(default=1.0, gt=0.0)
+    chair_m: float = Field(default=0.005, ge=0.0, le=0.05)
+    pitch_offset_deg: float = Field(default=0.5, ge=0.0, le=10.0)
+    trunk_com_back_max_m: float = Field(default=0.035, ge=0.0, le=0.1)
+    sensor_offset_m: float = Field(default=0.005, ge=0.0, le=0.05)
 
     @model_validator(mode="after")
     def _ordered(self) -> FullBodySettings:
