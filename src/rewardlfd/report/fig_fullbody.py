@@ -282,13 +282,22 @@ FIGURE_CAPTIONS = {
 TABLE_COLUMNS = (
     "plan",
     "3-link limits",
-    "full-body physics",
+    "full-body physics (nominal)",
+    "variants stood",
+    "worst COP margin (mm)",
+    "peak friction demand |Fx|/Fz",
+    "seated slip (mm)",
     "lift-off (s)",
-    "COP margin (mm)",
     "peak torque / limit (N·m)",
     "3-link ZMP − COP RMSE / max (mm)",
 )
 """Columns of :func:`fullbody_report_parts`' table."""
+
+
+def _ratio(value: float | None) -> str:
+    if value is None or not np.isfinite(value):
+        return "–"
+    return f"{value:.2f}"
 
 
 def _mm(value: float | None) -> str:
@@ -388,13 +397,23 @@ def fullbody_report_parts(
     rows = []
     for row in result.table():
         feasible = row["feasible_chain"]
+        worst = row.get("worst") or {}
+        variants = (
+            f"{row['variants_stood']} of {row['variants']}" if row.get("variants") else "–"
+        )
+        # without variants the worst margins are the nominal run's own
+        cop = worst.get("cop_margin_m", row["cop_margin_m"]) if worst else row["cop_margin_m"]
+        friction = worst.get("peak_friction_demand", row["peak_friction_demand"])
         rows.append(
             [
                 row["name"],
                 "–" if feasible is None else ("within" if feasible else "violated"),
                 row["outcome"],
+                variants,
+                _mm(cop),
+                _ratio(friction),
+                _mm(row["seated_slip_m"]),
                 "–" if row["liftoff_s"] is None else f"{row['liftoff_s']:.2f}",
-                _mm(row["cop_margin_m"]),
                 f"{row['peak_torque_nm']:.2f} / {row['torque_limit_nm']:.1f}",
                 f"{_mm(row['zmp_cop_rmse_m'])} / {_mm(row['zmp_cop_max_m'])}",
             ]
