@@ -160,12 +160,33 @@ def _check(args: argparse.Namespace) -> int:
             "generated": demos.generated,
             "source": demos.source,
         }
+        payload["participants"] = [
+            {
+                "id": p.id,
+                "name": p.name,
+                "weight_kg": p.weight_kg,
+                "height_m": p.height_m,
+                "estimated": list(p.estimated),
+                "notes": list(p.notes),
+            }
+            for p in (demos.participants[pid] for pid in sorted(demos.participants))
+        ]
         if demos.generated:
             payload["note"] = _GENERATED_NOTE
         print(json.dumps(payload, indent=2))
     else:
         if demos.generated:
             print(f"# {_GENERATED_NOTE}")
+        # the notes every rise of a file shares are printed once, before its rises
+        shared: dict[str, set[str]] = {}
+        for row in rows:
+            if row["status"] == "ok":
+                mine = set(row["notes"])
+                shared[row["file"]] = shared.get(row["file"], mine) & mine
+        for file, notes in sorted(shared.items()):
+            order = next(r["notes"] for r in rows if r["file"] == file and r["status"] == "ok")
+            for note in (n for n in order if n in notes):
+                print(f"# {file}: {note}")
         for row in rows:
             participant = "-" if row["participant"] is None else row["participant"]
             rise = "-" if row["rise"] is None else row["rise"]
@@ -176,7 +197,8 @@ def _check(args: argparse.Namespace) -> int:
                     f"({row['seat_off_source']}), standing {row['end_s']:.2f} s, "
                     f"{row['marker_set']} marker set"
                 )
-                detail += "".join(f"; {note}" for note in row["notes"])
+                own = [n for n in row["notes"] if n not in shared.get(row["file"], set())]
+                detail += "".join(f"; {note}" for note in own)
             print(f"{row['file']}\t{participant}\t{rise}\t{row['status']}\t{detail}")
         print(f"# {demos.describe()}")
     if n_ok == 0:

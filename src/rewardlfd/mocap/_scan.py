@@ -1,13 +1,28 @@
-"""Loading a folder of recordings: files, rises, seat-off, forces, exclusions (SPEC §3).
+"""Loading a folder of recordings: files, participants, rises, seat-off, forces, exclusions.
 
-A folder holds C3D and TRC recordings ``P<id>_T<trial>.<c3d|trc>`` (any case), forces of a TRC
-recording beside it as ``P<id>_T<trial>_grf.mot`` (or ``.sto``; a C3D recording's own force
-platforms are read from it), and the participants table. :func:`input_files` lists exactly the
-files the loader reads. Every recording is split into its rises (:func:`segment_rises`); each
-usable rise becomes a :class:`Trial`, each unusable one an :class:`Excluded` naming the file,
-the rise and the reason, and so does every file that cannot be read (broken or looping symbolic
-links too) — nothing is dropped silently. :func:`load_recording` loads one recording, whatever
-its name; the folder loader calls it for each of its files and gives each participant one chain.
+A folder holds C3D and TRC recordings, named freely (``.c3d``/``.trc`` in any case); the
+participant of each comes from the participants table or from its file name
+(:mod:`rewardlfd.mocap._participants`). The forces of a TRC recording lie beside it as
+``<stem>_grf.mot`` (or ``.sto``; :func:`force_file_beside`); a C3D recording's own force
+platforms are read from it. :func:`input_files` lists exactly the files the loader reads.
+
+Body mass and height come from the participants table; without a table (or where its cell is
+blank) they are *estimated* from the recordings and marked so (``Participant.estimated``, a note
+on every trial):
+
+* body mass: the mean vertical force of both feet over the quietest standing window
+  (:data:`QUIET_WINDOW_S`, the lowest standard deviation of the force among the windows in which
+  C7 stays above :data:`STANDING_FRACTION` of its range), divided by g
+  (:func:`estimate_body_mass`). It needs forces: a recording without forces and without a table
+  row is excluded with the reason;
+* height: C7's standing height above the lowest foot marker divided by
+  :data:`C7_STATURE_RATIO` (:func:`estimate_height`).
+
+Every recording is split into its rises (:func:`segment_rises`); each usable rise becomes a
+:class:`Trial`, each unusable one an :class:`Excluded` naming the file, the rise and the reason,
+and so does every file that cannot be read (broken or looping symbolic links too) — nothing is
+dropped silently. :func:`load_recording` loads one recording, whatever its name; the folder
+loader calls it for each of its files and gives each participant one chain.
 """
 
 from __future__ import annotations
@@ -33,9 +48,9 @@ from rewardlfd.mocap._forces import (
 from rewardlfd.mocap._participants import (
     _HEIGHT_RANGE_M,
     _WEIGHT_RANGE_KG,
-    FORCE_NAME_PATTERN,
+    TRIAL_NAME_PATTERN,
     Participant,
-    parse_trial_name,
+    name_rule,
     read_participants,
 )
 from rewardlfd.mocap._process import Kinematics, sagittal_kinematics, segment_rises
@@ -44,7 +59,13 @@ from rewardlfd.mocap._trc import read_trc
 from rewardlfd.model import GRAVITY, Chain, human_chain
 
 __all__ = [
+    "C7_STATURE_RATIO",
+    "QUIET_WINDOW_S",
     "RECORDING_SUFFIXES",
+    "STANDING_FRACTION",
+    "estimate_body_mass",
+    "estimate_height",
+    "force_file_beside",
     "input_files",
     "load_demonstrations",
     "load_recording",
@@ -57,6 +78,14 @@ Array = NDArray[np.float64]
 RECORDING_SUFFIXES = (".c3d", ".trc")
 """File suffixes of recordings (compared without case)."""
 _FORCE_SUFFIXES = (".mot", ".sto")
+C7_STATURE_RATIO = 0.855
+"""Cervicale (C7) height over stature of adults: 0.855 (ANSUR anthropometric survey; it gives
+the known 1.68 m of the OpenCap recording ``subject4_STSweakLegs1`` within 1 %)."""
+QUIET_WINDOW_S = 0.5
+"""Length of the standing window whose mean vertical force estimates the body weight (s)."""
+STANDING_FRACTION = 0.9
+"""Standing: C7 above this fraction of its range of heights in the recording."""
+_FOOT_ROLES = ("HEE", "TOE", "MT1", "MT5", "ANK")
 
 
 def read_recording(path: str | Path) -> C3DMarkers:
@@ -192,18 +221,32 @@ def _forces_of(path: Path, kin: Kinematics, force_file: Path | None) -> GroundRe
     return ground_reaction(plates, kin.t, kin.up, kin.forward, kin.origin, kin.ankles_lab)
 
 
+@dataclass(frozen=True)
+class _Read:
+    """One recording read: markers, kinematics and forces (read once, estimated and loaded)."""
+
+    generated: bool
+    kin: Kinematics
+    grf: GroundReaction | None
+
+
+def _read(path: Path, settings: DemoSettings, force_file: Path | None) -> _Read:
+    markers = read_recording(path)
+    kin = sagittal_kinematics(markers, settings)
+    return _Read(markers.generated, kin, _forces_of(path, kin, force_file))
+
+
 def _rises(
     path: Path,
     person: Participant,
     trial: int,
     settings: DemoSettings,
-    force_file: Path | None,
+    read: _Read,
+    extra_notes: tuple[str, ...] = (),
 ) -> tuple[list[_Rise], list[Excluded], bool]:
     """Split one recording into rises: usable, excluded, and whether it says it is generated."""
     pid = person.id
-    markers = read_recording(path)
-    kin = sagittal_kinematics(markers, settings)
-    grf = _forces_of(path, kin, force_file)
+    kin, grf = read.kin, read.grf
     weight_n = person.weight_kg * GRAVITY
     rises: list[_Rise] = []
     excluded: list[Excluded] = []
@@ -216,7 +259,7 @@ def _rises(
             )
             continue
         ev = rise.events
-        notes = list(kin.notes)
+        notes = [*extra_notes, *kin.notes]
         seat_off, source = ev.seat_off, "kinematic"
         if grf is not None:
             notes.extend(grf.notes)
@@ -249,11 +292,11 @@ def _rises(
                 float(np.median(toe_rel[after])),
                 heel_x,
                 grf,
-                markers.generated,  # the label inside the file (the C3D group REWARDLFD)
+                read.generated,  # the label inside the file (the C3D group REWARDLFD)
                 tuple(notes),
             )
         )
-    return rises, excluded, markers.generated
+    return rises, excluded, read.generated
 
 
 def _crop_grf(grf: GroundReaction | None, crop: slice) -> GroundReaction | None:
@@ -297,13 +340,6 @@ def _make_trial(p: _Rise, chain: Chain, person: Participant, heel_x: float) -> T
     )
 
 
-def _trial_number(path: Path) -> int:
-    try:
-        return parse_trial_name(path)[1]
-    except InputError:
-        return 1
-
-
 def _check_person(path: Path, person: Participant) -> None:
     for field, value, (lo, hi), unit in (
         ("weight_kg", person.weight_kg, _WEIGHT_RANGE_KG, "kg"),
@@ -329,8 +365,7 @@ def load_recording(
     """Load one C3D or TRC recording: its rises as trials, and the rises that are not usable.
 
     The recording is split into rises and processed as in a folder
-    (:func:`scan_demonstrations`, which calls this function for each of its files); its file
-    name need not follow ``P<id>_T<trial>``.
+    (:func:`scan_demonstrations`); its file name is free.
 
     Parameters
     ----------
@@ -365,8 +400,9 @@ def load_recording(
         if file is not None and not file.is_file():
             raise InputError(file, what, "an existing file")
     _check_person(path, participant)
-    number = _trial_number(path) if trial is None else trial
-    rises, excluded, generated = _rises(path, participant, number, settings, force_file)
+    number = (name_rule(path)[2] or 1) if trial is None else trial
+    read = _read(path, settings, force_file)
+    rises, excluded, generated = _rises(path, participant, number, settings, read)
     trials = _trials(rises, participant, settings) if rises else []
     return DemoSet(
         trials=tuple(trials),
@@ -393,78 +429,338 @@ def _trials(rises: list[_Rise], person: Participant, settings: DemoSettings) -> 
     return trials
 
 
-def _pid_or_none(path: Path) -> int | None:
+def force_file_beside(path: str | Path) -> Path | None:
+    """Return the force file of a recording by the ``<stem>_grf.mot`` (or ``.sto``) rule.
+
+    Parameters
+    ----------
+    path : str or Path
+        The recording.
+
+    Returns
+    -------
+    Path or None
+        The readable file ``<stem>_grf.mot``/``.sto`` beside it (names compared without case;
+        ``.mot`` first), or ``None``.
+    """
+    path = Path(path)
+    wanted = [f"{path.stem}_grf{suffix}".lower() for suffix in _FORCE_SUFFIXES]
     try:
-        return parse_trial_name(path)[0]
-    except InputError:
+        entries = {p.name.lower(): p for p in path.parent.iterdir() if _is_force_file(p)}
+    except OSError:
         return None
+    for name in wanted:
+        found = entries.get(name)
+        if found is not None and _unreadable(found) is None:
+            return found
+    return None
 
 
-def _identities(files: list[Path], excluded: list[Excluded]) -> list[Path]:
-    """Files with a unique trial identity; duplicates are excluded, all of them."""
-    groups: dict[tuple[int, int], list[Path]] = defaultdict(list)
-    keep: list[Path] = []
-    for path in files:
-        try:
-            groups[parse_trial_name(path)].append(path)
-        except InputError as exc:
-            excluded.append(Excluded(str(path), None, str(exc)))
-    for (pid, trial), paths in sorted(groups.items()):
-        if len(paths) == 1:
-            keep.append(paths[0])
-            continue
-        names = ", ".join(p.name for p in paths)
-        for path in paths:
-            excluded.append(
-                Excluded(
-                    str(path),
-                    pid,
-                    str(
-                        InputError(
-                            path,
-                            "file name",
-                            f"one file per participant and trial (participant {pid}, trial "
-                            f"{trial})",
-                            f"a duplicate trial identity: {names}",
-                        )
-                    ),
-                )
+def _standing(kin: Kinematics) -> NDArray[np.bool_] | None:
+    c7 = kin.markers.get("C7")
+    if c7 is None or not np.isfinite(c7[:, 1]).any():
+        return None
+    z = c7[:, 1]
+    lo, hi = np.nanmin(z), np.nanmax(z)
+    return np.asarray(z >= lo + STANDING_FRACTION * (hi - lo))
+
+
+def estimate_height(kin: Kinematics) -> tuple[float, str] | None:
+    """Body height from the markers: C7 standing height / :data:`C7_STATURE_RATIO`.
+
+    C7's standing height is the 99th percentile of its height above the lowest foot marker
+    (the 1st percentile of the lowest of heel, toe, metatarsal and ankle markers per frame).
+
+    Parameters
+    ----------
+    kin : Kinematics
+        The recording's kinematics (markers in the sagittal frame, z up).
+
+    Returns
+    -------
+    tuple of (float, str) or None
+        The height (m) and a note saying how it was found; ``None`` without a C7 or foot marker.
+    """
+    c7 = kin.markers.get("C7")
+    feet = [xz[:, 1] for role, xz in kin.markers.items() if role.split("_")[-1] in _FOOT_ROLES]
+    if c7 is None or not feet or not np.isfinite(c7[:, 1]).any():
+        return None
+    lowest = np.nanmin(np.column_stack(feet), axis=1)
+    if not np.isfinite(lowest).any():
+        return None
+    floor = float(np.nanpercentile(lowest, 1))
+    c7_m = float(np.nanpercentile(c7[:, 1], 99)) - floor
+    height = c7_m / C7_STATURE_RATIO
+    note = (
+        f"height {height:.2f} m estimated from the markers: C7 standing {c7_m:.3f} m above the "
+        f"lowest foot marker / {C7_STATURE_RATIO:g} (C7 height over stature, ANSUR)"
+    )
+    return height, note
+
+
+def estimate_body_mass(kin: Kinematics, grf: GroundReaction | None) -> tuple[float, str] | None:
+    """Body mass from the force plates: mean vertical force / g over the quietest standing.
+
+    The windows of :data:`QUIET_WINDOW_S` in which C7 stays above :data:`STANDING_FRACTION`
+    of its range are the standing ones; the one whose vertical force (both feet) varies least
+    (standard deviation) gives the mass.
+
+    Parameters
+    ----------
+    kin : Kinematics
+        The recording's kinematics (for standing: the C7 marker).
+    grf : GroundReaction or None
+        The measured ground reaction on the recording's frames.
+
+    Returns
+    -------
+    tuple of (float, str) or None
+        The mass (kg) and a note saying how it was found; ``None`` without forces, without a C7
+        marker, or without a standing window.
+    """
+    standing = _standing(kin)
+    if grf is None or standing is None:
+        return None
+    n = max(2, round(QUIET_WINDOW_S * kin.rate_hz))
+    fz = np.asarray(grf.fz, dtype=float)
+    if fz.size < n:
+        return None
+    windows = np.lib.stride_tricks.sliding_window_view(fz, n)
+    ok = np.lib.stride_tricks.sliding_window_view(standing & np.isfinite(fz), n).all(axis=1)
+    if not ok.any():
+        return None
+    spread = np.where(ok, np.std(np.where(np.isfinite(windows), windows, 0.0), axis=1), np.inf)
+    best = int(np.argmin(spread))
+    force = float(np.mean(windows[best]))
+    mass = force / GRAVITY
+    t0 = float(kin.t[best])
+    note = (
+        f"body mass {mass:.1f} kg estimated from the force plates: mean vertical force "
+        f"{force:.0f} N / g over the quietest {n / kin.rate_hz:.2f} s standing "
+        f"({t0:.2f}-{t0 + n / kin.rate_hz:.2f} s, SD {spread[best]:.1f} N)"
+    )
+    return mass, note
+
+
+@dataclass
+class _File:
+    """A recording and whom it shows."""
+
+    path: Path
+    name: str
+    pid: int | None
+    trial: int | None
+    row: Participant | None
+    how: str
+
+
+def _excluded(path: Path, pid: int | None, exc: InputError) -> Excluded:
+    return Excluded(str(path), pid, str(exc))
+
+
+def _who(
+    readable: list[Path],
+    table: dict[int, Participant] | None,
+    table_name: str,
+    excluded: list[Excluded],
+) -> list[_File]:
+    """Find the participant of every recording (the table's rows, else the file name)."""
+    found: list[_File] = []
+    for path in readable:
+        name, nid, ntrial = name_rule(path)
+        if table is None:
+            how = (
+                f"participant {name} from the file name (the stem up to the first '_'; no "
+                f"{table_name})"
             )
+            found.append(_File(path, name, nid, ntrial, None, how))
+            continue
+        rows = [p for p in table.values() if p.files and p.matches(path)]
+        if len(rows) > 1:
+            ids = ", ".join(str(p.id) for p in rows)
+            exc = InputError(
+                path, "participant", f"one row of {table_name} matching it", f"rows of ids {ids}"
+            )
+            excluded.append(_excluded(path, None, exc))
+            continue
+        if rows:
+            row = rows[0]
+            how = f"participant {row.id} from {table_name} (file column)"
+            found.append(_File(path, "", row.id, ntrial, row, how))
+            continue
+        if nid is None or nid not in table:
+            exc = InputError(
+                path,
+                "participant",
+                f"a row of {table_name} naming it (a file or pattern column), or the "
+                f"participant id of its name ({name!r} by the stem up to the first '_', or "
+                "P<participant id>_T<trial>.c3d) among the table's ids",
+                f"only ids {sorted(table)}" if nid is not None else f"no id in {name!r}",
+            )
+            excluded.append(_excluded(path, nid, exc))
+            continue
+        plain = TRIAL_NAME_PATTERN.match(path.name) is not None
+        how = "" if plain else f"participant {nid} from the file name ({name!r}) in {table_name}"
+        found.append(_File(path, name if not plain else "", nid, ntrial, table[nid], how))
+    # ids of the participants named by file names alone: the number they end with, else new
+    used = {f.pid for f in found if f.pid is not None}
+    by_name: dict[str, int] = {}
+    claimed: dict[int, str] = {}
+    for f in sorted(found, key=lambda f: (f.name, f.path.name)):
+        if f.row is not None:
+            continue
+        if f.name in by_name:
+            f.pid = by_name[f.name]
+        elif f.pid is not None and claimed.get(f.pid, f.name) == f.name:
+            by_name[f.name] = f.pid
+        else:
+            f.pid = max(used | set(claimed), default=0) + 1
+            by_name[f.name] = f.pid
+        claimed[f.pid] = f.name
+        used.add(f.pid)
+    return found
+
+
+def _trial_numbers(files: list[_File], excluded: list[Excluded]) -> list[_File]:
+    """Assign trial numbers: ``P<id>_T<trial>`` names give theirs, the others count up.
+
+    Duplicate ``P<id>_T<trial>`` identities are excluded, all of them; other files are numbered
+    1, 2, … per participant in the order of their names.
+    """
+    groups: dict[tuple[int, int], list[_File]] = defaultdict(list)
+    for f in files:
+        if f.trial is not None and f.pid is not None:
+            groups[(f.pid, f.trial)].append(f)
+    keep: list[_File] = []
+    for (pid, trial), same in sorted(groups.items()):
+        if len(same) == 1:
+            keep.append(same[0])
+            continue
+        names = ", ".join(f.path.name for f in same)
+        for f in same:
+            exc = InputError(
+                f.path,
+                "file name",
+                f"one file per participant and trial (participant {pid}, trial {trial})",
+                f"a duplicate trial identity: {names}",
+            )
+            excluded.append(_excluded(f.path, pid, exc))
+    taken = {key for key, same in groups.items() if len(same) == 1} | set(groups)
+    for f in sorted(files, key=lambda f: f.path.name):
+        if f.trial is not None or f.pid is None:
+            continue
+        number = 1
+        while (f.pid, number) in taken:
+            number += 1
+        f.trial = number
+        taken.add((f.pid, number))
+        keep.append(f)
     return keep
 
 
 def _force_files(
-    root: Path, entries: list[Path], recordings: list[Path], excluded: list[Excluded]
+    entries: list[Path], recordings: list[Path], excluded: list[Excluded]
 ) -> dict[Path, Path]:
-    """Match ``P<id>_T<trial>_grf.mot`` files to their recordings; list the orphans."""
-    by_id = {parse_trial_name(p): p for p in recordings}
+    """Match ``<stem>_grf.mot`` files to their recordings; list the orphans."""
+    by_stem: dict[str, list[Path]] = defaultdict(list)
+    for p in recordings:
+        by_stem[p.stem.lower()].append(p)
     matched: dict[Path, Path] = {}
     for path in entries:
         if not _is_force_file(path):
             continue
+        stem = path.stem[: -len("_grf")]
         why = _unreadable(path)
-        match = FORCE_NAME_PATTERN.match(path.name)
-        ident = (int(match.group(1)), int(match.group(2))) if match else None
+        owners = by_stem.get(stem.lower(), [])
         if why is not None:
-            excluded.append(Excluded(str(path), ident[0] if ident else None, f"{path}: {why}"))
-        elif ident is None:
-            excluded.append(
-                Excluded(str(path), None, f"{path}: file name: expected P<id>_T<trial>_grf.mot")
-            )
-        elif ident not in by_id or by_id[ident] in matched:
+            excluded.append(Excluded(str(path), None, f"{path}: {why}"))
+        elif not owners:
             excluded.append(
                 Excluded(
                     str(path),
-                    ident[0],
-                    f"{path}: forces: expected a recording P{ident[0]}_T{ident[1]}.trc/.c3d "
-                    "beside them (and one force file per recording), found none"
-                    if ident not in by_id
-                    else f"{path}: forces: a second force file for {by_id[ident].name}",
+                    None,
+                    f"{path}: forces: expected a recording {stem}.trc/.c3d beside them, found none",
+                )
+            )
+        elif owners[0] in matched:
+            excluded.append(
+                Excluded(
+                    str(path), None, f"{path}: forces: a second force file for {owners[0].name}"
                 )
             )
         else:
-            matched[by_id[ident]] = path
+            for owner in owners:
+                matched[owner] = path
     return matched
+
+
+def _resolve(
+    pid: int,
+    files: list[_File],
+    reads: dict[Path, _Read],
+    forces: dict[Path, Path],
+    settings: DemoSettings,
+    excluded: list[Excluded],
+) -> Participant | None:
+    """Give the participant mass and height, estimated where the table does not give them."""
+    row = files[0].row
+    name = files[0].name
+    weight = row.weight_kg if row is not None else math.nan
+    height = row.height_m if row is not None else math.nan
+    label = name or f"participant {pid}"
+    table = settings.participants_file
+    notes: list[str] = []
+    estimated: list[str] = []
+    if math.isnan(weight) or math.isnan(height):
+        masses: list[tuple[float, str]] = []
+        heights: list[tuple[float, str]] = []
+        for f in list(files):
+            try:
+                reads[f.path] = _read(f.path, settings, forces.get(f.path))
+            except InputError as exc:
+                excluded.append(_excluded(f.path, pid, exc))
+                files.remove(f)
+                continue
+            found_mass = estimate_body_mass(reads[f.path].kin, reads[f.path].grf)
+            found_height = estimate_height(reads[f.path].kin)
+            masses += [found_mass] if found_mass is not None else []
+            heights += [found_height] if found_height is not None else []
+        for field, value, got, source in (
+            ("weight_kg", weight, masses, "a force file {stem}_grf.mot beside it"),
+            ("height_m", height, heights, "a C7 and a foot marker"),
+        ):
+            if not math.isnan(value) or not files:
+                continue
+            if not got:
+                for f in files:
+                    where = (
+                        f"a blank {field} in {table}"
+                        if row is not None
+                        else f"no {table} in {f.path.parent}"
+                    )
+                    exc = InputError(
+                        f.path,
+                        "body mass" if field == "weight_kg" else "height",
+                        f"the {field} of {label} in {table} (columns id,weight_kg,height_m and "
+                        f"optionally file), or {source.format(stem=f.path.stem)} to estimate it",
+                        f"{where} and nothing to estimate it from",
+                    )
+                    excluded.append(_excluded(f.path, pid, exc))
+                    reads.pop(f.path, None)
+                return None
+            best = int(np.argsort([v for v, _ in got])[(len(got) - 1) // 2])  # the median's
+            value, note = got[best]
+            if len(got) > 1:
+                note += f" (the median of {len(got)} recordings)"
+            if field == "weight_kg":
+                weight = value
+            else:
+                height = value
+            estimated.append(field)
+            notes.append(note)
+    return Participant(
+        pid, weight, height, name=name, estimated=tuple(estimated), notes=tuple(notes)
+    )
 
 
 def scan_demonstrations(folder: str | Path, settings: DemoSettings | None = None) -> DemoSet:
@@ -473,15 +769,16 @@ def scan_demonstrations(folder: str | Path, settings: DemoSettings | None = None
     Parameters
     ----------
     folder : str or Path
-        Folder with ``P<id>_T<trial>.<c3d|trc>`` recordings (forces as
-        ``P<id>_T<trial>_grf.mot``) and the participants table.
+        Folder with ``.c3d``/``.trc`` recordings (forces as ``<stem>_grf.mot``) and, optionally,
+        the participants table (see :mod:`rewardlfd.mocap._participants` for who is who).
     settings : DemoSettings, optional
         Processing settings.
 
     Returns
     -------
     DemoSet
-        One trial per usable rise; possibly none (see :func:`load_demonstrations`).
+        One trial per usable rise; possibly none (see :func:`load_demonstrations`). Its
+        ``participants`` say which values were estimated (``Participant.estimated``).
 
     Raises
     ------
@@ -496,7 +793,8 @@ def scan_demonstrations(folder: str | Path, settings: DemoSettings | None = None
     candidates = [p for p in entries if _is_recording(p)]
     if not candidates:
         raise InputError(root, "recordings", "at least one *.c3d or *.trc file", "none")
-    participants = read_participants(root / settings.participants_file)
+    table_path = root / settings.participants_file
+    table = read_participants(table_path) if table_path.exists() else None
     excluded: list[Excluded] = []
     readable: list[Path] = []
     for path in candidates:
@@ -504,38 +802,49 @@ def scan_demonstrations(folder: str | Path, settings: DemoSettings | None = None
         if why is None:
             readable.append(path)
         else:
-            excluded.append(Excluded(str(path), _pid_or_none(path), f"{path}: {why}"))
-    files = _identities(readable, excluded)
-    forces = _force_files(root, entries, files, excluded)
+            excluded.append(Excluded(str(path), name_rule(path)[1], f"{path}: {why}"))
+    files = _trial_numbers(_who(readable, table, settings.participants_file, excluded), excluded)
+    forces = _force_files(entries, [f.path for f in files], excluded)
+    reads: dict[Path, _Read] = {}
+    people: dict[int, Participant] = {}
     loaded: list[Trial] = []
-    for path in files:
-        try:
-            pid, _ = parse_trial_name(path)
-            if pid not in participants:
-                raise InputError(
-                    path,
-                    "participant",
-                    f"participant {pid} in {settings.participants_file}",
-                    f"only ids {sorted(participants)}",
-                )
-            one = load_recording(path, participants[pid], settings, forces.get(path))
-        except InputError as exc:
-            excluded.append(Excluded(str(path), _pid_or_none(path), str(exc)))
+    by_pid: dict[int, list[_File]] = defaultdict(list)
+    for f in files:
+        if f.pid is not None:
+            by_pid[f.pid].append(f)
+    for pid, mine in sorted(by_pid.items()):
+        person = _resolve(pid, mine, reads, forces, settings, excluded)
+        if person is None:
             continue
-        loaded.extend(one.trials)
-        excluded.extend(one.excluded)
+        people[pid] = person
+        for f in sorted(mine, key=lambda f: (f.trial or 0, f.path.name)):
+            notes = tuple(n for n in (f.how, *person.notes) if n)
+            try:
+                _check_person(f.path, person)
+                read = reads.pop(f.path, None) or _read(f.path, settings, forces.get(f.path))
+                rises, bad, _ = _rises(f.path, person, f.trial or 1, settings, read, notes)
+            except InputError as exc:
+                excluded.append(_excluded(f.path, pid, exc))
+                continue
+            excluded.extend(sorted(bad, key=lambda x: x.rise or 0))
+            loaded.extend(_trials(rises, person, settings) if rises else [])
     trials: list[Trial] = []
     for pid in sorted({t.participant for t in loaded}):
         # One chain per participant, from the segment lengths of all their recordings.
-        mine = [t for t in loaded if t.participant == pid]
-        chain = _chain_of([t.lengths_m for t in mine], participants[pid])
-        for t in sorted(mine, key=lambda item: (item.trial, item.file, item.rise)):
+        mine_t = [t for t in loaded if t.participant == pid]
+        chain = _chain_of([t.lengths_m for t in mine_t], people[pid])
+        for t in sorted(mine_t, key=lambda item: (item.trial, item.file, item.rise)):
             trials.append(dataclasses.replace(t, chain=chain))
     excluded.sort(key=lambda x: (x.file, x.rise or 0))
+    rows = {
+        pid: p
+        for pid, p in (table or {}).items()
+        if math.isfinite(p.weight_kg) and math.isfinite(p.height_m)
+    }
     return DemoSet(
         trials=tuple(trials),
         excluded=tuple(excluded),
-        participants=participants,
+        participants={**rows, **people},
         generated=any(t.generated for t in trials),
         source=str(root),
     )
@@ -547,8 +856,8 @@ def load_demonstrations(folder: str | Path, settings: DemoSettings | None = None
     Parameters
     ----------
     folder : str or Path
-        Folder with ``P<id>_T<trial>.<c3d|trc>`` recordings and ``participants.csv``
-        (see :mod:`rewardlfd.mocap._participants` for the convention).
+        Folder of ``.c3d``/``.trc`` recordings and, optionally, ``participants.csv`` (see
+        :func:`scan_demonstrations`).
     settings : DemoSettings, optional
         Processing settings.
 
