@@ -85,7 +85,7 @@ class RobotConfig(BaseModel):
         and says so, when the recordings are not found) or the paper's Table 1.
     hoap3_dir : str
         Folder of the HOAP-3 recordings; empty: ``REWARDLFD_HOAP3_DIR`` or
-        ``../shared/data/hoap3`` beside the repository.
+        ``../shared/data/hoap3`` relative to the working directory (never the package location).
     """
 
     model_config = ConfigDict(frozen=True, extra="forbid")

@@ -700,7 +700,9 @@ def run(
 ) -> RunResult:
     """Run the whole method and write every output into ``out_dir``.
 
-    The output folder is checked and locked before any work (a second run into it is refused);
+    The configuration and the data folder are checked first: when they are bad, nothing is
+    created. The output folder is then checked and locked (a second run into it is refused; the
+    lock file is removed when the run ends, also on failure);
     the result is written into a hidden staging folder and published as one unit at the end
     (:mod:`rewardlfd.util.outdir`), so the folder never mixes the files of two runs.
 
@@ -730,6 +732,9 @@ def run(
         If the output folder cannot be written or is in use, or an input is bad.
     """
     check_config(config)
+    folder_text = str(data_dir) if data_dir is not None else config.data.folder
+    if folder_text:
+        demos.check_recordings_folder(folder_text)  # before the output folder is created
     out = check_output_dir(out_dir, "output folder")
     log = _Log(quiet=quiet, verbose=verbose)
     with output_lock(out):

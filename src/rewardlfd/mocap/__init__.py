@@ -14,9 +14,11 @@ name             meaning (units)
 ``cop_x``        centre of pressure, ankle-relative sagittal x, shape (n,), m
 ===============  ====================================================================
 
-Folders of demonstrations hold ``P<id>_T<trial>.c3d`` or ``.trc`` recordings (forces of a TRC
-as ``P<id>_T<trial>_grf.mot``) and ``participants.csv`` (``id,weight_kg,height_m``); a
-recording with several rises gives one trial per rise. :func:`generate_dataset` and
+Folders of demonstrations hold ``.c3d`` or ``.trc`` recordings named freely (forces of a TRC as
+``<stem>_grf.mot``) and, optionally, ``participants.csv`` (``id,weight_kg,height_m`` and an
+optional ``file``/``pattern`` column); without it the participant comes from the file name and
+the body mass and height are estimated from the forces and markers. A recording with several
+rises gives one trial per rise. :func:`generate_dataset` and
 :func:`default_dataset` make the embedded default dataset, which is GENERATED, not recorded.
 """
 
@@ -62,6 +64,7 @@ from rewardlfd.mocap._labels import (
 )
 from rewardlfd.mocap._participants import (
     Participant,
+    name_rule,
     parse_trial_name,
     read_participants,
     trial_file_name,
@@ -77,7 +80,14 @@ from rewardlfd.mocap._process import (
     segment_rises,
 )
 from rewardlfd.mocap._scan import (
+    C7_STATURE_RATIO,
+    QUIET_WINDOW_S,
     RECORDING_SUFFIXES,
+    STANDING_FRACTION,
+    check_recordings_folder,
+    estimate_body_mass,
+    estimate_height,
+    force_file_beside,
     input_files,
     load_demonstrations,
     load_recording,
@@ -91,6 +101,7 @@ from rewardlfd.mocap._trc import Markers, read_trc
 __all__ = [
     "ALL_ROLES",
     "ANATOMY",
+    "C7_STATURE_RATIO",
     "CACHE_ENV",
     "EXTRA_ROLES",
     "GENERATED_MARKER_FILE",
@@ -99,8 +110,10 @@ __all__ = [
     "MARKER_SETS",
     "N_TRIALS",
     "PUBLISHED_PEAK_MOMENTS_PER_LEG",
+    "QUIET_WINDOW_S",
     "RECORDING_SUFFIXES",
     "REQUIRED_ROLES",
+    "STANDING_FRACTION",
     "TABLE2_PARTICIPANTS",
     "UNIT_SCALES",
     "C3DMarkers",
@@ -118,9 +131,13 @@ __all__ = [
     "StandUpParams",
     "Trial",
     "angles_from_points",
+    "check_recordings_folder",
     "default_cache_dir",
     "default_dataset",
     "default_label_map",
+    "estimate_body_mass",
+    "estimate_height",
+    "force_file_beside",
     "generate_dataset",
     "ground_reaction",
     "input_files",
@@ -128,6 +145,7 @@ __all__ = [
     "load_recording",
     "marker_set_labels",
     "markers_from_angles",
+    "name_rule",
     "parse_trial_name",
     "peak_torques_per_leg_kg",
     "read_c3d",

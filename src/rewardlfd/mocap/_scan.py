@@ -63,6 +63,7 @@ __all__ = [
     "QUIET_WINDOW_S",
     "RECORDING_SUFFIXES",
     "STANDING_FRACTION",
+    "check_recordings_folder",
     "estimate_body_mass",
     "estimate_height",
     "force_file_beside",
@@ -877,3 +878,30 @@ def load_demonstrations(folder: str | Path, settings: DemoSettings | None = None
         more = f" (and {len(demos.excluded) - 5} more)" if len(demos.excluded) > 5 else ""
         raise InputError(folder, "trials", "at least one usable trial", f"none: {reasons}{more}")
     return demos
+
+
+def check_recordings_folder(folder: str | Path) -> Path:
+    """Check, before any work, that a folder holds recordings the loader can read.
+
+    Parameters
+    ----------
+    folder : str or Path
+        The demonstrations folder.
+
+    Returns
+    -------
+    Path
+        The folder.
+
+    Raises
+    ------
+    InputError
+        The folder does not exist, is not a folder, or holds no ``.c3d``/``.trc`` file.
+    """
+    root = Path(folder)
+    if not root.is_dir():
+        found = "a file" if root.exists() else "no such folder"
+        raise InputError(root, "data folder", "a folder of C3D or TRC recordings", found)
+    if not any(_is_recording(p) for p in root.iterdir()):
+        raise InputError(root, "recordings", "at least one *.c3d or *.trc file", "none")
+    return root

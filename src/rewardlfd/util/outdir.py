@@ -132,6 +132,9 @@ def check_output_file(path: str | Path, what: str = "output file") -> Path:
 def output_lock(folder: str | Path) -> Iterator[Path]:
     """Hold the folder's lock for the duration of a run; refuse if another run holds it.
 
+    The lock file (:data:`LOCK_FILE`) exists only while the run holds it: it is removed when
+    the run ends, normally or with an error.
+
     Parameters
     ----------
     folder : str or Path
@@ -151,13 +154,14 @@ def output_lock(folder: str | Path) -> Iterator[Path]:
 
     root = Path(folder)
     lock_path = root / LOCK_FILE
-    handle = open(lock_path, "a+", encoding="utf-8")
-    try:
+    while True:
+        handle = open(lock_path, "a+", encoding="utf-8")
         try:
             fcntl.flock(handle.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:
             handle.seek(0)
             owner = handle.read().strip() or "another process"
+            handle.close()
             raise InputError(
                 root,
                 "output folder",
@@ -165,12 +169,27 @@ def output_lock(folder: str | Path) -> Iterator[Path]:
                 "another --out)",
                 f"in use by process {owner}",
             ) from None
+        # the lock file is removed on exit: a lock taken on a file another run has just
+        # removed guards nothing, so take the one now at the path
+        try:
+            same = os.stat(lock_path).st_ino == os.fstat(handle.fileno()).st_ino
+        except FileNotFoundError:
+            same = False
+        if same:
+            break
+        handle.close()
+    try:
         handle.seek(0)
         handle.truncate()
         handle.write(str(os.getpid()))
         handle.flush()
         yield root
     finally:
+        # removed while still held, so no run can take it between removal and release
+        try:
+            lock_path.unlink()
+        except FileNotFoundError:
+            pass
         handle.close()
 
 

@@ -1,11 +1,15 @@
 """Where the project finds data that is not part of the repository.
 
 The HOAP-3 recordings (``levantate.csv``, ``ZMP_left_leg``, ``ZMP_right_leg``,
-``mass_properties.json``) are not ours to commit. They are looked up, in this order:
+``mass_properties.json``) are not ours to commit. A run takes the folder of its configuration
+(``[robot] hoap3_dir``) when one is set; otherwise, and for the commands without a
+configuration, they are looked up here, in this order:
 
 1. the environment variable ``REWARDLFD_HOAP3_DIR``;
-2. ``../shared/data/hoap3`` beside the repository (the source checkout this package runs from);
-3. ``../shared/data/hoap3`` relative to the current working directory.
+2. ``../shared/data/hoap3`` relative to the current working directory.
+
+Never by the location of the installed package: after ``pip install .`` that is inside the
+virtual environment, where no data lives.
 """
 
 from __future__ import annotations
@@ -24,8 +28,6 @@ def _candidates() -> list[Path]:
     env = os.environ.get(HOAP3_ENV)
     if env:
         found.append(Path(env))
-    repo_root = Path(__file__).resolve().parents[2]
-    found.append(repo_root.parent / "shared" / "data" / "hoap3")
     found.append(Path.cwd().parent / "shared" / "data" / "hoap3")
     return found
 
