@@ -17,7 +17,14 @@ from rewardlfd.util.extras import MissingExtra
 if TYPE_CHECKING:
     from pydantic import BaseModel
 
-__all__ = ["main", "os_error_message", "settings_from_options"]
+__all__ = [
+    "build_parser",
+    "command_table",
+    "main",
+    "os_error_message",
+    "settings_from_options",
+    "subcommands",
+]
 
 M = TypeVar("M", bound="BaseModel")
 
@@ -99,7 +106,83 @@ def build_parser() -> argparse.ArgumentParser:
     for name in _MODULES:
         module = importlib.import_module(f"rewardlfd.cli.{name}")
         module.register(subparsers)
+    _remember_parsers(parser)
     return parser
+
+
+def _remember_parsers(parser: argparse.ArgumentParser) -> None:
+    """Let every (sub)command's parser put itself into the namespace, to report its usage."""
+    parser.set_defaults(_parser=parser)
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            for sub in action.choices.values():
+                _remember_parsers(sub)
+
+
+def subcommands(
+    parser: argparse.ArgumentParser, prefix: str = ""
+) -> list[tuple[str, argparse.ArgumentParser]]:
+    """Return every leaf command of a parser, with its full name (e.g. ``"demos check"``).
+
+    Parameters
+    ----------
+    parser : argparse.ArgumentParser
+        The parser (:func:`build_parser`).
+    prefix : str, optional
+        The name of ``parser``'s own command.
+
+    Returns
+    -------
+    list of (str, argparse.ArgumentParser)
+        In the order the commands are registered.
+    """
+    found: list[tuple[str, argparse.ArgumentParser]] = []
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            for name, sub in action.choices.items():
+                full = f"{prefix} {name}".strip()
+                found.extend(subcommands(sub, full) or [(full, sub)])
+    return found
+
+
+def command_table() -> str:
+    """Return the README's command table, generated from the parser itself (Markdown).
+
+    Returns
+    -------
+    str
+        One row per command: its name, every option and positional argument, and its help.
+    """
+    parser = build_parser()
+    helps: dict[str, str] = {}
+
+    def collect(p: argparse.ArgumentParser, prefix: str) -> None:
+        for action in p._actions:
+            if isinstance(action, argparse._SubParsersAction):
+                for choice in action._choices_actions:
+                    helps[f"{prefix} {choice.dest}".strip()] = choice.help or ""
+                for name, sub in action.choices.items():
+                    collect(sub, f"{prefix} {name}".strip())
+
+    collect(parser, "")
+    lines = ["| command | arguments | what |", "|---|---|---|"]
+    for name, sub in subcommands(parser):
+        args = []
+        for action in sub._actions:
+            if isinstance(action, argparse._HelpAction) or action.help == argparse.SUPPRESS:
+                continue
+            if action.option_strings:
+                flag = max(action.option_strings, key=len)
+                shown = action.metavar or action.dest.upper()
+                if action.choices is not None and action.metavar is None:
+                    shown = "{" + ",".join(map(str, action.choices)) + "}"
+                metavar = "" if action.nargs == 0 else f" {shown}"
+                args.append(f"`{flag}{metavar}`")
+            else:
+                args.append(f"`{action.metavar or action.dest}`")
+        what = helps.get(name, "").replace("|", "\\|")
+        lines.append(f"| `rewardlfd {name}` | {' '.join(args)} | {what} |")
+    return "\n".join(lines) + "\n"
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -118,7 +201,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         needs an extra that is not installed (one line on stderr saying how to install it).
     """
     parser = build_parser()
-    args = parser.parse_args(argv)
+    args, unknown = parser.parse_known_args(argv)
+    if unknown:
+        # the usage of the command that was mistyped, not the top-level one
+        getattr(args, "_parser", parser).error(f"unrecognized arguments: {' '.join(unknown)}")
     try:
         status: int = args.handler(args)
     except MissingExtra as exc:

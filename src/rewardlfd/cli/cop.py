@@ -11,8 +11,9 @@ from pathlib import Path
 from typing import Any
 
 from rewardlfd.app.config import load_config
+from rewardlfd.errors import InputError
 from rewardlfd.human import cop_summary, recording_cop
-from rewardlfd.mocap import DemoSettings
+from rewardlfd.mocap import DemoSettings, force_file_beside
 
 __all__ = ["register"]
 
@@ -29,7 +30,8 @@ def register(sub: Any) -> None:
         type=Path,
         default=None,
         metavar="FILE",
-        help="its force file (.mot/.sto); default: the force platforms of a C3D recording",
+        help="its force file (.mot/.sto); default: <stem>_grf.mot/.sto beside a TRC recording, "
+        "the force platforms of a C3D recording",
     )
     cop.add_argument("--weight", type=float, required=True, metavar="KG", help="body mass (kg)")
     cop.add_argument("--height", type=float, required=True, metavar="M", help="body height (m)")
@@ -49,11 +51,21 @@ def register(sub: Any) -> None:
 def _cop(args: argparse.Namespace) -> int:
 
     config = load_config(args.config)
+    forces = args.forces
+    if forces is None and args.file.suffix.lower() == ".trc":
+        forces = force_file_beside(args.file)
+        if forces is None:
+            raise InputError(
+                args.file,
+                "forces",
+                f"a force file {args.file.stem}_grf.mot (or .sto) beside it, or --forces FILE",
+                "none",
+            )
     demos = config.demos
     if args.marker_set is not None:
         given = demos.model_dump(exclude={"labels", "marker_set"})
         demos = DemoSettings.model_validate({**given, "marker_set": args.marker_set})
-    result = recording_cop(args.file, args.forces, args.weight, args.height, demos, config.human)
+    result = recording_cop(args.file, forces, args.weight, args.height, demos, config.human)
     table = cop_summary(result.rows) if result.rows else {"trials": [], "pooled": {}}
     payload: dict[str, Any] = {
         "file": result.file,

@@ -24,7 +24,7 @@ from rewardlfd.mocap import (
 from rewardlfd.util.io import write_table
 from rewardlfd.util.outdir import check_output_file
 
-__all__ = ["add_config_option", "demo_settings", "register"]
+__all__ = ["add_config_option", "add_data_option", "data_folder", "demo_settings", "register"]
 
 _GENERATED_NOTE = "GENERATED data (synthesised by rewardlfd, not recorded from people)"
 
@@ -32,7 +32,7 @@ _GENERATED_NOTE = "GENERATED data (synthesised by rewardlfd, not recorded from p
 def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     """Register ``rewardlfd demos generate|check|angles``."""
     demos = subparsers.add_parser(
-        "demos", help="human demonstrations: generate the default dataset, check, angles"
+        "demos", help="human demonstrations: generate the default dataset, check, angles, cop"
     )
     sub = demos.add_subparsers(dest="demos_command", metavar="SUBCOMMAND")
     sub.required = True
@@ -59,12 +59,7 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
     check = sub.add_parser(
         "check", help="process every recording of a folder and list the status of every rise"
     )
-    check.add_argument(
-        "folder",
-        metavar="DIR",
-        type=Path,
-        help="folder with P<id>_T<n>.c3d/.trc (forces P<id>_T<n>_grf.mot) and participants.csv",
-    )
+    add_data_option(check)
     add_config_option(check)
     check.add_argument("--json", action="store_true", help="print JSON to stdout")
     check.set_defaults(handler=_check)
@@ -84,6 +79,46 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
     angles.set_defaults(handler=_angles)
 
     cop.register(sub)
+
+
+def add_data_option(parser: argparse.ArgumentParser) -> None:
+    """Add ``--data DIR`` (the demonstrations folder), and the deprecated positional ``DIR``."""
+    parser.add_argument(
+        "--data",
+        metavar="DIR",
+        type=Path,
+        default=None,
+        help="folder of .c3d/.trc recordings (forces <stem>_grf.mot), optional participants.csv",
+    )
+    parser.add_argument("folder", nargs="?", type=Path, default=None, help=argparse.SUPPRESS)
+
+
+def data_folder(args: argparse.Namespace) -> Path:
+    """Return the folder of ``--data DIR`` (or of the deprecated positional ``DIR``).
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        With ``data``, ``folder`` and ``_parser`` (the command's parser).
+
+    Returns
+    -------
+    Path
+        The folder.
+    """
+    parser = args._parser
+    if args.data is not None and args.folder is not None:
+        parser.error("give the demonstrations folder once, as --data DIR")
+    if args.folder is not None:
+        print(
+            f"rewardlfd: deprecated: the positional DIR of '{parser.prog}' goes in the next "
+            f"release; use --data {args.folder}",
+            file=sys.stderr,
+        )
+        return Path(args.folder)
+    if args.data is None:
+        parser.error("the following arguments are required: --data DIR")
+    return Path(args.data)
 
 
 def add_config_option(parser: argparse.ArgumentParser) -> None:
@@ -120,7 +155,8 @@ def _generate(args: argparse.Namespace) -> int:
 
 def _check(args: argparse.Namespace) -> int:
 
-    demos = scan_demonstrations(args.folder, demo_settings(args))
+    folder = data_folder(args)
+    demos = scan_demonstrations(folder, demo_settings(args))
     rows: list[dict[str, Any]] = []
     for trial in demos.trials:
         rows.append(
@@ -203,7 +239,7 @@ def _check(args: argparse.Namespace) -> int:
         print(f"# {demos.describe()}")
     if n_ok == 0:
         print(
-            f"rewardlfd: error: no usable trial in {args.folder} ({n_excluded} excluded)",
+            f"rewardlfd: error: no usable trial in {folder} ({n_excluded} excluded)",
             file=sys.stderr,
         )
         return 1

@@ -8,7 +8,9 @@ import sys
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from rewardlfd.app.config import RunConfig, load_config
 from rewardlfd.cli import settings_from_options
+from rewardlfd.cli.demos import add_config_option
 from rewardlfd.errors import InputError
 from rewardlfd.hoap3 import IdentifySettings, identify_hoap3
 from rewardlfd.report.fig_identify import save_identification_figure
@@ -31,9 +33,13 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
             "tips) by differential evolution so that its ZMP (16) matches the measured foot ZMP "
             "of a stand-up, under the lumped torque limits; compare with the paper's Table 1. "
             "The ZMP does not determine the mass scale, which is fixed explicitly. Defaults to "
-            "the HOAP-3 recordings found by rewardlfd.util.paths (REWARDLFD_HOAP3_DIR)."
+            "the HOAP-3 recordings of the configuration's [robot] hoap3_dir, else those found by "
+            "rewardlfd.util.paths (REWARDLFD_HOAP3_DIR). The settings are the run's ([identify] "
+            "of --config, the defaults without it; the seed derived from the run's seed as in "
+            "'rewardlfd run'), so the chain is the run's; the options override them."
         ),
     )
+    add_config_option(parser)
     parser.add_argument("--log", metavar="FILE", type=Path, help="joint log (levantate.csv)")
     parser.add_argument("--zmp-left", metavar="FILE", type=Path, help="ZMP_left_leg")
     parser.add_argument("--zmp-right", metavar="FILE", type=Path, help="ZMP_right_leg")
@@ -56,9 +62,14 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
         "--mass-ratios",
         choices=("fit", "manual"),
         default=None,
-        help="fit m1/m3 and m2/m3 (default) or hold them at the HOAP-3 manual's lumping",
+        help="fit m1/m3 and m2/m3, or hold them at the HOAP-3 manual's lumping (the run's default)",
     )
-    parser.add_argument("--seed", type=int, default=None, help="seed of differential evolution")
+    parser.add_argument(
+        "--seed",
+        type=int,
+        default=None,
+        help="seed of differential evolution (default: derived from the run's seed)",
+    )
     parser.add_argument("--popsize", type=int, default=None, help="DE population multiplier")
     parser.add_argument("--maxiter", type=int, default=None, help="DE generations at most")
     parser.add_argument(
@@ -74,8 +85,8 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
     parser.set_defaults(handler=run)
 
 
-def _settings(args: argparse.Namespace) -> IdentifySettings:
-
+def _settings(args: argparse.Namespace, config: RunConfig) -> IdentifySettings:
+    """Return the run's identification settings (``--config``), overridden by the options."""
     given = {
         "mass_scale": args.mass_scale,
         "segment": args.segment,
@@ -86,7 +97,10 @@ def _settings(args: argparse.Namespace) -> IdentifySettings:
         "profile_points": args.profile_points,
         "compare_segments": False if args.no_compare else None,
     }
-    return settings_from_options(IdentifySettings, given)
+    base = config.identify.model_dump()
+    return settings_from_options(
+        IdentifySettings, {**base, **{k: v for k, v in given.items() if v is not None}}
+    )
 
 
 def _mm(value: float | None) -> str:
@@ -173,7 +187,19 @@ def _text(d: dict[str, Any]) -> str:
 
 def run(args: argparse.Namespace) -> int:
     """Identify the chain; print a summary or JSON; write results under ``args.out``."""
-    settings = _settings(args)
+    config = load_config(args.config)
+    settings = _settings(args, config)
+    folder = config.robot.hoap3_dir
+    if folder:
+        # the run's recordings: the configured folder, for the files not given explicitly
+        for name, file in (
+            ("log", "levantate.csv"),
+            ("zmp_left", "ZMP_left_leg"),
+            ("zmp_right", "ZMP_right_leg"),
+            ("mass_properties", "mass_properties.json"),
+        ):
+            if getattr(args, name) is None and (Path(folder) / file).is_file():
+                setattr(args, name, Path(folder) / file)
     props = args.mass_properties
     if props is not None and not props.is_file():
         found = "a folder" if props.is_dir() else "no such file"
@@ -189,6 +215,12 @@ def run(args: argparse.Namespace) -> int:
         print(json.dumps(data, indent=2, allow_nan=False))
     else:
         print(_text(data))
+    seed_source = (
+        "given by --seed"
+        if args.seed is not None
+        else f"derived from the run's seed {config.seed} (as in 'rewardlfd run')"
+    )
+    print(f"rewardlfd: the chain comes from seed {settings.seed}, {seed_source}", file=sys.stderr)
     if out is not None:
         print(f"rewardlfd: wrote identification.json and Fig. 4 into {out}", file=sys.stderr)
     return 0

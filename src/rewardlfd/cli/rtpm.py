@@ -10,7 +10,7 @@ from typing import TYPE_CHECKING, Any
 
 from rewardlfd.app.config import load_config
 from rewardlfd.cli import settings_from_options
-from rewardlfd.cli.demos import add_config_option
+from rewardlfd.cli.demos import add_config_option, add_data_option, data_folder
 from rewardlfd.human import RtpmSettings, behaviour_summary, human_behaviour_from_folder
 from rewardlfd.report.fig_human import save_human_figures
 from rewardlfd.util.io import atomic_write_json, write_table
@@ -29,13 +29,13 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
         "rtpm",
         help="reward profiles and the reward transition probability matrix of demonstrations",
         description=(
-            "Map every demonstration of DIR into the reward space (ZMP stability and joint "
+            "Map every demonstration of --data DIR into the reward space (ZMP stability and joint "
             "effort), summarise them in one reward transition probability matrix (RTPM) and "
             "compare the two participant groups of the paper's Appendix A with a permutation test."
         ),
     )
 
-    parser.add_argument("folder", metavar="DIR", type=Path, help="demonstrations folder")
+    add_data_option(parser)
     add_config_option(parser)
     parser.add_argument("--json", action="store_true", help="print the summary as JSON")
     parser.add_argument(
@@ -137,16 +137,17 @@ def _text(data: dict[str, Any]) -> str:
 
 def run(args: argparse.Namespace) -> int:
     """Run the stage on ``args.folder``; print a summary; write results under ``args.out``."""
+    folder = data_folder(args)
     if args.out is not None:
         check_output_dir(args.out, "--out")  # before any work
     settings, demo_settings, human = _settings(args)
-    result = human_behaviour_from_folder(args.folder, settings, demo_settings, human)
+    result = human_behaviour_from_folder(folder, settings, demo_settings, human)
     data = behaviour_summary(result, include_matrices=True)
     if args.out is not None:
         out = Path(args.out)
         save_human_figures(result, out)
         atomic_write_json(out / "rtpm_summary.json", data)
-        _write_rtpm_tables(result, out, str(args.folder))
+        _write_rtpm_tables(result, out, str(folder))
     if args.json:
         print(json.dumps(data, indent=2, allow_nan=False))
     else:
