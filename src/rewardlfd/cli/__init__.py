@@ -28,7 +28,17 @@ __all__ = [
 
 M = TypeVar("M", bound="BaseModel")
 
-_MODULES = ("run", "demos", "rtpm", "identify", "engine", "execute", "objective", "sweep")
+_MODULES = (
+    "run",
+    "demos",
+    "rtpm",
+    "identify",
+    "engine",
+    "execute",
+    "objective",
+    "sweep",
+    "cache",
+)
 
 
 def settings_from_options(cls: type[M], given: dict[str, Any]) -> M:

@@ -32,7 +32,9 @@ __all__ = [
     "cache_key",
     "cached",
     "class_key",
+    "clear_folder",
     "dump",
+    "folder_size",
     "load",
     "lookup",
     "store",
@@ -337,3 +339,51 @@ def cached(
     result = compute()
     store(folder, stage, key, result, allowed=allowed, note=note)
     return result, False
+
+
+def folder_size(path: str | Path) -> tuple[int, int]:
+    """Bytes and number of the files under a folder (symbolic links not followed).
+
+    Parameters
+    ----------
+    path : str or Path
+        The folder; a missing one has size 0.
+
+    Returns
+    -------
+    tuple of int
+        ``(bytes, files)``.
+    """
+    root = Path(path)
+    if not root.is_dir():
+        return 0, 0
+    sizes = [p.lstat().st_size for p in root.rglob("*") if p.is_file() and not p.is_symlink()]
+    return int(sum(sizes)), len(sizes)
+
+
+def clear_folder(path: str | Path, pattern: str = "*") -> list[Path]:
+    """Remove the entries of a folder that match ``pattern`` (files and whole folders).
+
+    Parameters
+    ----------
+    path : str or Path
+        The folder (left in place; nothing happens when it is missing).
+    pattern : str, optional
+        Glob pattern of the entries to remove (default every entry).
+
+    Returns
+    -------
+    list of Path
+        The entries removed.
+    """
+    root = Path(path)
+    removed: list[Path] = []
+    if not root.is_dir():
+        return removed
+    for entry in sorted(root.glob(pattern)):
+        if entry.is_dir() and not entry.is_symlink():
+            shutil.rmtree(entry)
+        else:
+            entry.unlink()
+        removed.append(entry)
+    return removed
