@@ -240,7 +240,9 @@ def test_participant_missing_from_table(tmp_path, small_set):
     shutil.copy(folder / "P01_T01.c3d", folder / "trial-7.c3d")
     demos = scan_demonstrations(folder)
     assert "participant 9" in _reason(demos, "P09_T01.c3d")
-    assert "P<participant id>_T<trial>.c3d" in _reason(demos, "trial-7.c3d")
+    # a free name: participant 'trial-7' (the stem up to the first '_'), id 7, not in the table
+    assert "participant 7 in participants.csv" in _reason(demos, "trial-7.c3d")
+    assert "only ids [1, 2]" in _reason(demos, "trial-7.c3d")
     assert len(demos.trials) == 4
 
 

@@ -173,3 +173,42 @@ def test_behaviour_on_real_data_single_and_both(opencap, tmp_path, real_set):
     both = human_behaviour(real_set[1], settings)
     assert both.signals.n_trials == 10 and np.isfinite(both.rtpm.T).all()
     np.testing.assert_allclose(both.rtpm.T.sum(axis=1), 1.0)  # rows of a stochastic matrix
+
+
+def test_the_folder_as_published_runs_without_a_table(opencap, capsys):
+    """No participants.csv, free names: subject 4 estimated from forces, subject 2 excluded."""
+    demos = scan_demonstrations(opencap)
+    assert [(Path(t.file).name, t.rise) for t in demos.trials] == [
+        (SUBJECT4, k) for k in range(1, 6)
+    ]
+    person = demos.participants[4]
+    assert person.name == "subject4" and person.estimated == ("weight_kg", "height_m")
+    # README: 62.6 kg, 1.68 m; the five-times test has no long quiet standing, so the force
+    # over the quietest half second carries the body's accelerations: within 5 %
+    assert person.weight_kg == pytest.approx(62.6, rel=0.05)
+    assert person.height_m == pytest.approx(1.68, rel=0.02)
+    assert all(any("estimated from the force plates" in n for n in t.notes) for t in demos.trials)
+    (bad,) = demos.excluded
+    assert bad.file.endswith(SUBJECT2)
+    assert "participants.csv" in bad.reason and "subject2_STS1_grf.mot" in bad.reason
+    assert main(["demos", "check", "--data", str(opencap)]) == 0
+    out = capsys.readouterr().out
+    assert "body mass" in out and "estimated" in out and "excluded" in out
+
+
+def test_a_table_with_a_file_column_overrides_the_estimates(opencap, tmp_path):
+    folder = tmp_path / "lab"
+    folder.mkdir()
+    for name in (SUBJECT2, SUBJECT4, FORCES4):
+        (folder / name).symlink_to(opencap / name)
+    # subject 2 by an exact name with the README's mass; subject 4 by a pattern, height blank
+    (folder / "participants.csv").write_text(
+        "id,weight_kg,height_m,file\n7,78.2,1.91,subject2_STS1.trc\n9,62.6,,SUBJECT4_*\n"
+    )
+    demos = scan_demonstrations(folder)
+    assert not demos.excluded
+    assert {t.participant for t in demos.trials} == {7, 9}
+    assert demos.participants[7].estimated == () and demos.participants[7].weight_kg == 78.2
+    four = demos.participants[9]
+    assert four.weight_kg == 62.6 and four.estimated == ("height_m",)
+    assert four.height_m == pytest.approx(1.68, rel=0.02)

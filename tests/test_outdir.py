@@ -140,3 +140,27 @@ def test_a_folder_that_refuses_writes_is_named(
     monkeypatch.setattr(outdir.tempfile, "mkstemp", refuse)
     with pytest.raises(InputError, match=r"expected a folder this user can write into, found Op"):
         check_output_dir(tmp_path, "--out")
+
+
+def test_the_lock_file_is_removed_on_exit_also_on_failure(tmp_path: Path) -> None:
+    from rewardlfd.util.outdir import LOCK_FILE
+
+    with output_lock(tmp_path):
+        assert (tmp_path / LOCK_FILE).is_file()
+    assert not (tmp_path / LOCK_FILE).exists()
+    with pytest.raises(RuntimeError):
+        with output_lock(tmp_path):
+            raise RuntimeError("a stage failed")
+    assert not (tmp_path / LOCK_FILE).exists()
+
+
+def test_a_run_with_a_bad_data_folder_creates_nothing(tmp_path: Path) -> None:
+    from rewardlfd.app.config import load_config
+    from rewardlfd.app.run import run
+
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    for data in (tmp_path / "missing", empty):
+        with pytest.raises(InputError, match=r"recordings|data folder"):
+            run(load_config(None), tmp_path / "out", data, quiet=True)
+        assert not (tmp_path / "out").exists()

@@ -590,12 +590,13 @@ def _who(
             found.append(_File(path, "", row.id, ntrial, row, how))
             continue
         if nid is None or nid not in table:
+            whom = f"participant {nid}" if nid is not None else f"participant {name!r}"
             exc = InputError(
                 path,
                 "participant",
-                f"a row of {table_name} naming it (a file or pattern column), or the "
-                f"participant id of its name ({name!r} by the stem up to the first '_', or "
-                "P<participant id>_T<trial>.c3d) among the table's ids",
+                f"{whom} in {table_name}: a row with the id of the file name ({name!r} by the "
+                "stem up to the first '_', or P<participant id>_T<trial>.c3d), or a file or "
+                "pattern column naming the file",
                 f"only ids {sorted(table)}" if nid is not None else f"no id in {name!r}",
             )
             excluded.append(_excluded(path, nid, exc))
