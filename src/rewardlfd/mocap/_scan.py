@@ -740,14 +740,14 @@ def _resolve(
                         if row is not None
                         else f"no {table} in {f.path.parent}"
                     )
-                    exc = InputError(
+                    missing = InputError(
                         f.path,
                         "body mass" if field == "weight_kg" else "height",
                         f"the {field} of {label} in {table} (columns id,weight_kg,height_m and "
                         f"optionally file), or {source.format(stem=f.path.stem)} to estimate it",
                         f"{where} and nothing to estimate it from",
                     )
-                    excluded.append(_excluded(f.path, pid, exc))
+                    excluded.append(_excluded(f.path, pid, missing))
                     reads.pop(f.path, None)
                 return None
             best = int(np.argsort([v for v, _ in got])[(len(got) - 1) // 2])  # the median's
