@@ -382,8 +382,13 @@ def _said_ingest(run: _Run, demo_set: demos.DemoSet) -> demos.DemoSet:
         f"  demonstrations ({kind}): {len(demo_set.trials)} trials used, "
         f"{len(demo_set.excluded)} excluded — {run.done['demonstrations'].folder}"
     )
+    for person in demo_set.participants.values():
+        if person.estimated:
+            for line in person.notes:
+                run.log.info(f"  participant {person.id}: {line}")
     for ex in demo_set.excluded:
-        run.log.detail(f"excluded {ex.file}: {ex.reason}")
+        reason = ex.reason.removeprefix(f"{ex.file}: ")
+        run.log.info(f"  excluded {Path(ex.file).name}: {reason}")
     return demo_set
 
 

@@ -6,6 +6,8 @@ import ctypes.util
 import os
 from typing import Any
 
+from rewardlfd.util.extras import require
+
 __all__ = ["choose_gl_backend", "import_mujoco"]
 
 
@@ -42,7 +44,5 @@ def import_mujoco() -> Any:
     rewardlfd.util.extras.MissingExtra
         MuJoCo is not installed (the ``fullbody`` extra).
     """
-    from rewardlfd.util.extras import require
-
     choose_gl_backend()
     return require("mujoco", "fullbody", "the full-body simulation (MuJoCo)")

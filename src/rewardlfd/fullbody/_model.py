@@ -39,6 +39,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from rewardlfd.fullbody._gl import import_mujoco
 from rewardlfd.fullbody._mass import MassProperties
 from rewardlfd.fullbody._tree import (
     WORLD_FROM_TREE,
@@ -260,8 +261,6 @@ class RobotModel:
         mujoco.MjModel
             The model.
         """
-        from rewardlfd.fullbody._gl import import_mujoco
-
         return import_mujoco().MjModel.from_xml_string(self.xml)
 
 

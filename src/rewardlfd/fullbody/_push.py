@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from rewardlfd.fullbody._gl import import_mujoco
 from rewardlfd.fullbody._mass import MassProperties
 from rewardlfd.fullbody._model import RobotSettings, build_model, servo_targets
 
@@ -54,8 +55,6 @@ def push_test(
     float
         Largest horizontal travel of either ankle during the push (m).
     """
-    from rewardlfd.fullbody._gl import import_mujoco
-
     mujoco = import_mujoco()
     settings = settings or RobotSettings()
     model = build_model(props, standing_row, dataclasses.replace(settings, settle_s=0.0))

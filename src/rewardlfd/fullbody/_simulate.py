@@ -16,7 +16,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from rewardlfd.fullbody._gl import import_mujoco
 from rewardlfd.fullbody._model import PAD_NAMES, RobotModel
+from rewardlfd.util.extras import require
 
 __all__ = ["PhysicsRun", "simulate", "simulate_batch"]
 
@@ -151,8 +153,6 @@ def simulate_batch(
     list of PhysicsRun
         One per run, in order.
     """
-    from rewardlfd.fullbody._gl import import_mujoco
-
     mujoco = import_mujoco()
     if mj_models is not None:
         compiled = list(mj_models)
@@ -232,8 +232,6 @@ def _roll_out(
     mujoco: Any, models: list[Any], starts: list[_Start], threads: int | None
 ) -> list[tuple[FloatArray | None, FloatArray | None]]:
     """Step runs of equal length with ``mujoco.rollout``; (None, None) for a run that warned."""
-    from rewardlfd.util.extras import require
-
     rollout = require("mujoco.rollout", "fullbody", "the batched full-body simulation")
 
     nu = models[0].nu

@@ -398,9 +398,7 @@ def fullbody_report_parts(
     for row in result.table():
         feasible = row["feasible_chain"]
         worst = row.get("worst") or {}
-        variants = (
-            f"{row['variants_stood']} of {row['variants']}" if row.get("variants") else "–"
-        )
+        variants = f"{row['variants_stood']} of {row['variants']}" if row.get("variants") else "–"
         # without variants the worst margins are the nominal run's own
         cop = worst.get("cop_margin_m", row["cop_margin_m"]) if worst else row["cop_margin_m"]
         friction = worst.get("peak_friction_demand", row["peak_friction_demand"])
