@@ -50,10 +50,19 @@ The plain numpy reference of the same computation is :mod:`rewardlfd.optimise._s
 keep the two equal, and equal bit for bit to the previous kernel (``benchmarks/previous_kernel.py``
 in the repository) when both are compiled without fastmath.
 
+The seated phase follows :mod:`rewardlfd.optimise._simulate` ("The seated phase"): at each
+step the ground and seat reactions the chain's motion needs, ``F = Σ m (a + g)`` in x and z and
+their moment ``-τ_ankle`` about the ankle, are split between a seat point under the hip and the
+feet (S1)-(S3), lift-off is the first step at which the seat's load is zero (or the hip has
+risen ``liftoff_rise``), and the feet's friction demand (S4)-(S5) is limited in both phases.
+
 Columns of ``out`` (see :data:`OUT_COLUMNS`): fitness with penalty, objective without penalty,
 violation (0 when every limit holds), mean reward of the resampled profile, ZMP margin (m, after
 lift-off, to the limits passed in), torque margin (N·m, of the demanded PD torque), joint margin
-(rad), lift-off sample index (-1 if the hip never rises).
+(rad), lift-off sample index (-1 if the seat carries load to the end), peak friction demand of
+the feet ``|Fx_feet| / Fz_feet`` (inf where the feet carry no load), seated hip travel (m, the
+largest horizontal distance of the hip from its initial position before lift-off), the seat's
+share of the vertical load at ``t = 0``.
 """
 
 from __future__ import annotations
@@ -86,6 +95,9 @@ OUT_COLUMNS = (
     "torque_margin",
     "joint_margin",
     "liftoff_index",
+    "friction_demand",
+    "seated_hip_travel",
+    "seat_share_start",
 )
 
 LANES = 24
@@ -107,9 +119,11 @@ _I6, _I12, _I20, _I30, _I42, _I56 = 1 / 6, 1 / 12, 1 / 20, 1 / 30, 1 / 42, 1 / 5
 # ... initial hip height, lift-off sample, violation sum and max, margins, fastest turn
 (_HIP0, _LIFT, _VSUM, _VMAX, _ZMARG, _TMARG, _JMARG, _TURN) = range(12, 20)
 # ... and what one pass of a step hands to the next: applied torques and vertical ground force
-# (also read by the reward), link accelerations, torque violation
-(_TAU1, _TAU2, _TAU3, _FZ, _ACC1, _ACC2, _ACC3, _VNOW) = range(20, 28)
-_N_STATE = 28
+# (also read by the reward), link accelerations, torque violation, horizontal ground force
+(_TAU1, _TAU2, _TAU3, _FZ, _ACC1, _ACC2, _ACC3, _VNOW, _FX) = range(20, 29)
+# ... the seated phase: initial hip x, peak friction demand, seated hip travel, seat share at 0
+(_HIPX0, _FDEM, _TRAVEL, _SEAT0) = range(29, 33)
+_N_STATE = 33
 # rows of the per-block spline coefficients of a segment: power * 3 + joint, then the time at
 # which the segment starts
 _T0 = 12
@@ -283,9 +297,43 @@ def _vertical_force(body_weight, levers, sc, w, acc):  # pragma: no cover - comp
 
 
 @njit(inline="always")
+def _horizontal_force(levers, sc, w, acc):  # pragma: no cover - compiled
+    # Σ m ẍ, the horizontal ground and seat reaction the motion needs (S1), N
+    sin1, cos1, sin2, cos2, sin3, cos3 = sc
+    return (
+        levers[0] * (cos1 * acc[0] - sin1 * w[0] * w[0])
+        + levers[1] * (cos2 * acc[1] - sin2 * w[1] * w[1])
+        + levers[2] * (cos3 * acc[2] - sin3 * w[2] * w[2])
+    )
+
+
+@njit(inline="always")
 def _hip_risen(hip, sc, hip_start):  # pragma: no cover - compiled
     # the hip (tip of link 2) has risen liftoff_rise above its initial height
     return hip[0] * sc[1] + hip[1] * sc[3] - hip_start >= hip[2]
+
+
+@njit(inline="always")
+def _seat_load(heel, hip_x, tau_ankle, fz):  # pragma: no cover - compiled
+    # the least vertical seat load that puts the feet's centre of pressure at the heel's margin
+    # (S2): ((heel fz - N) / (heel - x_hip))⁺ with N = -τ_ankle, 0 if the hip is not behind it
+    lever = heel - hip_x
+    load = (heel * fz + tau_ankle) / lever
+    return load if (lever > 0.0) & (load > 0.0) else 0.0
+
+
+@njit(inline="always")
+def _friction_limit(seat, fx, fz, hip_speed, friction):  # pragma: no cover - compiled
+    # the feet's horizontal and vertical load (S3)-(S4), their friction demand and its
+    # violation (in body weights) (S5); friction is (limit, mu_seat, 1 / slip speed, 1 / weight)
+    limit, mu_seat, inv_slip, inv_weight = friction
+    slip = min(1.0, max(-1.0, hip_speed * inv_slip))
+    fx_feet = fx + mu_seat * seat * slip
+    fz_feet = fz - seat
+    excess = abs(fx_feet) - limit * fz_feet
+    demand = abs(fx_feet) / fz_feet if fz_feet > 0.0 else np.inf
+    violation = min(NO_SUPPORT_VIOLATION, excess * inv_weight) if excess > 0.0 else 0.0
+    return demand, violation
 
 
 @njit(inline="always")
@@ -438,6 +486,10 @@ def _start_lane(x_p, q_start, q_end, duration, hip_lengths, state, coef, second,
     state[_S3, lane] = np.sin(phi3)
     state[_C3, lane] = np.cos(phi3)
     state[_HIP0, lane] = hip_lengths[0] * np.cos(phi1) + hip_lengths[1] * np.cos(phi2)
+    state[_HIPX0, lane] = hip_lengths[0] * np.sin(phi1) + hip_lengths[1] * np.sin(phi2)
+    state[_FDEM, lane] = 0.0
+    state[_TRAVEL, lane] = 0.0
+    state[_SEAT0, lane] = 0.0
     state[_LIFT, lane] = -1.0
     state[_VSUM, lane] = 0.0
     state[_VMAX, lane] = 0.0
@@ -477,6 +529,7 @@ def _lane_dynamics(state, coef, lane, t, chain, command):  # pragma: no cover - 
     tau = _saturate(u, limits)
     acc = _link_accelerations(inertia, cos_diff, coriolis, g_abs, tau)
     fz = _vertical_force(body_weight, levers, sc, w, acc)
+    fx = _horizontal_force(levers, sc, w, acc)
     # what the limits, the Euler step and the reward (at the resampled samples) read
     state[_TAU1, lane] = tau[0]
     state[_TAU2, lane] = tau[1]
@@ -486,13 +539,16 @@ def _lane_dynamics(state, coef, lane, t, chain, command):  # pragma: no cover - 
     state[_ACC2, lane] = acc[1]
     state[_ACC3, lane] = acc[2]
     state[_VNOW, lane] = violation
+    state[_FX, lane] = fx
 
 
 @njit(inline="always")
 def _lane_limits(state, lane, k, bounds):  # pragma: no cover - compiled
-    # lift-off, the ZMP (13) and joint (15) limits of the lane's step k, added to its torque
-    # violation; the sum and the largest violation so far; bounds is the tuple of _bound_terms
+    # the seated phase and lift-off (S2), the feet's friction (S5), the ZMP (13) and joint (15)
+    # limits of the lane's step k, added to its torque violation; the sum and the largest
+    # violation so far; bounds is the tuple of _bound_terms
     hip, support, joint_range = bounds[0:3], bounds[3:6], bounds[6:12]
+    friction = bounds[12:16]
     q = (state[_Q1, lane], state[_Q2, lane], state[_Q3, lane])
     sc = (
         state[_S1, lane],
@@ -502,20 +558,34 @@ def _lane_limits(state, lane, k, bounds):  # pragma: no cover - compiled
         state[_S3, lane],
         state[_C3, lane],
     )
-    # lift-off: the first sample at which the hip has risen liftoff_rise
+    tau1, fz = state[_TAU1, lane], state[_FZ, lane]
+    # the hip's horizontal position and speed (tip of link 2)
+    hip_x = hip[0] * sc[0] + hip[1] * sc[2]
+    w1 = state[_V1, lane]
+    hip_speed = hip[0] * sc[1] * w1 + hip[1] * sc[3] * (w1 + state[_V2, lane])
+    # lift-off: the first sample at which the seat carries nothing or the hip has risen
     liftoff = state[_LIFT, lane]
-    rises = (liftoff < 0.0) & _hip_risen(hip, sc, state[_HIP0, lane])
+    load = _seat_load(support[0], hip_x, tau1, fz)
+    seated = (liftoff < 0.0) & (load > 0.0) & ~_hip_risen(hip, sc, state[_HIP0, lane])
+    rises = (liftoff < 0.0) & ~seated
     state[_LIFT, lane] = float(k) if rises else liftoff
     lifted = (liftoff >= 0.0) | rises
-    zmp_margin, zmp_violation = _zmp_limit(
-        support, state[_TAU1, lane], state[_FZ, lane], lifted, state[_ZMARG, lane]
+    seat = load if seated else 0.0
+    travel = abs(hip_x - state[_HIPX0, lane])
+    state[_TRAVEL, lane] = max(state[_TRAVEL, lane], travel) if seated else state[_TRAVEL, lane]
+    state[_SEAT0, lane] = seat / fz if k == 0 else state[_SEAT0, lane]
+    demand, friction_violation = _friction_limit(
+        seat, state[_FX, lane], fz, hip_speed, friction
     )
+    state[_FDEM, lane] = max(state[_FDEM, lane], demand)
+    zmp_margin, zmp_violation = _zmp_limit(support, tau1, fz, lifted, state[_ZMARG, lane])
     state[_ZMARG, lane] = zmp_margin
     joint_margin, joint_violation = _joint_limit(q, joint_range)
     state[_JMARG, lane] = min(state[_JMARG, lane], joint_margin)
     violation = state[_VNOW, lane]
     violation += zmp_violation
     violation += joint_violation
+    violation += friction_violation
     state[_VSUM, lane] += violation
     state[_VMAX, lane] = max(state[_VMAX, lane], violation)
 
@@ -599,6 +669,9 @@ def _score_lane(
     row[5] = state[_TMARG, lane]
     row[6] = state[_JMARG, lane]
     row[7] = state[_LIFT, lane]
+    row[8] = state[_FDEM, lane]
+    row[9] = state[_TRAVEL, lane]
+    row[10] = state[_SEAT0, lane]
     if diverged:
         row[0] = bound + PENALTY_OFFSET + violation
         row[1] = np.nan
@@ -687,7 +760,8 @@ def _command_terms(servo, limits):  # pragma: no cover - compiled
 
 @njit(inline="always")
 def _bound_terms(plant, limits):  # pragma: no cover - compiled
-    # hip lever lengths and lift-off rise, ZMP support and its inverse length, joint ranges
+    # hip lever lengths and lift-off rise, ZMP support and its inverse length, joint ranges,
+    # the friction limit of the feet, the seat's friction, its inverse slip speed, 1 / weight
     hip_lengths, zmp_lo, zmp_hi = plant.hip_lengths, limits.zmp_lo, limits.zmp_hi
     joint_min, joint_max = limits.joint_min, limits.joint_max
     hip = (hip_lengths[0], hip_lengths[1], limits.liftoff_rise)
@@ -700,7 +774,13 @@ def _bound_terms(plant, limits):  # pragma: no cover - compiled
         joint_max[1],
         joint_max[2],
     )
-    return (*hip, *support, *joint_range)
+    friction = (
+        limits.friction_limit,
+        limits.seat_mu,
+        1.0 / limits.seat_slip_speed,
+        1.0 / (plant.total_mass * plant.gravity),
+    )
+    return (*hip, *support, *joint_range, *friction)
 
 
 @njit(inline="always")
@@ -740,7 +820,8 @@ def evaluate_population(
         ``q_start``, ``q_end``, ``duration``, ``dt``, ``n_samples``, ``kp``, ``kd``,
         ``gravity_compensation``.
     limits : KernelLimits
-        ``torque``, ``zmp_lo``, ``zmp_hi``, ``joint_min``, ``joint_max``, ``liftoff_rise``.
+        ``torque``, ``zmp_lo``, ``zmp_hi``, ``joint_min``, ``joint_max``, ``liftoff_rise``,
+        ``friction_limit``, ``seat_mu``, ``seat_slip_speed``.
     reward : KernelReward
         ``kind``, ``coef``, ``lo``, ``med``, ``hi``, ``zmp_weight``, ``torque_weight``.
     resampling : KernelResampling
@@ -748,7 +829,7 @@ def evaluate_population(
     objective : KernelObjective
         ``mode``, ``ahead``, ``edges``, ``r_ref``, ``excess``, ``typicality_weight``, ``mu``,
         ``rho``, ``reward_floor``, ``bound``.
-    out : ndarray, shape (P, 8)
+    out : ndarray, shape (P, 11)
         Filled with the columns of :data:`OUT_COLUMNS`.
 
     See Also

@@ -21,8 +21,10 @@ Limits as a penalty
 -------------------
 Every sample contributes a normalised violation: ZMP outside the support after lift-off, shrunk
 by ``zmp_safety_m`` on both sides (in support lengths), demanded PD torque beyond the limit (in
-units of the limit), joint outside its range (rad). ``violation = mean + max`` of these over the
-motion (+1 if the hip never rises, + :data:`~rewardlfd.constants.DIVERGED_VIOLATION` if the
+units of the limit), joint outside its range (rad), the feet's friction force beyond
+``(mu_plan - mu_plan_margin) Fz_feet`` in both phases (in body weights; the seated phase and the
+seat's friction as in :mod:`rewardlfd.optimise._simulate`, "The seated phase").
+``violation = mean + max`` of these over the motion (+1 if the seat carries load to the end, + :data:`~rewardlfd.constants.DIVERGED_VIOLATION` if the
 simulation diverges: a link turning more than :data:`~rewardlfd.constants.SMALL_ANGLE_RAD` in
 one step). A candidate with ``violation > 0`` gets :func:`penalised_fitness`,
 ``bound + PENALTY_OFFSET + violation``, where ``bound`` is an upper bound of the objective over
@@ -43,7 +45,7 @@ from rewardlfd import markov
 from rewardlfd.constants import PENALTY_OFFSET
 from rewardlfd.markov import expected_rewards_ahead
 from rewardlfd.markov import typicality as typicality_values
-from rewardlfd.optimise._fast import evaluate_population
+from rewardlfd.optimise._fast import OUT_COLUMNS, evaluate_population
 from rewardlfd.reward import RewardSpec, scaled_polynomial_coefficients, zmp_weight
 
 if TYPE_CHECKING:
@@ -348,7 +350,14 @@ class KernelLimits(NamedTuple):
     joint_min, joint_max : ndarray, shape (3,)
         Joint ranges, rad.
     liftoff_rise : float
-        Rise of the hip above its initial height that defines lift-off, m.
+        Rise of the hip above its initial height at which the seat carries no more load, m
+        (the fallback of lift-off, which is where the seat's load reaches zero).
+    friction_limit : float
+        Largest friction demand ``|Fx_feet| / Fz_feet`` of the feet (``mu_plan - mu_plan_margin``).
+    seat_mu : float
+        Friction coefficient of the hip on the seat.
+    seat_slip_speed : float
+        Hip speed at which the seat's regularised friction is fully developed, m/s.
     """
 
     torque: Array
@@ -357,6 +366,9 @@ class KernelLimits(NamedTuple):
     joint_min: Array
     joint_max: Array
     liftoff_rise: float
+    friction_limit: float
+    seat_mu: float
+    seat_slip_speed: float
 
 
 class KernelReward(NamedTuple):
@@ -459,7 +471,7 @@ class KernelInputs(NamedTuple):
     servo : KernelServo
         Spline end postures, PD gains, step and samples.
     limits : KernelLimits
-        Torque, ZMP and joint limits, lift-off.
+        Torque, ZMP, joint and friction limits, the seat and lift-off.
     reward : KernelReward
         Reward functions and weights.
     resampling : KernelResampling
@@ -545,13 +557,13 @@ class FitnessProblem:
 
         Returns
         -------
-        ndarray, shape (P, 8)
+        ndarray, shape (P, 11)
             Columns of :data:`rewardlfd.optimise._fast.OUT_COLUMNS`.
         """
         import numba
 
         x = np.ascontiguousarray(self.candidates(params))
-        out = np.empty((x.shape[0], 8))
+        out = np.empty((x.shape[0], len(OUT_COLUMNS)))
         # blocks handed out one at a time: a core slowed by other work does not hold up the call
         old = numba.set_parallel_chunksize(1)
         try:
@@ -828,6 +840,9 @@ def make_problem(
             joint_min=np.asarray(limits.joint_min_rad, dtype=float),
             joint_max=np.asarray(limits.joint_max_rad, dtype=float),
             liftoff_rise=float(settings.liftoff_rise_m),
+            friction_limit=settings.friction_limit,
+            seat_mu=float(settings.mu_seat),
+            seat_slip_speed=float(settings.seat_slip_speed_m_s),
         ),
         reward=KernelReward(
             kind=0 if template.kind == "polynomial" else 1,

@@ -105,7 +105,7 @@ class MotionResult:
     lifted : ndarray of bool, shape (n,)
         True from lift-off on.
     liftoff_s : float
-        Lift-off time, s (NaN if the hip never rises).
+        Lift-off (seat-off) time, s: where the seat's load reaches zero (NaN if it never does).
     resampled : ndarray, shape (N,)
         Reward resampled to the human RTPM's steps.
     predicted : ndarray, shape (N - 1,)
@@ -664,7 +664,11 @@ def motion_summary(result: MotionResult) -> dict[str, Any]:
     dict
         Keys ``kind, fitness, fitness_engine, objective, mean_reward, margins, feasible,
         q_via_rad, t_via_s, masses_kg, lengths_m, torque_limits_Nm, zmp_limits_m,
-        joint_min_rad, joint_max_rad, liftoff_s, evaluations, generations, seconds, message``.
+        joint_min_rad, joint_max_rad, liftoff_s, seat_off_s, seat_off_fraction,
+        seated_hip_travel_m, friction_demand_peak, seat_share_start, evaluations, generations,
+        seconds, message``; ``margins`` also holds ``zmp_required_m``, ``friction_demand``,
+        ``friction_limit``, ``friction`` (their difference), ``seated_hip_travel_m`` and
+        ``seat_share_start``. Lift-off is seat-off: where the seat's load reaches zero.
     """
     m = result.margins
 
@@ -683,6 +687,12 @@ def motion_summary(result: MotionResult) -> dict[str, Any]:
             "joint_rad": num(m.joint_rad),
             "lifted": m.lifted,
             "diverged": m.diverged,
+            "zmp_required_m": num(m.zmp_required_m),
+            "friction_demand": num(m.friction_demand),
+            "friction_limit": num(m.friction_limit),
+            "friction": num(m.friction_m),
+            "seated_hip_travel_m": num(m.seated_hip_travel_m),
+            "seat_share_start": num(m.seat_share_start),
         },
         "feasible": result.feasible,
         "q0_rad": result.q0.tolist(),
@@ -699,6 +709,11 @@ def motion_summary(result: MotionResult) -> dict[str, Any]:
         "joint_min_rad": list(result.limits.joint_min_rad),
         "joint_max_rad": list(result.limits.joint_max_rad),
         "liftoff_s": num(result.liftoff_s),
+        "seat_off_s": num(result.liftoff_s),
+        "seat_off_fraction": num(result.liftoff_s / float(result.t[-1])),
+        "seated_hip_travel_m": num(m.seated_hip_travel_m),
+        "friction_demand_peak": num(m.friction_demand),
+        "seat_share_start": num(m.seat_share_start),
         "evaluations": result.evaluations,
         "generations": result.generations,
         "seconds": result.seconds,

@@ -126,12 +126,37 @@ class EngineSettings(BaseModel):
         ``α`` and ``w`` of the smoothed RTPM the typicality term uses
         (:func:`rewardlfd.markov.smoothed_transition_matrix`).
     zmp_safety_m : float
-        The optimiser keeps the ZMP this far inside the support after lift-off (m), so that a
-        returned trajectory has at least this ZMP margin; the reported margins are measured
-        against the true limits.
+        Margin of the ZMP to the sole's edges (m): after lift-off the ZMP must stay this far
+        inside the support, and the seat carries what puts the feet's centre of pressure
+        behind it (module :mod:`rewardlfd.optimise._simulate`, "The seated phase"). It is a
+        limit: the optimiser's penalty, the reference path's margins and each result's
+        ``feasible`` count it, while the reported ZMP margin is measured to the true edges.
+        The default 10 mm is 9 % of the HOAP-3's 108 mm sole (-40 … +68 mm): the identified
+        chain reproduces the robot's measured ZMP to about 8 mm RMSE (``rewardlfd identify``),
+        and the PD tracking error (under 2 mrad at a lever of about 0.6 m, about 1 mm) adds
+        little.
     liftoff_rise_m : float
-        Lift-off is the first sample at which the hip has risen this much above its initial
-        height (m); the ZMP limit and the ZMP reward apply from then on.
+        Fallback of lift-off (m): a hip risen this much above its initial height has left the
+        seat even if the load split still asks the seat to carry load, so that the seat never
+        carries a hip above it. Lift-off proper is where the seat's load reaches zero.
+    mu_plan : float
+        Least friction coefficient of the soles on the floor the plan must hold on to: the
+        full-body robot's uncertainty set spans 0.6 … 1.0.
+    mu_plan_margin : float
+        The feet's friction demand ``|Fx_feet| / Fz_feet`` must stay below
+        ``mu_plan - mu_plan_margin`` (0.5 with the defaults) in both phases: the chain lumps the
+        feet, arms and head into three point masses, and the seat's friction model is a
+        simplification, so the demand it computes is uncertain by a tenth of the weight's share.
+    mu_seat : float
+        Friction coefficient of the hip on the seat: a hip that slides on the loaded seat is
+        held back by ``mu_seat`` times the seat's load, which the feet must push against. The
+        default is the top of the robot's range (seat and sole share one coefficient, 0.6 …
+        1.0): the seat that holds hardest.
+    seat_slip_speed_m_s : float
+        Regularisation of the seat's Coulomb friction (m/s): its force grows linearly with the
+        hip's horizontal speed up to this speed, then stays at ``mu_seat`` times the load. 5 mm/s
+        is a fifth of the 25 mm/s at which a hip moved 10 mm in the 0.4 s of a seated phase
+        slides, and well above the hip's creep under PD tracking.
     n_steps : int or None
         Steps of the reward profiles for the prediction; None = the human RTPM's.
     popsize, maxiter : int
@@ -202,8 +227,12 @@ class EngineSettings(BaseModel):
     typicality_weight: float = Field(default=0.1, gt=0.0, le=100.0)
     typicality_prior_counts: float = Field(default=8.0, gt=0.0, le=1e6)
     typicality_prior_width_bins: float = Field(default=2.0, gt=0.0, le=1000.0)
-    zmp_safety_m: float = Field(default=0.002, ge=0.0, le=0.05)
+    zmp_safety_m: float = Field(default=0.010, ge=0.0, le=0.05)
     liftoff_rise_m: float = Field(default=0.005, gt=0.0, le=0.5)
+    mu_plan: float = Field(default=0.6, gt=0.0, le=3.0)
+    mu_plan_margin: float = Field(default=0.1, ge=0.0, le=3.0)
+    mu_seat: float = Field(default=1.0, ge=0.0, le=3.0)
+    seat_slip_speed_m_s: float = Field(default=0.005, gt=0.0, le=1.0)
     n_steps: int | None = Field(default=None, ge=2, le=100_000)
     popsize: int = Field(default=15, ge=2, le=1000)
     maxiter: int = Field(default=150, ge=1, le=100_000)
@@ -255,6 +284,11 @@ class EngineSettings(BaseModel):
                 f"via_time_s must lie inside (0, duration_s={self.duration_s}), "
                 f"got {self.via_time_s}"
             )
+        if not self.mu_plan_margin < self.mu_plan:
+            raise ValueError(
+                f"mu_plan_margin={self.mu_plan_margin} leaves no friction: it must be below "
+                f"mu_plan={self.mu_plan}"
+            )
         if self.duration_s / self.dt_s < 10:
             raise ValueError("duration_s must span at least 10 steps of dt_s")
         if self.via_bounds_rad is not None:
@@ -267,6 +301,11 @@ class EngineSettings(BaseModel):
     def n_samples(self) -> int:
         """Samples of the simulated motion, ``round(T / dt) + 1`` (both ends included)."""
         return round(self.duration_s / self.dt_s) + 1
+
+    @property
+    def friction_limit(self) -> float:
+        """Largest friction demand ``|Fx_feet| / Fz_feet`` a plan may ask of the feet."""
+        return float(self.mu_plan - self.mu_plan_margin)
 
     @property
     def nominal_via_time(self) -> float:

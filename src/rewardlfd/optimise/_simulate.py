@@ -16,11 +16,44 @@ command ``u = Kp (q_d - q) + Kd (q̇_d - q̇) [+ G(q)]`` is saturated at the tor
 instant, so ``ID(q, q̇, q̈) = τ``. A link turning more than 0.05 rad in one step marks the
 simulation as diverged.
 
-Lift-off
---------
-The chair is not modelled. Lift-off is the first sample at which the hip (the tip of link 2)
-has risen ``liftoff_rise_m`` above its initial height: the seat stops carrying the body when the
-hip leaves it. From then on the ZMP limit applies and the ZMP reward counts.
+The seated phase
+----------------
+Until seat-off the chair carries part of the body. The chain's motion fixes the total reaction
+of floor and seat and its moment about the ankle (the ZMP's numerator (16), ``N = -τ_ankle``):
+
+``Fx = Σ m_i ẍ_i``,  ``Fz = Σ m_i (z̈_i + g)``,  ``N = Fz x_zmp``.                           (S1)
+
+The seat pushes up (``Fz_seat ≥ 0``) at a point under the hip ``x_h``; the feet push at their
+centre of pressure ``p`` inside the sole. Two contacts and one moment balance leave the split
+indeterminate; the rule here is the least seat load: the feet carry all they can with their
+centre of pressure inside the sole by the margin ``zmp_safety_m``, so ``p`` sits at the heel's
+margin ``a = zmp_lo + zmp_safety_m`` while the ZMP is behind it, and
+
+``Fz_seat = max(0, (a Fz - N) / (a - x_h))``  (0 when the hip is not behind ``a``).          (S2)
+
+It is a lower bound of the seat's load (any other split moves ``p`` forward and loads the seat
+more), and seat-off by it is the earliest the feet alone can hold the body: lift-off is the
+first sample at which ``Fz_seat = 0`` — the ZMP has entered the sole by the margin — or, as a
+fallback, the hip has risen ``liftoff_rise_m`` above its initial height (a hip above the seat
+gets no load from it). From lift-off on the seat carries nothing, the ZMP limit applies and the
+ZMP reward counts. The seat's friction is left out of the moment balance (S2): it acts only when
+the hip slides, which the friction limit below makes the plan avoid. The feet carry the rest,
+
+``Fz_feet = Fz - Fz_seat``,                                                                   (S3)
+
+and a hip that moves horizontally on the loaded seat drags it: the seat's regularised Coulomb
+friction ``-mu_seat Fz_seat sat(ẋ_h / v_slip)`` (``sat`` clipped to [-1, 1],
+``v_slip = seat_slip_speed_m_s``) holds the hip back, so the feet must push with
+
+``Fx_feet = Fx + mu_seat Fz_seat sat(ẋ_h / v_slip)``.                                        (S4)
+
+The seat's static friction is not counted in the feet's favour. In both phases the feet must
+not slip,
+
+``|Fx_feet| ≤ (mu_plan - mu_plan_margin) Fz_feet``,                                           (S5)
+
+penalised by its excess in body weights ``Σ m g``. The chain's joint torques stay those of the
+chain on its feet alone, an upper bound of what the legs need while the seat helps.
 """
 
 from __future__ import annotations
@@ -60,6 +93,9 @@ __all__ = [
 ]
 
 Array = NDArray[np.float64]
+
+MARGIN_TOLERANCE_M = 1e-9
+"""Rounding tolerance of the ZMP margin: at lift-off (S2) the ZMP sits on the margin itself."""
 
 
 @dataclass(frozen=True)
@@ -104,9 +140,20 @@ class Margins:
     joint_rad : float
         Smallest distance inside the joint ranges, rad.
     lifted : bool
-        The hip rose (lift-off happened).
+        Lift-off happened: the seat's load reached zero (module docstring, "The seated phase").
     diverged : bool
         The simulation diverged.
+    zmp_required_m : float
+        The ZMP margin a feasible motion keeps after lift-off (``zmp_safety_m``), m.
+    friction_demand : float
+        Largest ``|Fx_feet| / Fz_feet`` over the motion (S3)-(S4); inf where the feet carry no
+        load.
+    friction_limit : float
+        Its limit ``mu_plan - mu_plan_margin`` (S5).
+    seated_hip_travel_m : float
+        Largest horizontal distance of the hip from its initial position before lift-off, m.
+    seat_share_start : float
+        The seat's share ``Fz_seat / Fz`` of the vertical load at ``t = 0`` (S2).
     """
 
     zmp_m: float
@@ -114,16 +161,28 @@ class Margins:
     joint_rad: float
     lifted: bool
     diverged: bool
+    zmp_required_m: float = 0.0
+    friction_demand: float = 0.0
+    friction_limit: float = np.inf
+    seated_hip_travel_m: float = 0.0
+    seat_share_start: float = np.nan
+
+    @property
+    def friction_m(self) -> float:
+        """``friction_limit - friction_demand``: the feet's friction margin (negative: slips)."""
+        return float(self.friction_limit - self.friction_demand)
 
     @property
     def feasible(self) -> bool:
-        """Every limit holds (all margins non-negative, lift-off, no divergence)."""
+        """Every limit holds: margins non-negative (the ZMP's at least ``zmp_required_m``, to a
+        rounding tolerance of :data:`MARGIN_TOLERANCE_M`), lift-off, no divergence."""
         return bool(
             self.lifted
             and not self.diverged
-            and self.zmp_m >= 0.0
+            and self.zmp_m >= self.zmp_required_m - MARGIN_TOLERANCE_M
             and self.torque_nm >= 0.0
             and self.joint_rad >= 0.0
+            and self.friction_demand <= self.friction_limit
         )
 
 
@@ -145,6 +204,12 @@ class Evaluation:
         First lifted sample, -1 if none.
     reward : ndarray, shape (n,)
         Reward (31) at every sample.
+    seat_load : ndarray, shape (n,)
+        Vertical load of the seat (S2), N (0 from lift-off on).
+    feet_fx, feet_fz : ndarray, shape (n,)
+        Horizontal and vertical load of the feet (S3)-(S4), N.
+    hip_x : ndarray, shape (n,)
+        Horizontal position of the hip, m.
     resampled : ndarray, shape (N,)
         The reward resampled to the RTPM's steps.
     predicted : ndarray, shape (N - 1,)
@@ -171,6 +236,10 @@ class Evaluation:
     violation: float
     fitness: float
     margins: Margins
+    seat_load: Array | None = None
+    feet_fx: Array | None = None
+    feet_fz: Array | None = None
+    hip_x: Array | None = None
 
     @property
     def mean_reward(self) -> float:
@@ -440,7 +509,10 @@ def score_simulation(problem: FitnessProblem, sim: ChainSimulation) -> Evaluatio
     n = sim.t.size
     if sim.diverged:
         nan = np.full(n, np.nan)
-        margins = Margins(-np.inf, -np.inf, -np.inf, False, True)
+        margins = Margins(
+            -np.inf, -np.inf, -np.inf, False, True, settings.zmp_safety_m, np.inf,
+            settings.friction_limit, np.nan, np.nan,
+        )  # fmt: skip
         return Evaluation(
             sim, np.full((n, 3), np.nan), nan, np.zeros(n, bool), -1, nan,
             np.full(template.n_steps, np.nan), np.full(template.n_steps - 1, np.nan),
@@ -452,28 +524,61 @@ def score_simulation(problem: FitnessProblem, sim: ChainSimulation) -> Evaluatio
     fz = chain.vertical_force(q, qd, qdd)
     with np.errstate(divide="ignore", invalid="ignore"):
         zmp = np.where(fz > 0.0, chain.zmp(q, qd, qdd), np.inf)
-    hip_z = chain.joint_positions(q)[:, 2, 1]
-    rose = np.flatnonzero(hip_z - hip_z[0] >= settings.liftoff_rise_m)
-    liftoff = int(rose[0]) if rose.size else -1
+    lo, hi = limits.zmp_m
+    # the seated phase (module docstring): reactions (S1), seat load (S2), lift-off
+    masses = np.asarray(chain.masses)
+    fx = np.einsum("j,kj->k", masses, chain.com_accelerations(q, qd, qdd)[..., 0])
+    moment = -tau[:, 0]
+    joints = chain.joint_positions(q)
+    hip_x, hip_z = joints[:, 2, 0], joints[:, 2, 1]
+    phi, w = chain.link_angles(q), chain.link_angles(qd)
+    lengths = np.asarray(chain.lengths)
+    hip_speed = lengths[0] * np.cos(phi[:, 0]) * w[:, 0] + lengths[1] * np.cos(phi[:, 1]) * w[:, 1]
+    heel = lo + settings.zmp_safety_m
+    lever = heel - hip_x
+    with np.errstate(divide="ignore", invalid="ignore"):
+        load = np.where(lever > 0.0, (heel * fz - moment) / lever, 0.0)
+    load = np.where(load > 0.0, load, 0.0)
+    seated = (load > 0.0) & (hip_z - hip_z[0] < settings.liftoff_rise_m)
+    off = np.flatnonzero(~seated)
+    liftoff = int(off[0]) if off.size else -1
     lifted = np.zeros(n, dtype=bool)
     if liftoff >= 0:
         lifted[liftoff:] = True
-    lo, hi = limits.zmp_m
+    seat = np.where(lifted, 0.0, load)
+    # the feet (S3)-(S4) and their friction (S5)
+    slip = np.clip(hip_speed / settings.seat_slip_speed_m_s, -1.0, 1.0)
+    feet_fx = fx + settings.mu_seat * seat * slip
+    feet_fz = fz - seat
+    weight = chain.total_mass * chain.gravity
+    friction_excess = np.abs(feet_fx) - settings.friction_limit * feet_fz
+    with np.errstate(divide="ignore", invalid="ignore"):
+        demand = np.where(feet_fz > 0.0, np.abs(feet_fx) / feet_fz, np.inf)
+    seated_travel = np.abs(hip_x - hip_x[0])[~lifted]
     lim = np.asarray(limits.torque_nm, dtype=float)
     qmin = np.asarray(limits.joint_min_rad, dtype=float)
     qmax = np.asarray(limits.joint_max_rad, dtype=float)
     # margins and the penalty, sample by sample
     zm = np.where(lifted, np.minimum(zmp - lo, hi - zmp), np.inf)
-    zm_safe = zm - settings.zmp_safety_m  # the optimiser's constraint keeps a safety distance
+    # the ZMP kept zmp_safety_m inside the support, compared as the moment (16) N - a Fz, so
+    # that at lift-off, where (S2) puts N = a Fz, it is not negative by rounding
+    toe = hi - settings.zmp_safety_m
+    inside = np.minimum(moment - heel * fz, toe * fz - moment)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        zmp_outside = np.where(fz > 0.0, -inside / fz, np.inf) / (toe - heel)
+    zmp_v = np.where(
+        lifted & (inside < 0.0) | lifted & (fz <= 0.0),
+        np.minimum(NO_SUPPORT_VIOLATION, np.where(fz > 0.0, zmp_outside, 0.0))
+        + np.where(fz > 0.0, 0.0, NO_SUPPORT_VIOLATION),
+        0.0,
+    )
     excess = np.abs(sim.tau_command) - lim
     y = np.maximum(qmin - q, q - qmax)
     v = (
-        np.minimum(
-            NO_SUPPORT_VIOLATION,
-            np.maximum(0.0, -zm_safe) / (hi - lo - 2.0 * settings.zmp_safety_m),
-        )
+        zmp_v
         + (np.maximum(0.0, excess) / lim).sum(axis=1)
         + np.maximum(0.0, y).sum(axis=1)
+        + np.minimum(NO_SUPPORT_VIOLATION, np.maximum(0.0, friction_excess) / weight)
     )
     violation = float(v.mean() + v.max()) + (0.0 if liftoff >= 0 else 1.0)
     margins = Margins(
@@ -482,6 +587,11 @@ def score_simulation(problem: FitnessProblem, sim: ChainSimulation) -> Evaluatio
         joint_rad=float(-y.max()),
         lifted=liftoff >= 0,
         diverged=False,
+        zmp_required_m=float(settings.zmp_safety_m),
+        friction_demand=float(demand.max()),
+        friction_limit=settings.friction_limit,
+        seated_hip_travel_m=float(seated_travel.max()) if seated_travel.size else 0.0,
+        seat_share_start=float(seat[0] / fz[0]),
     )
     # no vertical support (fz <= 0, zmp = inf): no ZMP reward, as for any ZMP off the support
     zmp_finite = np.where(np.isfinite(zmp), zmp, hi + 1.0)
@@ -517,4 +627,8 @@ def score_simulation(problem: FitnessProblem, sim: ChainSimulation) -> Evaluatio
         violation=violation,
         fitness=fitness,
         margins=margins,
+        seat_load=seat,
+        feet_fx=feet_fx,
+        feet_fz=feet_fz,
+        hip_x=hip_x,
     )
