@@ -64,6 +64,20 @@ def test_fast_equals_reference_imitation(template, setup, horizon, form) -> None
             row[OUT_COLUMNS.index("torque_margin")], ref.margins.torque_nm, rtol=RTOL, atol=1e-9
         )
         assert row[OUT_COLUMNS.index("liftoff_index")] == ref.liftoff_index
+        # the seated phase (S2)-(S5)
+        np.testing.assert_allclose(
+            row[OUT_COLUMNS.index("friction_demand")], ref.margins.friction_demand, rtol=RTOL
+        )
+        np.testing.assert_allclose(
+            row[OUT_COLUMNS.index("seated_hip_travel")],
+            ref.margins.seated_hip_travel_m,
+            rtol=RTOL,
+            atol=1e-12,
+        )
+        np.testing.assert_allclose(
+            row[OUT_COLUMNS.index("seat_share_start")], ref.margins.seat_share_start, rtol=RTOL
+        )
+        np.testing.assert_allclose(row[OUT_COLUMNS.index("violation")], ref.violation, rtol=RTOL)
 
 
 def test_fast_equals_reference_innovation_and_combined(template, setup) -> None:
@@ -80,22 +94,31 @@ def test_fast_equals_reference_innovation_and_combined(template, setup) -> None:
     assert zero[OUT_COLUMNS.index("objective")] == pytest.approx(template.n_steps, rel=1e-12)
 
 
+# On the Table 1 chain a one-via spline moves the hip while the seat carries 38 % of the weight;
+# on a frictionless seat (mu_seat = 0) the feet's friction (S5) still holds in both phases.
+SEATED_FEASIBLE_VIA = (0.6888, -1.6602, 1.2636)
+FRICTIONLESS_SEAT = EngineSettings(mu_seat=0.0)
+
+
 def test_known_feasible_and_infeasible(template, setup) -> None:
-    problem = _problem("imitation", template, setup)
-    good = evaluate_reference(problem, FEASIBLE_VIA)
+    problem = _problem("imitation", template, setup, FRICTIONLESS_SEAT)
+    good = evaluate_reference(problem, SEATED_FEASIBLE_VIA)
     bad = evaluate_reference(problem, INFEASIBLE_VIA)
     assert good.margins.feasible
     assert good.margins.zmp_m > 0 and good.margins.torque_nm > 0 and good.margins.joint_rad > 0
     assert good.violation == 0.0 and good.fitness == good.objective
     assert not bad.margins.feasible
     assert bad.violation > 0 and bad.fitness > problem.bound
-    out = problem.evaluate(np.array([FEASIBLE_VIA, INFEASIBLE_VIA]))
+    out = problem.evaluate(np.array([SEATED_FEASIBLE_VIA, INFEASIBLE_VIA]))
     assert out[0, OUT_COLUMNS.index("violation")] == 0.0
+    # the seat that holds the hip (default mu_seat) makes the same plan slip at the feet
+    held = evaluate_reference(_problem("imitation", template, setup), SEATED_FEASIBLE_VIA)
+    assert not held.margins.feasible and held.margins.friction_m < 0
     assert out[1, OUT_COLUMNS.index("violation")] > 0.0
 
 
 def test_every_feasible_candidate_beats_every_infeasible(template, setup, rng) -> None:
-    problem = _problem("imitation", template, setup)
+    problem = _problem("imitation", template, setup, FRICTIONLESS_SEAT)
     lo, hi = np.array(problem.bounds).T
     out = problem.evaluate(lo + (hi - lo) * rng.random((40, 3)))
     feasible = out[:, OUT_COLUMNS.index("violation")] == 0.0
