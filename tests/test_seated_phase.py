@@ -102,9 +102,7 @@ def test_a_motion_lifting_off_has_no_seat_load_from_the_reported_lift_off(proble
     heel = problem.limits.zmp_m[0] + SETTINGS.zmp_safety_m
     assert ev.zmp[k] >= heel - 1e-9 and ev.zmp[k - 1] < heel
     assert ev.feet_fz[k] == pytest.approx(
-        problem.chain.vertical_force(
-            ev.simulation.q[k], ev.simulation.qd[k], ev.simulation.qdd[k]
-        ),
+        problem.chain.vertical_force(ev.simulation.q[k], ev.simulation.qd[k], ev.simulation.qdd[k]),
         rel=1e-12,
     )
     # the seated hip travel is the hip's largest horizontal distance before lift-off

@@ -574,9 +574,7 @@ def _lane_limits(state, lane, k, bounds):  # pragma: no cover - compiled
     travel = abs(hip_x - state[_HIPX0, lane])
     state[_TRAVEL, lane] = max(state[_TRAVEL, lane], travel) if seated else state[_TRAVEL, lane]
     state[_SEAT0, lane] = seat / fz if k == 0 else state[_SEAT0, lane]
-    demand, friction_violation = _friction_limit(
-        seat, state[_FX, lane], fz, hip_speed, friction
-    )
+    demand, friction_violation = _friction_limit(seat, state[_FX, lane], fz, hip_speed, friction)
     state[_FDEM, lane] = max(state[_FDEM, lane], demand)
     zmp_margin, zmp_violation = _zmp_limit(support, tau1, fz, lifted, state[_ZMARG, lane])
     state[_ZMARG, lane] = zmp_margin
