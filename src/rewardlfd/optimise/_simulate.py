@@ -174,8 +174,11 @@ class Margins:
 
     @property
     def feasible(self) -> bool:
-        """Every limit holds: margins non-negative (the ZMP's at least ``zmp_required_m``, to a
-        rounding tolerance of :data:`MARGIN_TOLERANCE_M`), lift-off, no divergence."""
+        """Every limit holds, lift-off happened and the simulation did not diverge.
+
+        Margins non-negative, the ZMP's at least ``zmp_required_m`` (to a rounding tolerance
+        of :data:`MARGIN_TOLERANCE_M`), the friction demand within its limit.
+        """
         return bool(
             self.lifted
             and not self.diverged
