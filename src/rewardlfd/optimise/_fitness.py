@@ -25,7 +25,8 @@ units of the limit), joint outside its range (rad), the feet's friction force be
 ``(mu_plan - mu_plan_margin) Fz_feet`` in both phases (in body weights; the seated phase and the
 seat's friction as in :mod:`rewardlfd.optimise._simulate`, "The seated phase").
 ``violation = mean + max`` of these over the motion (+1 if the seat carries load to the end,
-+ :data:`~rewardlfd.constants.DIVERGED_VIOLATION` if the simulation diverges: a link turning more than :data:`~rewardlfd.constants.SMALL_ANGLE_RAD` in
++ :data:`~rewardlfd.constants.DIVERGED_VIOLATION` if the simulation diverges: a link turning more
+than :data:`~rewardlfd.constants.SMALL_ANGLE_RAD` in
 one step). A candidate with ``violation > 0`` gets :func:`penalised_fitness`,
 ``bound + PENALTY_OFFSET + violation``, where ``bound`` is an upper bound of the objective over
 feasible candidates, so every feasible candidate beats every infeasible one and
