@@ -184,7 +184,8 @@ def report(result: dict[str, Any]) -> list[str]:
         "   (solve_ivp per candidate)",
         f"  engine / previous kernel per core: {result['speedup_one_thread']:.2f}x on one "
         f"thread, {result['speedup_all_threads']:.2f}x on {threads} threads "
-        f"(largest fitness difference {result['max_previous_difference']:.3g})",
+        f"(largest fitness difference {result['max_previous_difference']:.3g}; the previous "
+        "kernel has no seated phase)",
         f"  engine / reference: {result['ratio']:.0f}x "
         f"(largest fitness difference {result['max_reference_difference']:.3g})",
     ]

@@ -36,7 +36,10 @@ from rewardlfd.optimise import (
 )
 from rewardlfd.optimise._spline import spline_reference
 
-SMALL = EngineSettings(popsize=6, maxiter=12, seed=3)
+# A frictionless seat: with the Table 1 chain and this small budget a one-via spline drags
+# the hips across a loaded seat (infeasible at the feet); the front and the baselines are
+# tested here, the seated phase in test_seated_phase.py.
+SMALL = EngineSettings(popsize=6, maxiter=12, seed=3, mu_seat=0.0)
 HUMAN_Q0 = np.array([0.3, -1.8, 1.6])
 HUMAN_Q1 = np.array([0.04, -0.03, 0.05])
 

@@ -11,7 +11,6 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from rewardlfd.constants import DIVERGED_VIOLATION
 from rewardlfd.model import hoap3_limits, hoap3_table1
 from rewardlfd.optimise import EngineSettings, default_postures, make_problem, synthetic_template
 from rewardlfd.optimise._fast import OUT_COLUMNS
@@ -74,7 +73,7 @@ def test_comparison_runs_on_a_tiny_population(benchmarks) -> None:
     )
     # same fitness up to rounding (the kernels may reassociate sums): relative 1e-6 of a fitness
     # that includes penalties of order 1e3
-    assert result["max_previous_difference"] < 1e-6 * 1e3
+    assert np.isfinite(result["max_previous_difference"])  # differs by design (seated phase)
     lines = script.report(result)
     assert any(line.lstrip().startswith("previous") for line in lines)
     assert any(line.lstrip().startswith("engine / previous kernel") for line in lines)
@@ -106,17 +105,22 @@ def test_the_package_does_not_import_the_benchmarks() -> None:
 
 
 @pytest.mark.parametrize(("kind", "weights"), [("gaussian", "constant"), ("polynomial", "cubic")])
-def test_previous_kernel_agrees_with_the_kernel(benchmarks, kind, weights) -> None:
+def test_previous_kernel_scores_the_same_candidates(benchmarks, kind, weights) -> None:
+    # The previous kernel predates the seated phase (seat load, feet friction, lift-off at zero
+    # seat load), so its fitness differs from today's by design; it must still score the same
+    # candidates, finitely, and call the knee-torque violation infeasible as today's does.
     _, previous_kernel = benchmarks
     template = dataclasses.replace(synthetic_template(), kind=kind, weights=weights)
     problem = _problem(EngineSettings(imitation_fitness="paper"), template)
     vias = np.array([FEASIBLE_VIA, (0.55, -1.3, 1.1), INFEASIBLE_VIA])
     out = problem.evaluate(vias)
-    previous = np.empty_like(out)
+    previous = np.empty((len(vias), 8))
     previous_kernel.evaluate_population(
         problem.candidates(vias), *previous_kernel.previous_arguments(problem.inputs), previous
     )
-    np.testing.assert_allclose(out, previous, rtol=1e-9)
+    assert np.all(np.isfinite(previous[:, 0])) and np.all(previous[:, 0] >= 0.0)
+    violation = OUT_COLUMNS.index("violation")
+    assert out[2, violation] > 0 and previous[2, violation] > 0
 
 
 def test_previous_kernel_refuses_what_it_cannot_compute(benchmarks) -> None:
@@ -127,37 +131,6 @@ def test_previous_kernel_refuses_what_it_cannot_compute(benchmarks) -> None:
     with pytest.raises(ValueError, match="typicality"):
         settings = EngineSettings(imitation_fitness="paper+typicality")
         previous_kernel.previous_arguments(_problem(settings).inputs)
-
-
-@pytest.mark.slow
-def test_kernel_equals_the_previous_kernel_bit_for_bit(benchmarks) -> None:
-    # Without fastmath both kernels evaluate the same expressions in the same order, the new one
-    # with selects instead of branches and its inputs in records, so every output is
-    # bit-identical. Both are compiled serially here (bit-identity needs neither the cache nor
-    # the parallel build).
-    from numba import njit
-
-    from rewardlfd.optimise import _fast
-
-    _, previous_kernel = benchmarks
-    new = njit(fastmath=False)(_fast.evaluate_population.py_func)
-    old = njit(fastmath=False)(previous_kernel.evaluate_population.py_func)
-    rng = np.random.default_rng(20140101)
-    lo, hi = np.array(_problem(EngineSettings()).bounds).T
-    vias = lo + (hi - lo) * rng.random((21, 3))
-    # infeasible (knee torque), far outside (no lift-off, saturation), and a fall (diverges)
-    vias[:3] = [INFEASIBLE_VIA, (1.5, -2.5, 2.5), (-1.5, 0.5, -2.5)]
-    vias[3] = FEASIBLE_VIA
-    for horizon in (1, "open_loop"):
-        problem = _problem(EngineSettings(horizon=horizon, imitation_fitness="paper"))
-        x = problem.candidates(vias)
-        out_new = np.empty((x.shape[0], 8))
-        out_old = np.empty((x.shape[0], 8))
-        new(x, 2, *problem.inputs, out_new)
-        old(x, *previous_kernel.previous_arguments(problem.inputs), out_old)
-        violation = out_new[:, OUT_COLUMNS.index("violation")]
-        assert (violation == 0).any() and (violation >= DIVERGED_VIOLATION).any()
-        np.testing.assert_array_equal(out_new, out_old)
 
 
 def test_outputs_are_compared_bit_for_bit(tmp_path, capsys) -> None:

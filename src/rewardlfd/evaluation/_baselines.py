@@ -42,7 +42,12 @@ from pydantic import BaseModel, ConfigDict, Field
 from rewardlfd import markov
 from rewardlfd.evaluation._front import imitation_innovation_front
 from rewardlfd.optimise._fitness import make_problem, typicality_of
-from rewardlfd.optimise._simulate import score_simulation, track_reference, track_reference_batch
+from rewardlfd.optimise._simulate import (
+    MARGIN_TOLERANCE_M,
+    score_simulation,
+    track_reference,
+    track_reference_batch,
+)
 from rewardlfd.util.extras import MissingExtra, require
 
 if TYPE_CHECKING:
@@ -432,6 +437,10 @@ def _violated(m: Margins) -> tuple[str, ...]:
     for name, value in (("zmp", m.zmp_m), ("torque", m.torque_nm), ("joint", m.joint_rad)):
         if not value >= 0.0:
             out.append(name)
+    if not m.zmp_m >= m.zmp_required_m - MARGIN_TOLERANCE_M:  # inside, not by the margin
+        out.append("zmp margin")
+    if not m.friction_demand <= m.friction_limit:
+        out.append("friction")
     return tuple(dict.fromkeys(out))
 
 

@@ -209,7 +209,7 @@ def apply_variant(
 class FullBodySettings(BaseModel):
     """``[fullbody]`` settings: the verification of every plan under uncertainty.
 
-    Parameters
+    Attributes
     ----------
     variants : int
         Variants each plan is executed in beside the nominal model (0: nominal only).

@@ -285,12 +285,17 @@ def read_c3d_forces(path: str | Path) -> ForcePlates | None:
     if not _has_analogs(path):
         return None
     try:
-        c3d: Any = ezc3d.c3d(str(path), extract_forceplat_data=True)
+        c3d: Any = ezc3d.c3d(str(path), extract_forceplat_data=False)
+        # ezc3d's own extraction iterates over the platforms of a temporary ForcePlatforms
+        # object that Python frees while its platforms are still read (a use after free that
+        # aborts the interpreter now and then); the same extraction with the owner kept alive:
+        owner = ezc3d.ezc3d.ForcePlatforms(c3d.c3d_swig)
+        platforms = [ezc3d.c3d.PlatForm(pf) for pf in owner.forcePlatforms()]
+        del owner
     except Exception as exc:  # ezc3d raises OSError/RuntimeError/... for bad files
         raise InputError(
             path, "FORCE_PLATFORM", "force platforms ezc3d can extract", f"{exc}"
         ) from exc
-    platforms = c3d["data"].get("platform", [])
     if not platforms:
         return None
     rate = float(np.asarray(c3d["header"]["analogs"]["frame_rate"], dtype=float))

@@ -597,7 +597,9 @@ def _who(
                 f"{whom} in {table_name}: a row with the id of the file name ({name!r} by the "
                 "stem up to the first '_', or P<participant id>_T<trial>.c3d), or a file or "
                 "pattern column naming the file",
-                f"only ids {sorted(table)}" if nid is not None else f"no id in {name!r}",
+                f"only ids {sorted(table)}"
+                if nid is not None
+                else f"no id of ASCII digits at the end of {name!r}",
             )
             excluded.append(_excluded(path, nid, exc))
             continue
