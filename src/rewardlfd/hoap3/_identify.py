@@ -732,7 +732,7 @@ def identify_hoap3(
                 None,
                 name,
                 f"the HOAP-3 recording {name}: pass it explicitly, set {HOAP3_ENV}, or place the "
-                "recordings in ../shared/data/hoap3 beside the repository",
+                "recordings in ../shared/data/hoap3 (relative to the working directory)",
                 "no such file",
             )
         return found

@@ -190,7 +190,7 @@ class EngineSettings(BaseModel):
         With ``verify = "fullbody"``: the folder of the HOAP-3 recordings whose
         ``mass_properties.json`` the check builds the robot from; a run configuration sets it
         to ``[robot] hoap3_dir`` (leave it empty there); empty: ``REWARDLFD_HOAP3_DIR`` or
-        ``../shared/data/hoap3`` beside the repository.
+        ``../shared/data/hoap3`` relative to the working directory.
     study_workers : int
         Worker processes of the one executor of ``rewardlfd run`` and ``rewardlfd study``, on
         which the study's imitations run as tasks (with the run's other parallel work); 0: one
