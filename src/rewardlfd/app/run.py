@@ -483,7 +483,7 @@ def _said_motions(run: _Run, innovation: engine.MotionResult) -> engine.MotionRe
 
 
 def _study(run: _Run, status: Status) -> engine.StudyResult:
-    settings, robot = run.config.engine, run.robot
+    settings, robot, imitation = run.config.engine, run.robot, run.done["imitation"]
     return engine.posture_study(
         run.template,
         settings,
@@ -492,6 +492,8 @@ def _study(run: _Run, status: Status) -> engine.StudyResult:
         progress=lambda done, total: status(f"imitation {done} of {total}"),
         map_tasks=run.map_study(),
         verify=fullbody_verifier(settings, run.config.fullbody),
+        via=imitation.q_via,
+        t_via=imitation.t_via,
     )
 
 
@@ -674,7 +676,8 @@ _TABLE: tuple[Stage, ...] = (
     ),
     Stage(
         "study", "{pairs}-posture study", _study,
-        key=_robot_key, expected=engine.StudyResult, needs=("rtpm", "identify", "innovation"),
+        key=_robot_key, expected=engine.StudyResult,
+        needs=("rtpm", "identify", "imitation", "innovation"),
         then=_said_study,
     ),
     Stage(

@@ -175,10 +175,15 @@ class EngineSettings(BaseModel):
         Sec. 6.4: postures are drawn uniformly within ± this of the nominal ones (rad).
     study_maxiter : int
         Generations of each study imitation.
+    study_retry_maxiter : int
+        Generations of the second search of a study imitation whose first one ended outside a
+        limit (from its least violating member, another seed, no convergence test); 0: none.
     study_static_margin : float
         Sec. 6.4: an initial posture is accepted when its static torques are below
-        ``(1 - study_static_margin)`` times the limits; a final posture when its COM lies inside
-        the support by at least ``study_static_margin`` of the support length.
+        ``(1 - study_static_margin)`` times the limits and the seat carries between
+        ``study_static_margin`` and ``1 - study_static_margin`` of its weight at rest; a final
+        posture when its COM lies inside the support by at least ``study_static_margin`` of the
+        support length and by ``zmp_safety_m``.
     verify : {"chain", "fullbody"}
         How a DE result is accepted: by the 3-link model's limits (reference check) alone, or
         also by standing up on the full-body HOAP-3 in MuJoCo
@@ -242,6 +247,7 @@ class EngineSettings(BaseModel):
     study_pairs: int = Field(default=35, ge=2, le=10_000)
     study_spread_rad: float = Field(default=0.08, ge=0.0, le=1.0)
     study_maxiter: int = Field(default=60, ge=1, le=100_000)
+    study_retry_maxiter: int = Field(default=60, ge=0, le=100_000)
     study_static_margin: float = Field(default=0.05, ge=0.0, lt=0.5)
     study_workers: int = Field(default=0, ge=0, le=1024)
     verify: Literal["chain", "fullbody"] = "chain"

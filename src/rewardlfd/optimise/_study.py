@@ -1,18 +1,33 @@
 """Generality (Sec. 6.4): imitation from many postures, the robot RTPM and its comparison.
 
 Posture pairs are drawn uniformly within ``± study_spread_rad`` of the nominal seated and standing
-postures and accepted when
+postures and accepted when they are "feasible initial and final postures" (Sec. 6.4):
 
+* the initial posture is seated: held at rest, the seat carries load. With the rule of the seated
+  phase (:mod:`rewardlfd.optimise._simulate`, (S2) at rest: ``Fz = M g``, ``N = Fz x_com``) the
+  seat's share of the weight is ``(a - x_com) / (a - x_hip)`` with ``a`` the heel's margin
+  ``zmp_lo + zmp_safety_m`` (:func:`seat_share_at_rest`); it must lie between
+  ``study_static_margin`` and ``1 - study_static_margin`` (the seat and the feet both carry
+  load: a posture whose COM is already over the soles is not seated, one whose COM is behind
+  the hip would tip backwards);
 * the initial posture can be held within the torque limits: every static torque ``|G(q0)|`` is
   below ``(1 - study_static_margin)`` times its limit (Sec. 6.3: "the initial posture is selected
   to not surpass the maximum torque");
 * the final posture is statically stable: the COM lies over the support with at least
-  ``study_static_margin`` of the support length to spare, and it can be held within the torque
-  limits;
+  ``zmp_safety_m`` and at least ``study_static_margin`` of the support length to spare, and it
+  can be held within the torque limits;
 * both are inside the joint ranges and the hip of the final posture is higher than that of the
   initial one by at least twice the lift-off rise (so that lift-off is defined).
 
-Each pair is imitated (Alg. 2) and the imitations are checked together by the reference path
+Each pair is imitated (Alg. 2) by differential evolution with ``study_maxiter`` generations,
+its initial population holding the nominal via point carried over to the pair
+(:func:`carried_via`) when one is given. A search whose best candidate violates a limit is
+searched once more for ``study_retry_maxiter`` generations from its least violating member, with
+another seed and without the relative convergence test: while most of a population is
+infeasible its fitness is the penalty ``bound + 1 + violation``, whose spread is tiny beside
+its size, so that test stops a search after its first generation without it having looked.
+
+The imitations are checked together by the reference path
 (:func:`rewardlfd.optimise._simulate.evaluate_reference_batch`) — or, with ``[engine] verify =
 "fullbody"``, each kept as the best member of its final population that also stands in full-body
 physics (:func:`rewardlfd.optimise.verified_result`); the resampled reward profiles of
@@ -23,13 +38,14 @@ are compared by (35), (36) and a permutation test over trials
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 from rewardlfd import markov
 from rewardlfd.constants import PAPER_HUMAN_ROBOT_E, PAPER_HUMAN_ROBOT_PE_PERCENT
@@ -49,7 +65,13 @@ from rewardlfd.optimise._simulate import evaluate_reference_batch
 if TYPE_CHECKING:
     from rewardlfd.model import Chain, RobotLimits
 
-__all__ = ["StudyResult", "draw_postures", "posture_study"]
+__all__ = [
+    "StudyResult",
+    "carried_via",
+    "draw_postures",
+    "posture_study",
+    "seat_share_at_rest",
+]
 
 Array = NDArray[np.float64]
 
@@ -94,6 +116,11 @@ class StudyResult:
         Wall time, s.
     check_seconds : float
         Wall time of the reference check of all imitations (one batch), s.
+    retried : ndarray of bool, shape (n_pairs,)
+        Whether each imitation's first search ended outside a limit and it was searched again
+        (module docstring).
+    seeded : bool
+        Whether the searches started from the nominal via point carried over to each pair.
     """
 
     pairs: Array
@@ -112,6 +139,8 @@ class StudyResult:
     evaluations: int
     seconds: float
     check_seconds: float
+    retried: NDArray[np.bool_]
+    seeded: bool
 
     @property
     def n_feasible(self) -> int:
@@ -124,6 +153,8 @@ class StudyResult:
             "n_pairs": int(self.pairs.shape[0]),
             "n_feasible": self.n_feasible,
             "attempts": self.attempts,
+            "seeded": self.seeded,
+            "retried": int(np.count_nonzero(self.retried)),
             "e": self.e,
             "pe": self.pe,
             "pe_percent": 100.0 * self.pe,
@@ -138,11 +169,47 @@ class StudyResult:
         }
 
 
+def seat_share_at_rest(
+    chain: Chain, limits: RobotLimits, settings: EngineSettings, q: ArrayLike
+) -> float:
+    """Return the seat's share of the weight of a posture held at rest, by the rule (S2).
+
+    At rest ``Fz = M g`` and the ankle moment is ``N = Fz x_com``, so (S2) gives
+    ``Fz_seat / Fz = (a - x_com) / (a - x_hip)`` with ``a = zmp_lo + zmp_safety_m``, the heel's
+    margin, where the feet's centre of pressure sits while the seat carries load.
+
+    Parameters
+    ----------
+    chain : rewardlfd.model.Chain
+        The robot's chain.
+    limits : rewardlfd.model.RobotLimits
+        Its support (``zmp_m``).
+    settings : EngineSettings
+        ``zmp_safety_m``.
+    q : array-like, shape (3,)
+        The posture, rad.
+
+    Returns
+    -------
+    float
+        The share: 0 when the COM is over the soles by the margin (or the hip is not behind the
+        heel's margin), above 1 when the COM is behind the hip (the feet would have to pull).
+    """
+    qq = np.asarray(q, dtype=float)
+    heel = float(limits.zmp_m[0]) + settings.zmp_safety_m
+    hip_x = float(chain.joint_positions(qq)[2, 0])
+    com_x = float(chain.whole_body_com(qq)[0])
+    if hip_x >= heel:
+        return 0.0
+    return max(0.0, (heel - com_x) / (heel - hip_x))
+
+
 def _acceptable(
     chain: Chain, limits: RobotLimits, settings: EngineSettings, q0: Array, q1: Array
 ) -> bool:
+    margin = settings.study_static_margin
     lim = np.asarray(limits.torque_nm)
-    keep = 1.0 - settings.study_static_margin
+    keep = 1.0 - margin
     jmin = np.asarray(limits.joint_min_rad)
     jmax = np.asarray(limits.joint_max_rad)
     if np.any(q0 < jmin) or np.any(q0 > jmax) or np.any(q1 < jmin) or np.any(q1 > jmax):
@@ -151,8 +218,10 @@ def _acceptable(
         return False
     if np.any(np.abs(chain.gravity_torques(q1)) > keep * lim):
         return False
+    if not margin <= seat_share_at_rest(chain, limits, settings, q0) <= 1.0 - margin:
+        return False
     lo, hi = limits.zmp_m
-    pad = settings.study_static_margin * (hi - lo)
+    pad = max(settings.zmp_safety_m, margin * (hi - lo))
     com_x = float(chain.whole_body_com(q1)[0])
     if not lo + pad <= com_x <= hi - pad:
         return False
@@ -177,7 +246,7 @@ def draw_postures(
     limits : rewardlfd.model.RobotLimits
         Its limits.
     settings : EngineSettings
-        ``study_pairs``, ``study_spread_rad``, ``study_static_margin``.
+        ``study_pairs``, ``study_spread_rad``, ``study_static_margin``, ``zmp_safety_m``.
     q0, q_end : ndarray, shape (3,)
         Nominal initial and final posture, rad.
     rng : numpy.random.Generator
@@ -212,13 +281,67 @@ def draw_postures(
     return np.asarray(pairs), attempts
 
 
-def search_task(problem: FitnessProblem, maxiter: int) -> Search:
+def carried_via(
+    via: ArrayLike,
+    q0: Array,
+    q_end: Array,
+    pair: Array,
+    bounds: tuple[tuple[float, float], ...],
+    t_via: float | None = None,
+) -> Array:
+    """Carry a via point of the nominal postures over to another pair, as DE parameters.
+
+    Each joint keeps its fraction of the way from the initial to the final posture where the
+    nominal postures differ by more than :data:`CARRY_MIN_RAD`; elsewhere it moves by the mean of
+    the two postures' offsets. The result is clipped into the pair's DE box.
+
+    Parameters
+    ----------
+    via : array-like, shape (3,)
+        The nominal via point (e.g. the imitation's), rad.
+    q0, q_end : ndarray, shape (3,)
+        The nominal initial and final postures, rad.
+    pair : ndarray, shape (2, 3)
+        The pair's initial and final postures, rad.
+    bounds : tuple of (lo, hi)
+        The pair's DE box (3 via angles, then the via time when it is optimised).
+    t_via : float, optional
+        The nominal via time, s (used when the box has a fourth entry).
+
+    Returns
+    -------
+    ndarray, shape (len(bounds),)
+        The carried via point (and via time), inside ``bounds``.
+    """
+    v = np.asarray(via, dtype=float)
+    span = q_end - q0
+    wide = np.abs(span) > CARRY_MIN_RAD
+    fraction = np.where(wide, (v - q0) / np.where(wide, span, 1.0), 0.0)
+    moved = np.where(
+        wide,
+        pair[0] + fraction * (pair[1] - pair[0]),
+        v + 0.5 * ((pair[0] - q0) + (pair[1] - q_end)),
+    )
+    x = list(moved)
+    if len(bounds) > 3:
+        lo, hi = bounds[3]
+        x.append(0.5 * (lo + hi) if t_via is None else float(t_via))
+    lo_b = np.array([b[0] for b in bounds])
+    hi_b = np.array([b[1] for b in bounds])
+    return np.clip(np.asarray(x, dtype=float), lo_b, hi_b)
+
+
+CARRY_MIN_RAD = 0.1
+"""Nominal posture change (rad) above which :func:`carried_via` keeps a joint's fraction."""
+
+
+def search_task(item: tuple[FitnessProblem, Array | None], maxiter: int) -> Search:
     """Search one posture pair on one thread (a task of the study on a worker).
 
     Parameters
     ----------
-    problem : FitnessProblem
-        The pair's imitation problem.
+    item : (FitnessProblem, ndarray or None)
+        The pair's imitation problem and a candidate for the initial population (or None).
     maxiter : int
         DE generations.
 
@@ -230,7 +353,40 @@ def search_task(problem: FitnessProblem, maxiter: int) -> Search:
     import numba
 
     numba.set_num_threads(1)  # the workers share the cores
-    return search(problem, maxiter)
+    problem, x0 = item
+    return search(problem, maxiter, x0)
+
+
+def _retry_problem(problem: FitnessProblem) -> FitnessProblem:
+    """Return the problem with the retry's settings: another seed, no convergence test."""
+    s = problem.settings
+    return dataclasses.replace(
+        problem, settings=s.model_copy(update={"seed": s.seed + RETRY_SEED_OFFSET, "tol": 0.0})
+    )
+
+
+RETRY_SEED_OFFSET = 1
+"""The retry of a study search draws its population with ``seed + RETRY_SEED_OFFSET``."""
+
+
+def _searches(
+    items: list[tuple[FitnessProblem, Array | None]],
+    maxiter: int,
+    map_tasks: Callable[..., list[Any]] | None,
+    progress: Callable[[int, int], None] | None,
+) -> list[Search]:
+    if map_tasks is None:
+        found: list[Search] = []
+        for problem, x0 in items:
+            found.append(search(problem, maxiter, x0))
+            if progress is not None:
+                progress(len(found), len(items))
+        return found
+    done = map_tasks(search_task, items, maxiter, progress=progress)
+    failed = [r for r in done if isinstance(r, BaseException)]
+    if failed:
+        raise failed[0]
+    return list(done)
 
 
 def posture_study(
@@ -243,6 +399,8 @@ def posture_study(
     progress: Callable[[int, int], None] | None = None,
     map_tasks: Callable[..., list[Any]] | None = None,
     verify: Verifier | None = None,
+    via: ArrayLike | None = None,
+    t_via: float | None = None,
 ) -> StudyResult:
     """Imitate from many posture pairs and compare the robot RTPM with the human one (Sec. 6.4).
 
@@ -267,6 +425,11 @@ def posture_study(
     verify : Verifier, optional
         The full-body check, with ``settings.verify = "fullbody"``
         (:func:`rewardlfd.optimise.verified_result`).
+    via : array-like, shape (3,), optional
+        A via point of the nominal postures (e.g. the imitation's ``q_via``): carried over to
+        each pair (:func:`carried_via`), it is placed in the pair's initial population.
+    t_via : float, optional
+        Its via time, s (used when the via time is optimised).
 
     Returns
     -------
@@ -278,18 +441,35 @@ def posture_study(
     rng = np.random.default_rng([s.seed, 64])
     pairs, attempts = draw_postures(c, lim, s, a, b, rng)
     problems = [make_problem("imitation", template, s, c, lim, pair[0], pair[1]) for pair in pairs]
-    found: list[Search] = []
-    if map_tasks is None:
-        for problem in problems:
-            found.append(search(problem, s.study_maxiter))
-            if progress is not None:
-                progress(len(found), len(pairs))
-    else:
-        done = map_tasks(search_task, problems, s.study_maxiter, progress=progress)
-        failed = [r for r in done if isinstance(r, BaseException)]
-        if failed:
-            raise failed[0]
-        found = list(done)
+    starts = [
+        None if via is None else carried_via(via, a, b, pair, problem.bounds, t_via)
+        for pair, problem in zip(pairs, problems, strict=True)
+    ]
+    found = _searches(
+        list(zip(problems, starts, strict=True)), s.study_maxiter, map_tasks, progress
+    )
+    # a search whose best candidate is outside a limit: once more, from its least violating member
+    retried = np.array(
+        [
+            s.study_retry_maxiter > 0 and f.fitness_engine > p.bound
+            for p, f in zip(problems, found, strict=True)
+        ],
+        dtype=bool,
+    )
+    again = [i for i in range(len(found)) if retried[i]]
+    if again:
+        items = [(_retry_problem(problems[i]), found[i].best) for i in again]
+        for i, f in zip(
+            again, _searches(items, s.study_retry_maxiter, map_tasks, progress), strict=True
+        ):
+            first = found[i]
+            keep = f if f.fitness_engine <= first.fitness_engine else first
+            found[i] = dataclasses.replace(
+                keep,
+                evaluations=first.evaluations + f.evaluations,
+                generations=first.generations + f.generations,
+                seconds=first.seconds + f.seconds,
+            )
     if s.verify == "fullbody":
         # each imitation: the best member of its final population that stands in physics
         check_start = time.perf_counter()
@@ -345,4 +525,6 @@ def posture_study(
         evaluations=sum(r.evaluations for r in results),
         seconds=time.perf_counter() - start,
         check_seconds=check_seconds,
+        retried=retried,
+        seeded=via is not None,
     )
