@@ -1,4 +1,4 @@
-"""The posture study: seated initial postures, carried via points, the retry of infeasible searches."""
+"""The posture study: seated initial postures, carried via points, the retry of a search."""
 
 from __future__ import annotations
 
