@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -11,7 +12,7 @@ from PIL import Image
 from rewardlfd.model import hoap3_table1, human_chain
 from rewardlfd.report.animation import Motion, write_animation
 from rewardlfd.report.fig_human import fig_rtpm_pair
-from rewardlfd.report.fig_robot import fig16_rtpm_human_robot
+from rewardlfd.report.fig_robot import fig12_zmp_robot, fig16_rtpm_human_robot
 from rewardlfd.util.io import save_figure
 
 
@@ -86,3 +87,40 @@ def test_animation_palette_keeps_frequent_colours_exactly(
         assert np.array_equal(got[outside], frame[outside])  # the shared scene exactly
         # every other colour is drawn as a palette colour close to it
         assert np.abs(got - frame).max() < 128
+
+
+def _motion(name: str) -> SimpleNamespace:
+    t = np.linspace(0.0, 3.0, 301)
+    return SimpleNamespace(
+        kind=name,
+        t=t,
+        zmp=0.02 * np.sin(t),
+        liftoff_s=0.45,
+        limits=SimpleNamespace(zmp_m=(-0.03, 0.07)),
+        margins=SimpleNamespace(zmp_m=0.011, zmp_required_m=0.01),
+    )
+
+
+def test_fig12_draws_the_fullbody_cop_beside_the_chain_zmp() -> None:
+    imitation, innovation = _motion("imitation"), _motion("innovation")
+    t = np.linspace(0.0, 3.0, 151)
+    cop = {"imitation": (t, np.full(t.size, 0.01), 0.6)}
+    fig = fig12_zmp_robot(imitation, innovation, cop)  # type: ignore[arg-type]
+    labels = [line.get_label() for line in fig.axes[0].get_legend().get_lines()]
+    assert labels == [
+        "3-link seat-off 0.45 s",
+        "3-link chain ZMP (16)",
+        "full-body sole COP (MuJoCo)",
+        "full-body seat-off 0.60 s",
+        "sole edges",
+        "edges less the 10 mm margin",
+    ]
+    cop_line = next(li for li in fig.axes[0].lines if li.get_label().startswith("full-body sole"))
+    np.testing.assert_allclose(cop_line.get_ydata(), 10.0)  # mm
+    # the innovation has no execution: its panel shows the chain alone
+    other = [line.get_label() for line in fig.axes[1].get_legend().get_lines()]
+    assert not any(label.startswith("full-body") for label in other)
+    margins = sorted(
+        li.get_ydata()[0] for li in fig.axes[0].lines if li.get_color() == "tab:orange"
+    )
+    np.testing.assert_allclose(margins, [-20.0, 60.0])

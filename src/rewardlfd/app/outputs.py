@@ -45,7 +45,7 @@ from rewardlfd.report.fig_fullbody import (
 )
 from rewardlfd.report.fig_human import save_human_figures
 from rewardlfd.report.fig_identify import save_identification_figure
-from rewardlfd.report.fig_robot import save_robot_figures
+from rewardlfd.report.fig_robot import save_robot_figures, save_zmp_figure
 from rewardlfd.report.html import Headline, render_report
 from rewardlfd.util.io import atomic_write_json, atomic_write_text, figure_formats, json_ready
 from rewardlfd.util.jobs import Later, Pending
@@ -60,7 +60,15 @@ if TYPE_CHECKING:
     from rewardlfd.mocap import DemoSet, Trial
     from rewardlfd.optimise import MotionResult, StudyResult
 
-__all__ = ["Figures", "RunResults", "finish_summary", "fullbody_figures", "write_all"]
+__all__ = [
+    "Figures",
+    "RunResults",
+    "finish_summary",
+    "fullbody_cop",
+    "fullbody_figures",
+    "plan_chain_rows",
+    "write_all",
+]
 
 _TIMING_KEYS = ("seconds", "elapsed_s", "seconds_per_execution")
 
@@ -276,7 +284,10 @@ def _all_figures(results: RunResults, out: Path, output: OutputConfig) -> Figure
     figures.identification(results.identification)
     trial = results.demo_set.trials[0]
     figures.animation(trial, results.demo_set.generated, results.imitation, results.innovation)
-    figures.robot(results.imitation, results.innovation, results.study, results.human.generated)
+    figures.robot(
+        results.imitation, results.innovation, results.study, results.human.generated, zmp=False
+    )
+    figures.zmp(results.imitation, results.innovation, results.fullbody)
     if results.fullbody is not None:
         figures.include(fullbody_figures(results.fullbody, out, output))
     return figures
@@ -361,7 +372,16 @@ def write_all(
             fig_objective.objective_tables(*objective_args),
         )
         written.append(
-            _report(out, summary, demo_set, captioned, config_text, results.fullbody, extra)
+            _report(
+                out,
+                summary,
+                demo_set,
+                captioned,
+                config_text,
+                results.fullbody,
+                extra,
+                plan_chain_rows(results),
+            )
         )
     return written
 
@@ -459,10 +479,75 @@ def _summary(
         "study": results.study.summary(),
         "fullbody": {"available": False}
         if fullbody is None
-        else {"available": True, **fullbody.summary()},
+        else {"available": True, **_fullbody_summary(fullbody, plan_chain_rows(results))},
     }
     ready: dict[str, Any] = json_ready(_strip_timings(summary))
     return ready
+
+
+def plan_chain_rows(results: RunResults) -> dict[str, dict[str, Any]]:
+    """Return the 3-link model's numbers of every plan the full-body stage executes, by name.
+
+    Parameters
+    ----------
+    results : RunResults
+        The run's results: ``imitation``, ``innovation`` and the study's ``posture_01`` ….
+
+    Returns
+    -------
+    dict of str to dict
+        ``feasible`` and the margins of :func:`rewardlfd.optimise.motion_summary`
+        (``seated_hip_travel_m``, ``friction_demand``, ``zmp_m``, …) with ``liftoff_s``.
+    """
+    named = [("imitation", results.imitation), ("innovation", results.innovation)]
+    named += [(f"posture_{i + 1:02d}", m) for i, m in enumerate(results.study.results)]
+    rows: dict[str, dict[str, Any]] = {}
+    for name, motion in named:
+        data = engine.motion_summary(motion)
+        rows[name] = {
+            "feasible": bool(motion.feasible),
+            "liftoff_s": float(motion.liftoff_s),
+            **data["margins"],
+        }
+    return rows
+
+
+def _fullbody_summary(
+    fullbody: FullBodyResult, chain: Mapping[str, Mapping[str, Any]]
+) -> dict[str, Any]:
+    """Return the full-body block of ``summary.json``, each plan's row with the chain's numbers."""
+    block = fullbody.summary()
+    for row in block["plans"]:
+        mine = chain.get(row["name"])
+        if mine is not None:
+            row["seated_hip_travel_m"] = mine["seated_hip_travel_m"]
+            row["chain"] = dict(mine)
+    return block
+
+
+def fullbody_cop(
+    fullbody: FullBodyResult | None,
+) -> dict[str, tuple[Any, Any, float | None]] | None:
+    """Return the simulated sole COP of imitation and innovation (Fig. 12 draws it by the ZMP).
+
+    Parameters
+    ----------
+    fullbody : rewardlfd.fullbody.FullBodyResult or None
+        The full-body stage's result.
+
+    Returns
+    -------
+    dict or None
+        By name: time (s), mean sole COP of both feet (m) and the simulated seat-off (s);
+        None without the stage.
+    """
+    if fullbody is None:
+        return None
+    return {
+        name: (ex.simulation.t, ex.simulation.cop_mean, ex.outcome.liftoff_s)
+        for name, ex in fullbody.executions.items()
+        if name in ("imitation", "innovation")
+    }
 
 
 def render(formats: tuple[str, ...], fn: Callable[..., list[Path]], *args: Any) -> list[Path]:
@@ -536,12 +621,28 @@ class Figures:
             self._add(save_identification_figure, identification, self.folder, self.formats)
 
     def robot(
-        self, imitation: MotionResult, innovation: MotionResult, study: StudyResult, generated: bool
+        self,
+        imitation: MotionResult,
+        innovation: MotionResult,
+        study: StudyResult,
+        generated: bool,
+        zmp: bool = True,
     ) -> None:
-        """Figs. 12-16 (:func:`rewardlfd.report.fig_robot.save_robot_figures`)."""
+        """Figs. 12-16 (:func:`rewardlfd.report.fig_robot.save_robot_figures`).
+
+        With ``zmp=False`` Fig. 12 is left to :meth:`zmp` (drawn with the full-body COP).
+        """
         if self.output.figures:
             self._add(save_robot_figures, imitation, innovation, study, generated, self.folder,
-                      self.formats)  # fmt: skip
+                      self.formats, zmp)  # fmt: skip
+
+    def zmp(
+        self, imitation: MotionResult, innovation: MotionResult, fullbody: FullBodyResult | None
+    ) -> None:
+        """Fig. 12 with the full-body sole COP beside the chain's ZMP (when the stage ran)."""
+        if self.output.figures:
+            self._add(save_zmp_figure, imitation, innovation, fullbody_cop(fullbody),
+                      self.folder, self.formats)  # fmt: skip
 
     def animation(
         self, trial: Trial, generated: bool, imitation: MotionResult, innovation: MotionResult
@@ -621,6 +722,7 @@ def _report(
     fullbody: FullBodyResult | None = None,
     objective: tuple[list[tuple[str, str]], list[tuple[str, list[str], list[list[str]]]]]
     | None = None,
+    chain: Mapping[str, Mapping[str, Any]] | None = None,
 ) -> Path:
     d = summary["demonstrations"]
     provenance = {
@@ -691,7 +793,7 @@ def _report(
         sections = [*objective[0], *sections]  # the headline sentence first
         tables += objective[1]
     if fullbody is not None:
-        section, (heading, columns, table_rows) = fullbody_report_parts(fullbody)
+        section, (heading, columns, table_rows) = fullbody_report_parts(fullbody, chain)
         sections.append(section)
         tables.append((heading, list(columns), table_rows))
     trials = d.get("trials") or []

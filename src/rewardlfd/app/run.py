@@ -503,7 +503,10 @@ def _said_study(run: _Run, study: engine.StudyResult) -> engine.StudyResult:
         + (f", p = {study.p_value:.3f}" if study.p_value is not None else "")
     )
     human = run.done["rtpm"]
-    run.figures.robot(run.done["imitation"], run.done["innovation"], study, human.generated)
+    # Fig. 12 waits for the full-body stage: it draws the simulated COP beside the ZMP
+    run.figures.robot(
+        run.done["imitation"], run.done["innovation"], study, human.generated, zmp=False
+    )
     return study
 
 
@@ -602,11 +605,14 @@ def _fullbody(
 def _said_fullbody(
     run: _Run, job: tuple[physics.FullBodyResult, list[Path]] | None
 ) -> physics.FullBodyResult | None:
+    imitation, innovation = run.done["imitation"], run.done["innovation"]
     if job is None:
         run.note(f"full-body execution skipped: {run.skipped['fullbody']}")
+        run.figures.zmp(imitation, innovation, None)
         return None
     result, paths = job
     run.figures.include(paths)
+    run.figures.zmp(imitation, innovation, result)
     outcomes = {o.name: o for o in result.outcomes}
     for name in ("imitation", "innovation"):
         if name in outcomes:

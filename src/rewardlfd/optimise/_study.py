@@ -40,7 +40,7 @@ from __future__ import annotations
 
 import dataclasses
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
@@ -370,7 +370,7 @@ RETRY_SEED_OFFSET = 1
 
 
 def _searches(
-    items: list[tuple[FitnessProblem, Array | None]],
+    items: Sequence[tuple[FitnessProblem, Array | None]],
     maxiter: int,
     map_tasks: Callable[..., list[Any]] | None,
     progress: Callable[[int, int], None] | None,

@@ -6,6 +6,7 @@ and frames of the simulated robot standing up.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -287,6 +288,7 @@ TABLE_COLUMNS = (
     "worst COP margin (mm)",
     "peak friction demand |Fx|/Fz",
     "seated slip (mm)",
+    "3-link seated hip travel (mm)",
     "lift-off (s)",
     "peak torque / limit (N·m)",
     "3-link ZMP − COP RMSE / max (mm)",
@@ -334,6 +336,7 @@ def _calibration_sentence(cal: dict[str, Any] | None) -> str:
 
 def fullbody_report_parts(
     result: FullBodyResult,
+    chain: Mapping[str, Mapping[str, Any]] | None = None,
 ) -> tuple[tuple[str, str], tuple[str, tuple[str, ...], list[list[str]]]]:
     """Compose the report's section and table of the full-body stage (plain text, to escape).
 
@@ -341,6 +344,9 @@ def fullbody_report_parts(
     ----------
     result : FullBodyResult
         From :func:`rewardlfd.fullbody.execute_run`.
+    chain : mapping of str to mapping, optional
+        The 3-link model's numbers of each plan by name, with ``seated_hip_travel_m`` (m), e.g.
+        ``motion_summary(motion)["margins"]``; without it that column shows "–".
 
     Returns
     -------
@@ -398,7 +404,12 @@ def fullbody_report_parts(
     for row in result.table():
         feasible = row["feasible_chain"]
         worst = row.get("worst") or {}
-        variants = f"{row['variants_stood']} of {row['variants']}" if row.get("variants") else "–"
+        variants = (
+            f"{row['variants_stood']} of {row['variants']} ({100 * row['share_stood']:.0f} %)"
+            if row.get("variants")
+            else "–"
+        )
+        hip = (chain or {}).get(row["name"], {}).get("seated_hip_travel_m")
         # without variants the worst margins are the nominal run's own
         cop = worst.get("cop_margin_m", row["cop_margin_m"]) if worst else row["cop_margin_m"]
         friction = worst.get("peak_friction_demand", row["peak_friction_demand"])
@@ -411,6 +422,7 @@ def fullbody_report_parts(
                 _mm(cop),
                 _ratio(friction),
                 _mm(row["seated_slip_m"]),
+                _mm(hip),
                 "–" if row["liftoff_s"] is None else f"{row['liftoff_s']:.2f}",
                 f"{row['peak_torque_nm']:.2f} / {row['torque_limit_nm']:.1f}",
                 f"{_mm(row['zmp_cop_rmse_m'])} / {_mm(row['zmp_cop_max_m'])}",

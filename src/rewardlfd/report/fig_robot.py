@@ -8,7 +8,7 @@ Every function takes results of :mod:`rewardlfd.optimise` and returns a
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -19,7 +19,6 @@ from rewardlfd.report.fig_human import fig_rtpm_pair
 from rewardlfd.util.io import save_figure
 
 if TYPE_CHECKING:
-    from matplotlib.axes import Axes
     from matplotlib.figure import Figure
 
     from rewardlfd.optimise import MotionResult, StudyResult
@@ -32,7 +31,11 @@ __all__ = [
     "fig16_rtpm_human_robot",
     "save_robot_figures",
     "save_study_figure",
+    "save_zmp_figure",
 ]
+
+ZMP_FIGURE = "fig12_zmp_robot"
+"""File stem of Fig. 12."""
 
 _JOINTS = ("ankle", "knee", "hip")
 _MOTIONS = (("imitation", "tab:blue"), ("innovation", "tab:green"))
@@ -44,41 +47,67 @@ def _figure(width: float, height: float) -> Figure:
     return Figure(figsize=(width, height), layout="constrained")
 
 
-def _liftoff(ax: Axes, result: MotionResult) -> None:
-    if np.isfinite(result.liftoff_s):
-        ax.axvspan(result.t[0], result.liftoff_s, color="0.9", zorder=0)
-        ax.axvline(result.liftoff_s, color="0.5", lw=0.8, ls="--")
+def fig12_zmp_robot(
+    imitation: MotionResult,
+    innovation: MotionResult,
+    cop: Mapping[str, tuple[ArrayLike, ArrayLike, float | None]] | None = None,
+) -> Figure:
+    """Fig. 12: ZMP (16) of the imitation (a) and the innovation (b), the support and its margin.
 
-
-def fig12_zmp_robot(imitation: MotionResult, innovation: MotionResult) -> Figure:
-    """Fig. 12: ZMP (16) of the imitation (a) and the innovation (b) with the support limits.
+    As the paper plots the robot's sensors beside the model, each panel can show the sole COP of
+    the same plan executed on the full-body HOAP-3 beside the 3-link chain's ZMP.
 
     Parameters
     ----------
     imitation, innovation : rewardlfd.optimise.MotionResult
         The two motions.
+    cop : mapping of str to (t, cop_x, liftoff_s), optional
+        By motion name (``imitation``, ``innovation``): the simulated time (s), the mean sole COP
+        of both feet (m, ankle frame) and the simulated seat-off (s, or None), e.g. from
+        ``FullBodyResult.executions[name].simulation`` (``t``, ``cop_mean``).
 
     Returns
     -------
     matplotlib.figure.Figure
-        Two panels; the grey band is before lift-off (the chair carries the body there).
+        Two panels; the grey band is before the chain's lift-off (the chair carries the body
+        there); the support's edges dotted red, the edges less the ZMP margin dashed orange.
     """
-    fig = _figure(9.0, 3.4)
+    fig = _figure(9.0, 3.6)
     axes = fig.subplots(1, 2, sharey=True)
+    cops = {} if cop is None else dict(cop)
     for ax, result, (name, colour), tag in zip(
         axes, (imitation, innovation), _MOTIONS, "ab", strict=True
     ):
-        _liftoff(ax, result)
+        if np.isfinite(result.liftoff_s):
+            ax.axvspan(result.t[0], result.liftoff_s, color="0.9", zorder=0)
+            ax.axvline(
+                result.liftoff_s, color="0.5", lw=0.8, ls="--",
+                label=f"3-link seat-off {result.liftoff_s:.2f} s",
+            )  # fmt: skip
         ax.plot(result.t, 1000.0 * result.zmp, color=colour, label="3-link chain ZMP (16)")
-        for lim in result.limits.zmp_m:
-            ax.axhline(1000.0 * lim, color="tab:red", ls=":", lw=1.2)
-        ax.set_title(f"({tag}) {name}: ZMP margin {1000 * result.margins.zmp_m:.1f} mm")
+        if name in cops:
+            t_cop, x_cop, lift = cops[name]
+            x = 1000.0 * np.asarray(x_cop, dtype=float)
+            ax.plot(np.asarray(t_cop, dtype=float), x, color="black", lw=1.0,
+                    label="full-body sole COP (MuJoCo)")  # fmt: skip
+            if lift is not None and np.isfinite(lift):
+                ax.axvline(lift, color="black", lw=0.8, ls=":",
+                           label=f"full-body seat-off {lift:.2f} s")  # fmt: skip
+        lo, hi = result.limits.zmp_m
+        margin = result.margins.zmp_required_m
+        for i, lim in enumerate((lo, hi)):
+            ax.axhline(1000.0 * lim, color="tab:red", ls=":", lw=1.2,
+                       label="sole edges" if i == 0 else None)  # fmt: skip
+        if margin > 0.0:
+            text = f"edges less the {1000 * margin:.0f} mm margin"
+            for i, lim in enumerate((lo + margin, hi - margin)):
+                ax.axhline(1000.0 * lim, color="tab:orange", ls="--", lw=0.9,
+                           label=text if i == 0 else None)  # fmt: skip
+        ax.set_title(f"({tag}) {name}: ZMP margin {1000 * result.margins.zmp_m:.1f} mm", fontsize=9)
         ax.set_xlabel("time (s)")
-        ax.set_ylim(
-            1000.0 * (result.limits.zmp_m[0] - 0.04), 1000.0 * (result.limits.zmp_m[1] + 0.04)
-        )
-    axes[0].set_ylabel("ZMP x (mm, ankle frame)")
-    axes[0].legend(loc="lower right", fontsize=8)
+        ax.set_ylim(1000.0 * (lo - 0.04), 1000.0 * (hi + 0.04))
+        ax.legend(loc="lower right", fontsize=7)
+    axes[0].set_ylabel("ZMP / COP x (mm, ankle frame)")
     return fig
 
 
@@ -231,6 +260,7 @@ def save_robot_figures(
     generated: bool,
     out_dir: str | Path,
     formats: Sequence[str] = ("png", "svg"),
+    zmp: bool = True,
 ) -> list[Path]:
     """Write Figs. 12-15 and, with a posture study, Fig. 16 into ``out_dir``.
 
@@ -246,6 +276,9 @@ def save_robot_figures(
         Folder.
     formats : sequence of str, optional
         File formats of each figure (:func:`rewardlfd.util.io.save_figure`).
+    zmp : bool, optional
+        Draw Fig. 12 here; False where it is drawn later with the full-body COP
+        (:func:`save_zmp_figure`).
 
     Returns
     -------
@@ -257,8 +290,9 @@ def save_robot_figures(
     matplotlib.use("Agg")
 
     written: list[Path] = []
+    if zmp:
+        written += save_zmp_figure(imitation, innovation, None, out_dir, formats)
     for name, make in (
-        ("fig12_zmp_robot", fig12_zmp_robot),
         ("fig13_torque_robot", fig13_torque_robot),
         ("fig14_reward_robot", fig14_reward_robot),
         ("fig15_snapshots", fig15_snapshots),
@@ -267,6 +301,38 @@ def save_robot_figures(
     if study is not None:
         written += save_study_figure(study, out_dir, generated, formats)
     return written
+
+
+def save_zmp_figure(
+    imitation: MotionResult,
+    innovation: MotionResult,
+    cop: Mapping[str, tuple[ArrayLike, ArrayLike, float | None]] | None,
+    out_dir: str | Path,
+    formats: Sequence[str] = ("png", "svg"),
+) -> list[Path]:
+    """Write Fig. 12 (:func:`fig12_zmp_robot`) into ``out_dir``.
+
+    Parameters
+    ----------
+    imitation, innovation : rewardlfd.optimise.MotionResult
+        The two motions.
+    cop : mapping or None
+        The full-body sole COP by motion name, as :func:`fig12_zmp_robot` takes it.
+    out_dir : str or Path
+        Folder.
+    formats : sequence of str, optional
+        File formats (:func:`rewardlfd.util.io.save_figure`).
+
+    Returns
+    -------
+    list of Path
+        The files written.
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+
+    return save_figure(fig12_zmp_robot(imitation, innovation, cop), out_dir, ZMP_FIGURE, formats)
 
 
 def save_study_figure(
