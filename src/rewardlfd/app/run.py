@@ -483,7 +483,7 @@ def _said_motions(run: _Run, innovation: engine.MotionResult) -> engine.MotionRe
 
 
 def _study(run: _Run, status: Status) -> engine.StudyResult:
-    settings, robot = run.config.engine, run.robot
+    settings, robot, imitation = run.config.engine, run.robot, run.done["imitation"]
     return engine.posture_study(
         run.template,
         settings,
@@ -492,6 +492,8 @@ def _study(run: _Run, status: Status) -> engine.StudyResult:
         progress=lambda done, total: status(f"imitation {done} of {total}"),
         map_tasks=run.map_study(),
         verify=fullbody_verifier(settings, run.config.fullbody),
+        via=imitation.q_via,
+        t_via=imitation.t_via,
     )
 
 
@@ -501,7 +503,10 @@ def _said_study(run: _Run, study: engine.StudyResult) -> engine.StudyResult:
         + (f", p = {study.p_value:.3f}" if study.p_value is not None else "")
     )
     human = run.done["rtpm"]
-    run.figures.robot(run.done["imitation"], run.done["innovation"], study, human.generated)
+    # Fig. 12 waits for the full-body stage: it draws the simulated COP beside the ZMP
+    run.figures.robot(
+        run.done["imitation"], run.done["innovation"], study, human.generated, zmp=False
+    )
     return study
 
 
@@ -600,11 +605,14 @@ def _fullbody(
 def _said_fullbody(
     run: _Run, job: tuple[physics.FullBodyResult, list[Path]] | None
 ) -> physics.FullBodyResult | None:
+    imitation, innovation = run.done["imitation"], run.done["innovation"]
     if job is None:
         run.note(f"full-body execution skipped: {run.skipped['fullbody']}")
+        run.figures.zmp(imitation, innovation, None)
         return None
     result, paths = job
     run.figures.include(paths)
+    run.figures.zmp(imitation, innovation, result)
     outcomes = {o.name: o for o in result.outcomes}
     for name in ("imitation", "innovation"):
         if name in outcomes:
@@ -674,7 +682,8 @@ _TABLE: tuple[Stage, ...] = (
     ),
     Stage(
         "study", "{pairs}-posture study", _study,
-        key=_robot_key, expected=engine.StudyResult, needs=("rtpm", "identify", "innovation"),
+        key=_robot_key, expected=engine.StudyResult,
+        needs=("rtpm", "identify", "imitation", "innovation"),
         then=_said_study,
     ),
     Stage(
