@@ -460,6 +460,10 @@ def _robot_key(run: _Run) -> str:
 
 def _imitation(run: _Run, status: Status) -> engine.MotionResult:
     settings, robot = run.config.engine, run.robot
+    run.log.info(
+        "  preparing the compiled kernel (numba: about a minute the first time, then cached)"
+    )
+    run.log.info(f"  {engine.prepare_kernel(settings).line()}")
     verify = fullbody_verifier(settings, run.config.fullbody)
     return engine.imitate(run.template, settings, robot.chain, robot.limits, verify=verify)
 

@@ -71,6 +71,7 @@ from rewardlfd.optimise._simulate import (
 )
 from rewardlfd.optimise._spline import spline_coefficients, spline_evaluate, spline_reference
 from rewardlfd.optimise._study import StudyResult, posture_study
+from rewardlfd.optimise._warm import KernelStatus, prepare_kernel
 
 __all__ = [
     "CSV_COLUMNS",
@@ -88,6 +89,7 @@ __all__ = [
     "KernelResampling",
     "KernelReward",
     "KernelServo",
+    "KernelStatus",
     "Margins",
     "MotionResult",
     "StudyResult",
@@ -111,6 +113,7 @@ __all__ = [
     "optimise",
     "penalised_fitness",
     "posture_study",
+    "prepare_kernel",
     "simulate_reference",
     "spline_coefficients",
     "spline_evaluate",

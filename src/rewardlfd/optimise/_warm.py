@@ -1,0 +1,74 @@
+"""The compiled kernel made ready before the searches: compiled once, then loaded from its cache.
+
+The first evaluation of a population compiles :func:`rewardlfd.optimise._fast.evaluate_population`
+(about a minute on a 2-core machine); numba stores the machine code beside the module, so later
+runs load it in well under a second. :func:`prepare_kernel` does that first evaluation on a
+one-candidate problem and says which of the two happened and how long it took, so a run can
+announce it instead of sitting silent in its first search.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from rewardlfd.model import hoap3_limits, hoap3_table1
+from rewardlfd.optimise._bench import synthetic_template
+from rewardlfd.optimise._fast import evaluate_population
+from rewardlfd.optimise._fitness import make_problem
+from rewardlfd.optimise._optimise import default_postures
+from rewardlfd.optimise._settings import EngineSettings
+
+__all__ = ["KernelStatus", "prepare_kernel"]
+
+
+@dataclass(frozen=True)
+class KernelStatus:
+    """How the kernel was made ready.
+
+    Attributes
+    ----------
+    seconds : float
+        Wall-clock time of the first evaluation (compilation or loading included), s.
+    compiled : bool
+        numba compiled it (no usable machine code in its cache); False: loaded from the cache.
+    cache : str
+        The folder of numba's cache of the kernel.
+    """
+
+    seconds: float
+    compiled: bool
+    cache: str
+
+    def line(self) -> str:
+        """One line for the log, e.g. ``"kernel compiled in 71.2 s (cached in …)"``."""
+        how = "compiled" if self.compiled else "loaded from numba's cache"
+        return f"kernel {how} in {self.seconds:.1f} s ({self.cache})"
+
+
+def prepare_kernel(settings: EngineSettings | None = None) -> KernelStatus:
+    """Evaluate one candidate, so that the kernel is compiled or loaded before the searches.
+
+    Parameters
+    ----------
+    settings : EngineSettings, optional
+        The run's (the kernel is the same for all settings; they only size the test problem).
+
+    Returns
+    -------
+    KernelStatus
+        The time it took and whether numba compiled it.
+    """
+    s = EngineSettings() if settings is None else settings
+    q0, q1 = default_postures()
+    problem = make_problem(
+        "imitation", synthetic_template(), s, hoap3_table1(), hoap3_limits(), q0, q1
+    )
+    misses = sum(evaluate_population.stats.cache_misses.values())
+    start = time.perf_counter()
+    problem.evaluate(np.asarray([0.5 * (lo + hi) for lo, hi in problem.bounds])[None])
+    seconds = time.perf_counter() - start
+    compiled = sum(evaluate_population.stats.cache_misses.values()) > misses
+    return KernelStatus(seconds, compiled, str(evaluate_population.stats.cache_path))
