@@ -59,8 +59,8 @@ def main() -> int:
         (data / "participants.csv").write_text(PARTICIPANTS, encoding="utf-8")
         tool = str(venv / "bin" / "rewardlfd")
         env = {**os.environ, "REWARDLFD_HOAP3_DIR": str(SHARED / "hoap3")}
-        _run([tool, "demos", "check", str(data)], cwd=tmp, env=env)
-        _run([tool, "rtpm", str(data), "--out", str(Path(tmp) / "rtpm")], cwd=tmp, env=env)
+        _run([tool, "demos", "check", "--data", str(data)], cwd=tmp, env=env)
+        _run([tool, "rtpm", "--data", str(data), "--out", str(Path(tmp) / "rtpm")], cwd=tmp, env=env)
         run = _run([tool, "run", "--data", str(data), "--out", str(Path(tmp) / "run")], cwd=tmp, env=env)
         text = run.stdout + run.stderr
         if "'fullbody' extra" not in text:
