@@ -108,8 +108,11 @@ def _f(v: float | None, fmt: str) -> str:
 
 
 def _headline_rows(summary: Mapping[str, Any]) -> list[Headline]:
-    """Rows of the headline table: each of this run's numbers beside the paper's."""
-    rows = _human_rows(summary)
+    """Rows of the headline table: each of this run's numbers beside the paper's.
+
+    What happened on the robot (full-body physics) comes first.
+    """
+    rows = _fullbody_rows(summary) + _human_rows(summary)
     if summary["identification"]["available"]:
         rows += _identification_rows(summary["identification"])
     return rows + _robot_rows(summary)
@@ -167,6 +170,54 @@ def _identification_rows(ident: Mapping[str, Any]) -> list[Headline]:
             ", ".join(f"{v:.3f}" for v in table1.lengths),
         ),
     ]
+
+
+def _fullbody_rows(summary: Mapping[str, Any]) -> list[Headline]:
+    """Return the rows of the full-body outcome of the plans, first among the robot's rows."""
+    block = summary.get("fullbody", {})
+    if not block.get("available"):
+        why = [n for n in summary.get("notes", []) if n.startswith("full-body execution skipped")]
+        return [Headline("full-body physics", "not run", "—", why[0] if why else "")]
+    plans = {row["name"]: row for row in block.get("plans", [])}
+    rows = []
+    for name in ("imitation", "innovation"):
+        row = plans.get(name)
+        if row is None:
+            continue
+        variants = (
+            f"; stood in {row['variants_stood']} of {row['variants']} variants"
+            if row.get("variants")
+            else ""
+        )
+        worst = (row.get("worst") or {}).get("cop_margin_m", row.get("cop_margin_m"))
+        rows.append(
+            Headline(
+                f"{name}: full-body physics",
+                str(row["outcome"]),
+                "stood (on the robot)",
+                f"nominal model{variants}; worst COP margin "
+                f"{_f(None if worst is None else 1000 * worst, '.1f')} mm",
+            )
+        )
+    study = block.get("study")
+    if study is not None:
+        postures = [row for name, row in plans.items() if name.startswith("posture_")]
+        robust = sum(
+            1
+            for row in postures
+            if row.get("variants") and row["variants_stood"] == row["variants"]
+        )
+        n_var = max((row.get("variants") or 0 for row in postures), default=0)
+        rows.append(
+            Headline(
+                "study plans standing in full-body physics",
+                f"{study['stood_fullbody']} of {study['n']}",
+                f"{study['n']} of {study['n']}",
+                f"{study.get('feasible_chain', '?')} within the 3-link limits"
+                + (f"; {robust} stood in all {n_var} variants" if n_var else ""),
+            )
+        )
+    return rows
 
 
 def _robot_rows(summary: Mapping[str, Any]) -> list[Headline]:
