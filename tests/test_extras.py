@@ -74,16 +74,17 @@ def test_cli_prints_the_line_and_exits_2(monkeypatch, capsys):
         raise MissingExtra("distributed", "sweep", "rewardlfd sweep")
 
     parser = cli.build_parser()
-    real = parser.parse_args
+
+    real = parser.parse_known_args
 
     def parse(argv=None):
-        args = real(argv)
+        args, unknown = real(argv)
         args.handler = handler
-        return args
+        return args, unknown
 
-    monkeypatch.setattr(parser, "parse_args", parse)
+    monkeypatch.setattr(parser, "parse_known_args", parse)
     monkeypatch.setattr(cli, "build_parser", lambda: parser)
-    assert cli.main(["demos", "check", "."]) == 2
+    assert cli.main(["demos", "check", "--data", "."]) == 2
     err = capsys.readouterr().err
     assert err == (
         "rewardlfd: error: rewardlfd sweep needs the 'sweep' extra: "
