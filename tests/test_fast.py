@@ -111,7 +111,9 @@ def test_lane_loops_compile_to_vector_code_without_gathers() -> None:
     x = problem.candidates(np.array([[0.4855, -1.2706, 1.1797]] * 3))
     out = np.empty((3, len(_fast.OUT_COLUMNS)))
     kernel(x, 2, *problem.inputs, out)
-    np.testing.assert_array_equal(out, problem.evaluate(x[:, :3]))
+    # a fresh compile and numba's cached machine code may round a reassociated sum differently
+    # under fastmath: equal to 1e-12 relative, not bit for bit
+    np.testing.assert_allclose(out, problem.evaluate(x[:, :3]), rtol=1e-12, atol=0.0)
     ir = kernel.inspect_llvm(kernel.signatures[0])
     assert "llvm.masked.gather" not in ir
     vector_ops = [line for line in ir.splitlines() if "x double>" in line and "fmul" in line]

@@ -95,7 +95,7 @@ def test_a_variant_changes_the_model_it_names(props) -> None:
 
 def test_fullbody_settings_defaults_and_refusals() -> None:
     s = FullBodySettings()
-    assert (s.variants, s.seed) == (20, 0)
+    assert (s.variants, s.seed) == (3, 0)  # the run's budget; `execute --variants N` for more
     spread = s.spread()
     assert spread.friction == (0.6, 1.0) and spread.trunk_com_back_m == (0.0, 0.035)
     with pytest.raises(ValueError, match="friction_min"):
