@@ -23,8 +23,10 @@ Results go to one table, ``sweep.parquet`` and ``sweep.csv``, one row per cell w
 and headline number (status ``ok`` or ``failed`` with the error: a failing cell never stops the
 others). Each finished cell is also stored as ``cells/<id>.json`` under the output folder, so a
 re-run computes only the cells that are missing or failed before (resumable). The cell id is a
-hash of everything that decides its result (base configuration, data fingerprint, grid values,
-seed, posture, methods).
+hash of everything that decides its result (base configuration, the content of the
+demonstrations and of the HOAP-3 recordings, the code version, grid values, seed, posture,
+methods): the same data under another path reuses the cells, changed data or code does not. A
+stored cell is reused only when it holds every field of its methods with the right types.
 """
 
 from __future__ import annotations
@@ -53,6 +55,7 @@ from rewardlfd.errors import InputError
 from rewardlfd.model import hoap3_limits, hoap3_table1
 from rewardlfd.optimise import EngineSettings, default_postures, make_problem, synthetic_template
 from rewardlfd.optimise._study import draw_postures
+from rewardlfd.util import cache
 from rewardlfd.util.extras import require
 from rewardlfd.util.io import atomic_open, atomic_write_json, atomic_write_text, json_ready
 
@@ -71,7 +74,9 @@ __all__ = [
     "map_tasks",
     "open_client",
     "plan_cells",
+    "plan_sweep",
     "posture_pair",
+    "reusable_cell",
     "run_cell",
     "scaling",
     "study_tasks",
@@ -252,7 +257,12 @@ class Cell:
     maxiter: int | None
 
 
-def plan_cells(config: SweepConfig, base: RunConfig, salt: str = "") -> list[Cell]:
+def plan_cells(
+    config: SweepConfig,
+    base: RunConfig,
+    salt: str = "",
+    data: Callable[[RunConfig], str] | None = None,
+) -> list[Cell]:
     """Every cell of a sweep, in a fixed order (grid, then seed, then posture).
 
     Parameters
@@ -262,12 +272,15 @@ def plan_cells(config: SweepConfig, base: RunConfig, salt: str = "") -> list[Cel
     base : RunConfig
         Its base run configuration.
     salt : str, optional
-        Anything else that decides the results (e.g. the data fingerprint), hashed into the ids.
+        Anything else that decides every cell's results, hashed into the ids.
+    data : callable, optional
+        ``data(cell_config)``: the content fingerprint of the inputs a cell's configuration
+        reads (:func:`plan_sweep` passes the demonstrations' and the recordings').
 
     Returns
     -------
     list of Cell
-        The cells.
+        The cells; their ids also hash the code version (:data:`rewardlfd.util.cache.CODE_VERSION`).
     """
     keys = list(config.grid)
     base_json = json.dumps(base.model_dump(mode="json"), sort_keys=True)
@@ -275,15 +288,148 @@ def plan_cells(config: SweepConfig, base: RunConfig, salt: str = "") -> list[Cel
     postures = range(config.postures) if config.postures else (-1,)
     for values in itertools.product(*(config.grid[k] for k in keys)):
         overrides = dict(zip(keys, values, strict=True))
+        inputs = "" if data is None else data(_with_overrides(base, overrides))
         for seed in config.seeds:
             for posture in postures:
                 ident = json.dumps(
-                    [base_json, salt, overrides, seed, posture, config.methods, config.maxiter],
+                    [
+                        cache.CODE_VERSION,
+                        base_json,
+                        salt,
+                        inputs,
+                        overrides,
+                        seed,
+                        posture,
+                        config.methods,
+                        config.maxiter,
+                    ],
                     sort_keys=True,
                 )
                 digest = hashlib.sha256(ident.encode()).hexdigest()[:16]
                 cells.append(Cell(digest, overrides, seed, posture, config.methods, config.maxiter))
     return cells
+
+
+def _data_folder(config: RunConfig, data_dir: str | Path | None) -> Path:
+    """Return the demonstrations folder of a configuration (``data_dir``, else the configured)."""
+    folder = data_dir or config.data.folder or None
+    if folder is None:
+        return demos.default_dataset(config.data.cache_dir or None, seed=config.data.generator_seed)
+    return Path(folder)
+
+
+def plan_sweep(
+    config: SweepConfig, base: RunConfig, data_dir: str | Path | None = None
+) -> list[Cell]:
+    """Every cell of a sweep, identified by the content of the inputs it reads.
+
+    Parameters
+    ----------
+    config : SweepConfig
+        The sweep.
+    base : RunConfig
+        Its base run configuration.
+    data_dir : str or Path, optional
+        Demonstrations folder (overrides ``data.folder``).
+
+    Returns
+    -------
+    list of Cell
+        As :func:`plan_cells`, with the content fingerprint of each cell's demonstrations (and of
+        the HOAP-3 recordings when its chain is identified) in its id.
+    """
+    seen: dict[str, str] = {}
+
+    def fingerprint(cell_config: RunConfig) -> str:
+        folder = _data_folder(cell_config, data_dir)
+        settings = cell_config.demos
+        mark = json.dumps(
+            [str(folder.resolve()), settings.participants_file, cell_config.robot.hoap3_dir,
+             cell_config.robot.chain], sort_keys=True
+        )  # fmt: skip
+        if mark not in seen:
+            files = demos.input_files(folder, settings)
+            parts: list[Any] = [cache.file_fingerprint(folder, files)]
+            if cell_config.robot.chain == "identified":
+                hoap3_folder, rec = hoap3.find_recordings(cell_config.robot.hoap3_dir)
+                if rec is not None and hoap3_folder is not None:
+                    parts.append(cache.file_fingerprint(hoap3_folder, rec.files()))
+            seen[mark] = cache.cache_key(parts)
+        return seen[mark]
+
+    return plan_cells(config, base, data=fingerprint)
+
+
+_MOTION_FIELDS: dict[str, tuple[type, ...]] = {
+    "fitness": (float, type(None)),
+    "mean_reward": (float, type(None)),
+    "feasible": (bool,),
+    "zmp_margin_m": (float, type(None)),
+    "torque_margin_Nm": (float, type(None)),
+    "joint_margin_rad": (float, type(None)),
+    "liftoff_s": (float, type(None)),
+    "evaluations": (int,),
+    "seconds": (float, type(None)),
+}
+_CELL_FIELDS: dict[str, tuple[type, ...]] = {
+    "cell": (str,),
+    "seed": (int,),
+    "posture": (int,),
+    "methods": (str,),
+    "chain": (str,),
+    "demonstrations": (str,),
+    "status": (str,),
+    "error": (str,),
+    "q0_rad": (list,),
+    "q_end_rad": (list,),
+    "cell_seconds": (float, type(None)),
+}
+
+
+def _of_type(value: Any, types: tuple[type, ...]) -> bool:
+    if isinstance(value, bool):
+        return bool in types
+    if isinstance(value, int) and float in types:
+        return True
+    return isinstance(value, types)
+
+
+def reusable_cell(
+    path: Path, methods: Sequence[str], cell_id: str | None = None
+) -> dict[str, Any] | None:
+    """Return a stored cell that a sweep may reuse, or None (missing, failed, forged, old).
+
+    Parameters
+    ----------
+    path : Path
+        The cell's ``cells/<id>.json``.
+    methods : sequence of str
+        The cell's methods: their headline numbers must all be there.
+    cell_id : str, optional
+        The cell's id, which the stored row must name.
+
+    Returns
+    -------
+    dict or None
+        The stored row, when it is a finished cell with every field of the expected type.
+    """
+    stored = _read_cell(path)
+    if stored is None or stored.get("status") != "ok":
+        return None
+    if cell_id is not None and stored.get("cell") != cell_id:
+        return None
+    wanted = dict(_CELL_FIELDS)
+    computed = {"imitation"} if {"imitation", "innovation"} & set(methods) else set()
+    computed |= set(methods) & {"innovation", "combined"}
+    for method in computed:
+        wanted.update({f"{method}_{k}": t for k, t in _MOTION_FIELDS.items()})
+    for key, types in wanted.items():
+        if key not in stored or not _of_type(stored[key], types):
+            return None
+    for key in ("q0_rad", "q_end_rad"):
+        if not all(_of_type(v, (float,)) for v in stored[key]):
+            return None
+    return stored
 
 
 @dataclass(frozen=True)
@@ -583,12 +729,7 @@ def _contexts(
             sort_keys=True,
         )
         if human_part not in templates:
-            folder = data_dir or config.data.folder or None
-            if folder is None:
-                folder = demos.default_dataset(
-                    config.data.cache_dir or None, seed=config.data.generator_seed
-                )
-            human = human_template(folder, config.rtpm)
+            human = human_template(_data_folder(config, data_dir), config.rtpm, config.demos)
             templates[human_part] = (human.template, human.generated)
         if robot_part not in robots:
             robots[robot_part] = _robot_chain(config)
@@ -672,13 +813,12 @@ def sweep(
     cells_dir = out / "cells"
     cells_dir.mkdir(parents=True, exist_ok=True)
     prep_start = time.perf_counter()
-    salt = str(data_dir) if data_dir is not None else ""
-    cells = plan_cells(config, base, salt)
+    cells = plan_sweep(config, base, data_dir)
     rows: dict[str, dict[str, Any]] = {}
     todo: list[Cell] = []
     for cell in cells:
-        stored = _read_cell(cells_dir / f"{cell.id}.json")
-        if stored is not None and stored.get("status") == "ok":
+        stored = reusable_cell(cells_dir / f"{cell.id}.json", cell.methods, cell.id)
+        if stored is not None:
             stored["computed_now"] = False
             rows[cell.id] = stored
         else:

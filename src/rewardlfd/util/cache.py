@@ -24,9 +24,11 @@ from typing import Any, TypeVar
 import numpy as np
 from pydantic import BaseModel, ValidationError
 
+from rewardlfd import __version__
 from rewardlfd.util.io import atomic_open
 
 __all__ = [
+    "CODE_VERSION",
     "Allowed",
     "CacheError",
     "cache_key",
@@ -34,6 +36,7 @@ __all__ = [
     "class_key",
     "clear_folder",
     "dump",
+    "file_fingerprint",
     "folder_size",
     "load",
     "lookup",
@@ -44,6 +47,8 @@ T = TypeVar("T")
 Allowed = Mapping[str, type]
 """The only classes a cache file may name, keyed ``"module:qualname"`` (:func:`class_key`)."""
 _FORMAT = 1
+CODE_VERSION: str = __version__
+"""The package version, part of every :func:`cache_key`: another version never reuses a result."""
 
 
 class CacheError(ValueError):
@@ -220,9 +225,47 @@ def load(path: str | Path, allowed: Allowed) -> Any:
 
 
 def cache_key(*parts: Any) -> str:
-    """Return a stable hash of JSON-serialisable inputs (settings, upstream keys, fingerprints)."""
-    text = json.dumps(parts, sort_keys=True, default=str)
+    """Return a stable hash of JSON-serialisable inputs and of the code version.
+
+    Parameters
+    ----------
+    *parts
+        Settings, upstream keys, content fingerprints (:func:`file_fingerprint`).
+
+    Returns
+    -------
+    str
+        20 hex digits; they change with any part and with :data:`CODE_VERSION`.
+    """
+    text = json.dumps([CODE_VERSION, parts], sort_keys=True, default=str)
     return hashlib.sha256(text.encode("utf-8")).hexdigest()[:20]
+
+
+def file_fingerprint(folder: str | Path, files: list[Path]) -> list[tuple[str, str]]:
+    """Content hashes of files, named relative to ``folder`` (so the folder's path plays no part).
+
+    Parameters
+    ----------
+    folder : str or Path
+        The folder the files are in.
+    files : list of Path
+        The files.
+
+    Returns
+    -------
+    list of (str, str)
+        ``(relative name, sha256 prefix)`` per file, in the order given.
+    """
+    root = Path(folder).resolve()
+    rows = []
+    for path in files:
+        digest = hashlib.sha256(path.read_bytes()).hexdigest()[:16]
+        try:
+            name = path.resolve().relative_to(root).as_posix()
+        except ValueError:
+            name = path.name
+        rows.append((name, digest))
+    return rows
 
 
 def _discard(path: Path) -> None:

@@ -1,0 +1,102 @@
+"""Sweep cells are keyed by the data's content and the code version; stored cells are checked."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from rewardlfd.app.config import RunConfig
+from rewardlfd.app.sweep import SweepConfig, plan_sweep, reusable_cell
+from rewardlfd.util import cache
+
+
+@pytest.fixture(scope="module")
+def three_trials(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    from rewardlfd.mocap import generate_dataset
+
+    return generate_dataset(tmp_path_factory.mktemp("demos"), seed=0, participants=[2], n_trials=3)
+
+
+def _copy(src: Path, dst: Path) -> Path:
+    import shutil
+
+    shutil.copytree(src, dst)
+    return dst
+
+
+def _ids(config: SweepConfig, data: Path | str) -> list[str]:
+    return [c.id for c in plan_sweep(config, RunConfig(), data)]
+
+
+def test_cell_ids_follow_the_data_content_not_its_path(
+    tmp_path: Path, three_trials: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    config = SweepConfig(grid={"robot.chain": ("table1",)})
+    data = _copy(three_trials, tmp_path / "data")
+    first = _ids(config, data)
+    monkeypatch.chdir(tmp_path)
+    assert _ids(config, Path("data")) == first  # the same folder, named relatively
+    for trial in sorted(data.glob("*.c3d"))[1:]:
+        trial.unlink()
+    fewer = _ids(config, data)
+    assert not set(fewer) & set(first)
+    table = data / "participants.csv"
+    lines = table.read_text(encoding="utf-8").splitlines()
+    header = lines[0].split(",")
+    column = next(i for i, name in enumerate(header) if "mass" in name or "weight" in name)
+    row = lines[1].split(",")
+    row[column] = str(float(row[column]) + 5.0)
+    table.write_text("\n".join([lines[0], ",".join(row), *lines[2:]]) + "\n", encoding="utf-8")
+    assert not set(_ids(config, data)) & set(fewer)
+
+
+def test_cell_ids_and_cache_keys_change_with_the_code_version(
+    three_trials: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    config = SweepConfig(grid={"robot.chain": ("table1",)})
+    before, key = _ids(config, three_trials), cache.cache_key("stage", 1)
+    monkeypatch.setattr(cache, "CODE_VERSION", "99.0.0")
+    assert not set(_ids(config, three_trials)) & set(before)
+    assert cache.cache_key("stage", 1) != key
+
+
+def test_a_stored_cell_with_missing_fields_is_recomputed(tmp_path: Path) -> None:
+    forged = tmp_path / "cell.json"
+    forged.write_text(json.dumps({"status": "ok"}), encoding="utf-8")
+    assert reusable_cell(forged, ("imitation",)) is None
+    good = {
+        "cell": "x",
+        "seed": 0,
+        "posture": -1,
+        "methods": "imitation",
+        "chain": "table1",
+        "demonstrations": "generated",
+        "status": "ok",
+        "error": "",
+        "q0_rad": [0.0, 0.0, 0.0],
+        "q_end_rad": [0.0, 0.0, 0.0],
+        "cell_seconds": 1.0,
+        **{
+            f"imitation_{k}": 0.5
+            for k in (
+                "fitness",
+                "mean_reward",
+                "zmp_margin_m",
+                "torque_margin_Nm",
+                "joint_margin_rad",
+                "liftoff_s",
+                "seconds",
+            )
+        },
+        "imitation_feasible": True,
+        "imitation_evaluations": 10,
+    }
+    forged.write_text(json.dumps(good), encoding="utf-8")
+    assert reusable_cell(forged, ("imitation",)) == good
+    assert reusable_cell(forged, ("imitation", "innovation")) is None  # innovation_* missing
+    forged.write_text(json.dumps({**good, "imitation_fitness": "high"}), encoding="utf-8")
+    assert reusable_cell(forged, ("imitation",)) is None
+    forged.write_text(json.dumps({**good, "status": "failed"}), encoding="utf-8")
+    assert reusable_cell(forged, ("imitation",)) is None
