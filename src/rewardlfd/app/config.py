@@ -174,6 +174,29 @@ class RunConfig(BaseModel):
     fullbody: FullBodySettings = FullBodySettings()
     output: OutputConfig = OutputConfig()
 
+    @model_validator(mode="before")
+    @classmethod
+    def _section_defaults(cls, data: Any) -> Any:
+        # A section given in a file starts from the run's default of that section, not from its
+        # class's defaults: keys the file leaves out keep the run's values (identify.mass_ratios).
+        if not isinstance(data, dict):
+            return data
+        filled = dict(data)
+        for name, given in data.items():
+            field = cls.model_fields.get(name)
+            default = field.default if field is not None else None
+            if not isinstance(given, dict) or not isinstance(default, BaseModel):
+                continue
+            plain = type(default)()
+            changed = {
+                key: value
+                for key, value in default.model_dump().items()
+                if key not in given and value != getattr(plain, key)
+            }
+            if changed:
+                filled[name] = {**changed, **given}
+        return filled
+
     @model_validator(mode="after")
     def _one_hoap3_folder(self) -> RunConfig:
         # The engine's full-body verification reads the robot from the run's HOAP-3 folder
