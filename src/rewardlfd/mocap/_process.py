@@ -493,6 +493,9 @@ def sagittal_kinematics(markers: C3DMarkers, settings: DemoSettings) -> Kinemati
     )
 
 
+_UNDER_WAY = "the rise already under way at the start of the recording"
+
+
 def _quiet_end(quiet: NDArray[np.bool_], min_run: int) -> int | None:
     """Index after the last run of at least ``min_run`` quiet samples (None without one)."""
     edges = np.diff(np.concatenate([[0], quiet.astype(np.int8), [0]]))
@@ -530,7 +533,9 @@ def segment_rises(kin: Kinematics, settings: DemoSettings) -> tuple[Rise, ...]:
       pelvis was still within ``seat_off_rise_m`` of its seated height, for at least 0.05 s
       (the joints can pause for a few frames between trunk flexion and extension); else after
       the quiet frames the seated period starts with (a recording that starts just before the
-      rise); a seated period that is never quiet (a fast test) starts at its slowest frame;
+      rise); a seated period that is never quiet (a fast test) starts at its slowest frame; the
+      first rise of a recording whose pelvis leaves the seat within 0.05 s of the first frame (no
+      quiet seated period before it) is already under way at the start, and not used;
     - end (standing, before the next sit-down starts): the first frame after the upper level at
       which the speed is back at ``onset_fraction · peak``, or the pelvis's highest frame before
       the next sit-down, whichever comes first — a fast clinical test stands for about 0.1 s,
@@ -617,7 +622,7 @@ def segment_rises(kin: Kinematics, settings: DemoSettings) -> tuple[Rise, ...]:
         if rest is None and calm[0]:
             rest = _quiet_end(calm, 1) if calm.all() else int(np.argmin(calm))
         if rest is None and seat_start == 0:
-            rises.append(Rise(number, None, "the rise already under way at the first frame"))
+            rises.append(Rise(number, None, _UNDER_WAY + " (no quiet frame before it)"))
             continue
         onset = seat_start + (
             rest if rest is not None else int(np.argmin(speed[seat_start : a + 1]))
@@ -640,6 +645,17 @@ def segment_rises(kin: Kinematics, settings: DemoSettings) -> tuple[Rise, ...]:
         lift = onset + (int(risen[0]) if risen.size else 0)
         resting = np.flatnonzero(vz[onset : lift + 1] <= settings.seat_off_speed_m_s)
         seat_off = onset + (int(resting[-1]) + 1 if resting.size else 0)
+        if seat_start == 0 and seat_off < min_run:
+            rises.append(
+                Rise(
+                    number,
+                    None,
+                    f"{_UNDER_WAY} (the pelvis leaves the seat {seat_off / kin.rate_hz:.2f} s "
+                    f"after the first frame: no quiet seated period of {_QUIET_RUN_S:g} s "
+                    "before it)",
+                )
+            )
+            continue
         rises.append(Rise(number, MotionEvents(onset, end, min(seat_off, end))))
     if ends_rising:
         rises.append(
