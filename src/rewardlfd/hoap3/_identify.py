@@ -51,7 +51,7 @@ import time
 import warnings
 from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any, ClassVar, Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -248,6 +248,25 @@ class Identification:
     torque_limit_basis : str
         How ``torque_limit_nm`` was obtained, in words (motors, per-motor limit, masses).
     """
+
+    CACHE_FINITE: ClassVar[frozenset[str]] = frozenset(
+        {
+            "t",
+            "lengths_m",
+            "table1_zmp_rmse_m",
+            "torque_peak_nm",
+            "zmp_rmse_m",
+            "total_mass_kg",
+            "table1_torque_peak_nm",
+            "masses_kg",
+            "zmp_limits_m",
+            "zmp_identified",
+            "zmp_measured",
+            "torque_limit_nm",
+            "zmp_table1",
+        }
+    )
+    """Fields that never hold NaN or inf (a cache entry with them there is discarded)."""
 
     masses_kg: tuple[float, float, float]
     lengths_m: tuple[float, float, float]

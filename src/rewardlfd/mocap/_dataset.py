@@ -8,7 +8,7 @@ import tempfile
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 from numpy.typing import NDArray
@@ -85,6 +85,11 @@ class Trial:
     marker_set : str
         The marker set whose labels were used (``"paper"`` or ``"opencap"``).
     """
+
+    CACHE_FINITE: ClassVar[frozenset[str]] = frozenset(
+        {"t", "lengths_m", "rate_hz", "foot_m", "qdd", "end_s", "onset_s", "q", "qd"}
+    )
+    """Fields that never hold NaN or inf (a cache entry with them there is discarded)."""
 
     file: str
     participant: int

@@ -24,7 +24,7 @@ from __future__ import annotations
 import re
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 from numpy.typing import NDArray
@@ -103,6 +103,9 @@ class GroundReaction:
     notes : tuple of str
         What was done to the forces (resampling, a plate's sign flipped).
     """
+
+    CACHE_FINITE: ClassVar[frozenset[str]] = frozenset({"fz"})
+    """Fields that never hold NaN or inf (a cache entry with them there is discarded)."""
 
     file: str
     fz_right: Array

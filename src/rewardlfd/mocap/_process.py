@@ -34,6 +34,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import ClassVar
 
 import numpy as np
 from numpy.typing import NDArray
@@ -97,6 +98,11 @@ class Kinematics:
     marker_set : str
         The marker set whose labels were used (``"paper"`` or ``"opencap"``).
     """
+
+    CACHE_FINITE: ClassVar[frozenset[str]] = frozenset(
+        {"t", "origin", "lengths_m", "rate_hz", "points", "qdd", "forward", "q", "up", "qd"}
+    )
+    """Fields that never hold NaN or inf (a cache entry with them there is discarded)."""
 
     file: str
     rate_hz: float

@@ -5,8 +5,10 @@ scalars. :func:`dump` writes it as one ``.npz`` file (arrays stored natively, th
 string); :func:`load` rebuilds it. A cache file names the classes of its nodes, and only the
 result types in the caller's allow-list (:data:`Allowed`) are ever rebuilt (through their
 constructors, with the file's fields): any other name is refused, so a cache file can never run
-code. :func:`cached` also checks that what it loaded is of the type the stage produces; an
-unreadable, foreign or mismatching entry is discarded, reported and recomputed.
+code. :func:`cached` also checks that what it loaded is of the type the stage produces, and that
+no field a result class declares finite (its ``CACHE_FINITE`` class attribute, a set of field
+names) holds NaN or inf; an unreadable, foreign, mismatching or non-finite entry is discarded,
+reported and recomputed.
 """
 
 from __future__ import annotations
@@ -40,6 +42,7 @@ __all__ = [
     "folder_size",
     "load",
     "lookup",
+    "nonfinite_field",
     "store",
 ]
 
@@ -268,6 +271,63 @@ def file_fingerprint(folder: str | Path, files: list[Path]) -> list[tuple[str, s
     return rows
 
 
+def _nonfinite(value: Any) -> bool:
+    """Whether a value (a float, an array, or containers of them) holds NaN or inf."""
+    if isinstance(value, bool):
+        return False
+    if isinstance(value, float):
+        return not math.isfinite(value)
+    if isinstance(value, np.ndarray):
+        return value.dtype.kind in "fc" and not bool(np.isfinite(value).all())
+    if isinstance(value, tuple | list):
+        return any(_nonfinite(v) for v in value)
+    if isinstance(value, dict):
+        return any(_nonfinite(v) for v in value.values())
+    return False
+
+
+def nonfinite_field(obj: Any, where: str = "") -> str | None:
+    """Return the first field declared finite that holds NaN or inf in a result tree, or None.
+
+    A dataclass whose class names fields in a ``CACHE_FINITE`` attribute cannot hold non-finite
+    values there; every node of the tree is checked (nested results, containers).
+
+    Parameters
+    ----------
+    obj : object
+        A result tree (as :func:`load` rebuilds it).
+    where : str, optional
+        The path of ``obj`` in the tree (for the message).
+
+    Returns
+    -------
+    str or None
+        ``"Class.field"`` (with its path) of the first offending field.
+    """
+    if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
+        name = type(obj).__name__
+        finite = getattr(type(obj), "CACHE_FINITE", frozenset())
+        for f in dataclasses.fields(obj):
+            value = getattr(obj, f.name)
+            if f.name in finite and _nonfinite(value):
+                return f"{where}{name}.{f.name}"
+            found = nonfinite_field(value, f"{where}{name}.{f.name}/")
+            if found is not None:
+                return found
+        return None
+    if isinstance(obj, tuple | list):
+        for i, value in enumerate(obj):
+            found = nonfinite_field(value, f"{where}[{i}]")
+            if found is not None:
+                return found
+    if isinstance(obj, dict):
+        for key, value in obj.items():
+            found = nonfinite_field(value, f"{where}[{key!r}]")
+            if found is not None:
+                return found
+    return None
+
+
 def _discard(path: Path) -> None:
     if path.is_dir() and not path.is_symlink():
         shutil.rmtree(path)
@@ -302,6 +362,9 @@ def lookup(
                 f"{path}: holds a {type(result).__name__}, the {stage} stage produces a "
                 f"{expected.__name__}"
             )
+        bad = nonfinite_field(result)
+        if bad is not None:
+            raise CacheError(f"{path}: holds NaN or inf in {bad}, which must be finite")
         return True, result
     except CacheError as exc:
         if note is not None:
