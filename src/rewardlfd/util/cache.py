@@ -306,7 +306,7 @@ def nonfinite_field(obj: Any, where: str = "") -> str | None:
     """
     if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
         name = type(obj).__name__
-        finite = getattr(type(obj), "CACHE_FINITE", frozenset())
+        finite: frozenset[str] = getattr(type(obj), "CACHE_FINITE", frozenset())
         for f in dataclasses.fields(obj):
             value = getattr(obj, f.name)
             if f.name in finite and _nonfinite(value):
