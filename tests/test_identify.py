@@ -30,7 +30,9 @@ from rewardlfd.hoap3 import (
     robot_mass_kg,
     savgol_derivatives,
 )
+from rewardlfd.hoap3._mass import read_mass_properties
 from rewardlfd.model import Chain, hoap3_table1
+from rewardlfd.util.paths import hoap3_file
 
 # Small DE for tests: enough to reach the valley of the cost, not to polish the last 0.1 mm.
 QUICK = {"popsize": 8, "maxiter": 60, "profile_points": 3, "compare_segments": False}
@@ -98,12 +100,20 @@ def test_liftoff_and_torque_limit_by_hand() -> None:
     assert lumped_torque_limits(4.4, 8.8)[1] == pytest.approx(9.0)
 
 
+def _mass_file(tmp_path: Path, **changes: object) -> Path:
+    """The bundled mass_properties.json with top-level keys replaced."""
+    data = json.loads(hoap3_file("mass_properties.json").read_text(encoding="utf-8"))
+    data.update(changes)
+    f = tmp_path / "m.json"
+    f.write_text(json.dumps(data), encoding="utf-8")
+    return f
+
+
 def test_robot_mass(tmp_path: Path) -> None:
     assert robot_mass_kg(None) == ROBOT_MASS_KG
     assert robot_mass_kg(tmp_path / "missing.json") == ROBOT_MASS_KG
-    f = tmp_path / "m.json"
-    f.write_text(json.dumps({"links": {"a": [{"mass": 1.5}, {"mass": 2.0}]}}))
-    assert robot_mass_kg(f) == pytest.approx(3.5)
+    f = _mass_file(tmp_path)
+    assert robot_mass_kg(f) == pytest.approx(read_mass_properties(f).total_mass)
     f.write_text("{nope")
     with pytest.raises(InputError, match="valid JSON"):
         robot_mass_kg(f)
@@ -111,14 +121,14 @@ def test_robot_mass(tmp_path: Path) -> None:
 
 def test_manual_mass_ratios_by_hand(tmp_path: Path) -> None:
     assert manual_mass_ratios(None) == MANUAL_MASS_RATIOS
-    leg = [{"mass": m} for m in (0.1, 0.2, 0.5, 0.3, 0.2, 0.1)]
-    f = tmp_path / "m.json"
-    f.write_text(json.dumps({"links": {"left_leg": leg, "right_leg": leg, "body": [{"mass": 3}]}}))
-    # m1 = 2 × 0.3, m2 = 2 × 0.5, m3 = 3 + 2 × (0.1 + 0.2) (feet and ankles stay on the ground)
-    assert manual_mass_ratios(f) == pytest.approx((0.6 / 3.6, 1.0 / 3.6))
-    f.write_text(json.dumps({"links": {"body": [{"mass": 3}]}}))
-    with pytest.raises(InputError, match="left_leg and right_leg"):
-        manual_mass_ratios(f)
+    f = _mass_file(tmp_path)
+    props = read_mass_properties(f)
+    legs = [[link.mass for link in props.links[s]] for s in ("left_leg", "right_leg")]
+    m1, m2 = sum(leg[3] for leg in legs), sum(leg[2] for leg in legs)
+    # feet and ankles (leg links 5 and 6) stay on the ground
+    m3 = props.total_mass - m1 - m2 - sum(leg[4] + leg[5] for leg in legs)
+    assert manual_mass_ratios(f) == pytest.approx((m1 / m3, m2 / m3))
+    assert manual_mass_ratios(f) == pytest.approx(MANUAL_MASS_RATIOS, rel=1e-3)
 
 
 def test_manual_ratios_are_held() -> None:

@@ -45,7 +45,6 @@ and the whole motion is fitted and reported alongside.
 
 from __future__ import annotations
 
-import json
 import math
 import time
 import warnings
@@ -62,6 +61,7 @@ from rewardlfd.hoap3._derivatives import DEFAULT_POLYORDER, DEFAULT_WINDOW, savg
 from rewardlfd.hoap3._determinacy import ParameterDeterminacy, determinacy, identifiability_notes
 from rewardlfd.hoap3._dynamics import FitProblem, mass_scale_deviation, masses_from_search
 from rewardlfd.hoap3._log import read_log, read_zmp
+from rewardlfd.hoap3._mass import read_mass_properties
 from rewardlfd.model import GRAVITY, Chain, hoap3_table1
 from rewardlfd.util.paths import HOAP3_ENV, hoap3_file
 
@@ -381,33 +381,16 @@ def robot_mass_kg(path: str | Path | None = None) -> float:
     Returns
     -------
     float
-        Total mass (kg): the file's ``total_mass_kg``, else the sum of its link masses.
+        The sum of its link masses (kg), which its ``total_mass_kg`` must agree with.
+
+    Raises
+    ------
+    InputError
+        A file that :func:`read_mass_properties` refuses (the full-body model refuses it too).
     """
     if path is None or not Path(path).is_file():
         return ROBOT_MASS_KG
-    try:
-        data = json.loads(Path(path).read_text(encoding="utf-8"))
-    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
-        raise InputError(path, "file", "valid JSON", str(exc)) from None
-    if not isinstance(data, dict):
-        raise InputError(path, "file", "a JSON object", type(data).__name__)
-    if "total_mass_kg" in data:
-        try:
-            total = float(data["total_mass_kg"])
-        except (TypeError, ValueError):
-            raise InputError(
-                path, "total_mass_kg", "a mass in kg", repr(data["total_mass_kg"])[:40]
-            ) from None
-    else:
-        try:
-            total = sum(float(link["mass"]) for limb in data["links"].values() for link in limb)
-        except (KeyError, TypeError, ValueError):
-            raise InputError(
-                path, "total_mass_kg", "a total mass or links with masses (kg)"
-            ) from None
-    if not (math.isfinite(total) and total > 0):
-        raise InputError(path, "total_mass_kg", "a positive mass (kg)", str(total))
-    return total
+    return read_mass_properties(path).total_mass
 
 
 def manual_mass_ratios(path: str | Path | None = None) -> tuple[float, float]:
@@ -426,20 +409,19 @@ def manual_mass_ratios(path: str | Path | None = None) -> tuple[float, float]:
     -------
     (float, float)
         ``m1/m3`` and ``m2/m3``.
+
+    Raises
+    ------
+    InputError
+        A file that :func:`read_mass_properties` refuses.
     """
     if path is None or not Path(path).is_file():
         return MANUAL_MASS_RATIOS
-    try:
-        links = json.loads(Path(path).read_text(encoding="utf-8"))["links"]
-        legs = [[float(link["mass"]) for link in links[side]] for side in ("left_leg", "right_leg")]
-        total = sum(float(link["mass"]) for limb in links.values() for link in limb)
-        m1 = sum(leg[3] for leg in legs)
-        m2 = sum(leg[2] for leg in legs)
-        m3 = total - m1 - m2 - sum(leg[4] + leg[5] for leg in legs)
-    except (json.JSONDecodeError, KeyError, IndexError, TypeError, ValueError):
-        raise InputError(
-            path, "links", "left_leg and right_leg with 6 link masses each (kg)"
-        ) from None
+    props = read_mass_properties(path)
+    legs = [[link.mass for link in props.links[side]] for side in ("left_leg", "right_leg")]
+    m1 = sum(leg[3] for leg in legs)
+    m2 = sum(leg[2] for leg in legs)
+    m3 = props.total_mass - m1 - m2 - sum(leg[4] + leg[5] for leg in legs)
     return (m1 / m3, m2 / m3)
 
 
