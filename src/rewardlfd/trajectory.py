@@ -187,8 +187,9 @@ def plan_zmp(log_path: str | Path, n: int) -> tuple[FloatArray | None, str]:
     Raises
     ------
     InputError
-        If the companion CSV exists but has no ``t_s`` or ``zmp_m`` column or non-numeric
-        values.
+        If the companion CSV exists but is empty, not UTF-8, without a ``t_s`` or ``zmp_m``
+        column, with fewer than two rows, non-numeric or non-finite values, or times that are
+        not seconds from 0 spanning the log (e.g. milliseconds).
     """
     path = Path(log_path)
     if not path.stem.endswith(HOAP3_SUFFIX):
@@ -196,20 +197,46 @@ def plan_zmp(log_path: str | Path, n: int) -> tuple[FloatArray | None, str]:
     csv = path.with_name(path.stem[: -len(HOAP3_SUFFIX)] + ".csv")
     if not csv.is_file():
         return None, ""
-    header = csv.read_text(encoding="utf-8").splitlines()[0].split(",")
+    expected = f"a trajectory CSV of the tool (columns {', '.join(CSV_COLUMNS)})"
+    try:
+        lines = csv.read_text(encoding="utf-8").splitlines()
+    except UnicodeDecodeError:
+        raise InputError(csv, "file", f"{expected} in UTF-8", "bytes that are not UTF-8") from None
+    except OSError as exc:
+        raise InputError(csv, "file", f"a readable {expected}", str(exc.strerror)) from None
+    if not lines or not lines[0].strip():
+        raise InputError(csv, "header", expected, "an empty first line")
+    header = [name.strip() for name in lines[0].split(",")]
     time_column, zmp_column = CSV_COLUMNS[0], "zmp_m"
     for column in (time_column, zmp_column):
         if column not in header:
-            raise InputError(
-                csv,
-                f"column {column!r}",
-                f"a trajectory CSV of the tool (columns {', '.join(CSV_COLUMNS)})",
-                ", ".join(header),
-            )
+            raise InputError(csv, f"column {column!r}", expected, ", ".join(header))
+    rows = [line for line in lines[1:] if line.strip()]
+    if len(rows) < 2:
+        raise InputError(csv, "rows", "at least two samples of the plan", f"{len(rows)} rows")
     try:
-        table = np.loadtxt(csv, delimiter=",", skiprows=1, ndmin=2)
+        table = np.loadtxt(rows, delimiter=",", ndmin=2)
     except ValueError as exc:
         raise InputError(csv, "rows", "numbers in every column", str(exc)) from None
+    if table.shape[1] != len(header):
+        raise InputError(
+            csv, "rows", f"{len(header)} values per row, as the header", str(table.shape[1])
+        )
     t = table[:, header.index(time_column)]
     zmp = table[:, header.index(zmp_column)]
+    if not (np.all(np.isfinite(t)) and np.all(np.isfinite(zmp))):
+        raise InputError(csv, "rows", "finite t_s and zmp_m", "NaN or inf")
+    if not np.all(np.diff(t) > 0):
+        raise InputError(csv, f"column {time_column!r}", "strictly increasing times (s)", "not")
+    # The log is the plan sampled at the log's period: both span the same motion.
+    duration = (n - 1) * LOG_PERIOD_S
+    span = float(t[-1] - t[0])
+    if abs(span - duration) > 0.05 + 0.05 * duration or abs(float(t[0])) > 0.05:
+        raise InputError(
+            csv,
+            f"column {time_column!r}",
+            f"times in seconds from 0 spanning the log's {duration:.3f} s ({n} samples at "
+            f"{1000 * LOG_PERIOD_S:g} ms)",
+            f"{float(t[0]):.6g} to {float(t[-1]):.6g}",
+        )
     return np.interp(np.arange(n) * LOG_PERIOD_S, t, zmp), f"3-link ZMP from {csv.name}"

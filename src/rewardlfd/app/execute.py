@@ -10,8 +10,9 @@ import json
 from pathlib import Path
 from typing import Any
 
+from rewardlfd.errors import InputError
 from rewardlfd.fullbody import Execution, execute_log, replay_recording, table1_zmp, verify_logs
-from rewardlfd.hoap3 import identify_hoap3, read_log
+from rewardlfd.hoap3 import check_support, identify_hoap3, read_log, read_zmp
 from rewardlfd.model import hoap3_table1
 from rewardlfd.report.fig_fullbody import save_frames, save_replay_figure
 from rewardlfd.trajectory import plan_zmp
@@ -23,9 +24,10 @@ def _generated_note(log_path: Path) -> str:
     summary = log_path.resolve().parent.parent / "summary.json"
     try:
         data = json.loads(summary.read_text(encoding="utf-8"))
-    except (OSError, json.JSONDecodeError):
+    except (OSError, ValueError):  # unreadable, not UTF-8, not JSON: no provenance to add
         return ""
-    if isinstance(data, dict) and data.get("demonstrations", {}).get("generated"):
+    demonstrations = data.get("demonstrations") if isinstance(data, dict) else None
+    if isinstance(demonstrations, dict) and demonstrations.get("generated") is True:
         return "a plan learnt from GENERATED human demonstrations (not recorded)"
     return ""
 
@@ -79,6 +81,11 @@ def execution_record(
     replay_zmp = None
     model_settings = None
     if left.is_file() and right.is_file():
+        samples = len(read_log(path).t)
+        measured = read_zmp(left, right)
+        if len(measured) != samples:
+            raise InputError(right, "rows", f"{samples} samples as in {path}", str(len(measured)))
+        check_support(measured, left, right)
         chain_zmp = chains = None
         if identify:
             ident = identify_hoap3(path, left, right, mass_properties=mass_properties)

@@ -473,6 +473,52 @@ def liftoff_index(zmp: ArrayLike, limits: tuple[float, float] = HOAP3_ZMP_LIMITS
     return 0 if outside.size == 0 else int(outside[-1]) + 1
 
 
+_MIN_AFTER_LIFTOFF = 50
+"""Samples the measured ZMP must stay inside the support zone at the end of a stand-up."""
+
+
+def check_support(
+    zmp: ArrayLike,
+    zmp_left: str | Path,
+    zmp_right: str | Path,
+    limits: tuple[float, float] = HOAP3_ZMP_LIMITS_M,
+) -> int:
+    """Return the lift-off of a recorded ZMP; refuse one that never settles in the support zone.
+
+    Parameters
+    ----------
+    zmp : array-like, shape (n,)
+        The mean sagittal ZMP of the two foot files (m).
+    zmp_left, zmp_right : str or Path
+        The files it was read from (named in the error).
+    limits : (lo, hi)
+        Support zone (m).
+
+    Returns
+    -------
+    int
+        :func:`liftoff_index`.
+
+    Raises
+    ------
+    InputError
+        When fewer than 50 samples at the end lie inside the support zone.
+    """
+    z = np.asarray(zmp, dtype=float)
+    lift = liftoff_index(z, limits)
+    if z.size - lift < _MIN_AFTER_LIFTOFF:
+        inside = int(np.count_nonzero((z >= limits[0]) & (z <= limits[1])))
+        raise InputError(
+            f"{zmp_left}, {zmp_right}",
+            "ZMP",
+            f"a stand-up whose ZMP ends inside the support zone {limits[0]:g}..{limits[1]:g} m "
+            f"for at least {_MIN_AFTER_LIFTOFF} samples",
+            f"{z.size - lift} samples after the last one outside ({inside} of {z.size} inside "
+            f"at all, range {float(np.min(z)):.3g}..{float(np.max(z)):.3g} m)",
+        )
+    return lift
+
+
 def _de_fit(
     problem: FitProblem, settings: IdentifySettings, bounds: list[_Bounds]
 ) -> tuple[FloatArray, dict[str, Any]]:
@@ -721,7 +767,8 @@ def identify_hoap3(
     Raises
     ------
     InputError
-        If a file is missing or malformed, or the log and ZMP lengths differ.
+        If a file is missing or malformed, the log and ZMP lengths differ, or the ZMP never
+        settles inside the support zone (:func:`check_support`).
     """
 
     def pick(given: str | Path | None, name: str) -> Path:
@@ -745,6 +792,9 @@ def identify_hoap3(
     zmp = read_zmp(left, right)
     if len(zmp) != len(record.t):
         raise InputError(right, "rows", f"{len(record.t)} samples as in {log_path}", str(len(zmp)))
+    settings = settings or IdentifySettings()
+    if settings.segment == "after_liftoff":
+        check_support(zmp, left, right, settings.zmp_limits_m)
     props = mass_properties if mass_properties is not None else hoap3_file("mass_properties.json")
     result = identify(
         record.t, record.q, zmp, settings, robot_mass_kg(props), manual_mass_ratios(props)
