@@ -518,3 +518,21 @@ def test_c3d_force_platforms_through_ezc3d(tmp_path, five_rise_folder):
         assert trial.grf.plates == ("platform_2", "platform_1")
         # each plate's centre of pressure is at its ankle (x = 0), to float32 storage
         np.testing.assert_allclose(trial.grf.cop_x_right, 0.0, atol=1e-4)
+
+
+@pytest.mark.parametrize("bad", [np.nan, np.inf, 1e30])
+def test_c3d_platform_forces_that_are_not_finite_or_absurd_exclude_the_trial(
+    tmp_path, five_rise_folder, bad
+):
+    folder, _, markers_y_up = five_rise_folder
+    (folder / "P01_T01.trc").unlink()
+    markers = markers_y_up[..., [0, 2, 1]] * np.array([1.0, -1.0, 1.0])  # a Z-up lab
+    half = np.full(markers.shape[0], 0.5 * WEIGHT_KG * 9.81)
+    broken = half.copy()
+    broken[200] = bad
+    feet = [np.median(markers[:, REQUIRED_ROLES.index(f"{s}_ANK")], axis=0) for s in ("L", "R")]
+    _write_c3d_with_plates(folder / "P01_T01.c3d", markers, [half, broken], feet)
+    demos = scan_demonstrations(folder)
+    assert not demos.trials
+    (reason,) = [x.reason for x in demos.excluded]
+    assert "P01_T01.c3d" in reason and "platform_2 force" in reason and "newtons" in reason

@@ -3,11 +3,12 @@
 from __future__ import annotations
 
 import os
+from collections.abc import Callable
 from pathlib import Path
 
 import pytest
 
-from rewardlfd.mocap import DemoSettings, read_trc, sagittal_kinematics
+from rewardlfd.mocap import DemoSettings, read_trc, sagittal_kinematics, scan_demonstrations
 from rewardlfd.mocap._process import segment_rises
 
 OPENCAP = Path(
@@ -49,3 +50,54 @@ def test_the_whole_recording_keeps_its_first_rise() -> None:
     kin = sagittal_kinematics(read_trc(SUBJECT2), DemoSettings())
     rises = segment_rises(kin, DemoSettings())
     assert len(rises) == 5 and all(r.events is not None for r in rises)
+
+
+FORCES4 = OPENCAP / "subject4_STSweakLegs1_grf.mot"
+
+
+def _lab_with_forces(tmp_path: Path, change: Callable[[int, str, float], float]) -> Path:
+    """Subjects 2 and 4 with subject 4's force file rewritten value by value."""
+    folder = tmp_path / "lab"
+    folder.mkdir()
+    (folder / "P02_T01.trc").symlink_to(SUBJECT2)
+    (folder / "P04_T01.trc").symlink_to(OPENCAP / "subject4_STSweakLegs1.trc")
+    (folder / "participants.csv").write_text(
+        "id,weight_kg,height_m\n2,78.2,1.91\n4,62.6,1.68\n", encoding="utf-8"
+    )
+    lines = FORCES4.read_text(encoding="utf-8").splitlines()
+    start = next(i for i, line in enumerate(lines) if line.strip() == "endheader") + 1
+    labels = lines[start].split("\t")
+    out = lines[: start + 1]
+    for row, line in enumerate(lines[start + 1 :]):
+        values = line.split("\t")
+        out.append(
+            "\t".join(
+                repr(change(row, labels[j], float(v))) if v.strip() else v
+                for j, v in enumerate(values)
+            )
+        )
+    (folder / "P04_T01_grf.mot").write_text("\n".join(out) + "\n", encoding="utf-8")
+    return folder
+
+
+def _force(label: str) -> bool:
+    return "force" in label and label[-2:] in ("vx", "vy", "vz")
+
+
+@pytest.mark.skipif(not FORCES4.is_file(), reason="OpenCap recordings not present")
+@pytest.mark.parametrize(
+    "change",
+    [
+        lambda row, label, v: v * 1000.0 if _force(label) else v,  # mN read as N
+        lambda row, label, v: 1e300 if row == 400 and label == "ground_force_1_vy" else v,
+        lambda row, label, v: v * 4.0 if _force(label) else v,  # 4 body weights throughout
+    ],
+    ids=["millinewtons", "1e300", "four-body-weights"],
+)
+def test_implausible_forces_exclude_the_trial_naming_file_and_field(
+    tmp_path: Path, change: Callable[[int, str, float], float]
+) -> None:
+    demos = scan_demonstrations(_lab_with_forces(tmp_path, change))
+    assert {t.participant for t in demos.trials} == {2}
+    reasons = [x.reason for x in demos.excluded if x.participant == 4]
+    assert reasons and all("P04_T01_grf.mot" in r and "force" in r for r in reasons), reasons

@@ -21,6 +21,7 @@ trial's ankle-relative sagittal coordinate (:class:`GroundReaction`).
 
 from __future__ import annotations
 
+import math
 import re
 from dataclasses import dataclass
 from pathlib import Path
@@ -34,8 +35,11 @@ from rewardlfd.mocap._trc import _numeric_rows, _text_lines
 
 __all__ = [
     "LOADED_N",
+    "MAX_BODY_WEIGHTS",
+    "MAX_FORCE_N",
     "ForcePlates",
     "GroundReaction",
+    "check_forces",
     "ground_reaction",
     "read_c3d_forces",
     "read_forces",
@@ -46,6 +50,13 @@ Array = NDArray[np.float64]
 LOADED_N = 20.0
 """A plate (foot) carrying less vertical force than this (N) is unloaded: its centre of pressure
 is undefined (NaN) there; 20 N is ten times the noise of a plate at rest."""
+MAX_FORCE_N = 1e5
+"""Largest force a plate under a person can read (N): ten tonnes-force; beyond it the file is not
+in newtons (millinewtons read as newtons) or is corrupt."""
+MAX_BODY_WEIGHTS = 3.0
+"""Largest vertical force on the feet during a sit-to-stand, in body weights (the recorded rises
+peak at 1.2-1.4)."""
+
 
 _MATCH_DISTANCE_M = 0.25
 _PLATE_COLUMN = re.compile(r"^(?P<plate>.+)_(?P<kind>[vpm])(?P<axis>[xyz])$")
@@ -243,6 +254,7 @@ def read_forces(path: str | Path) -> ForcePlates:
             "finite forces (N)",
             f"{force[tuple(bad)]} at t = {time[bad[0]]:.3f} s",
         )
+    _check_magnitude(path, names, time, force)
     loaded = np.linalg.norm(force, axis=2) > LOADED_N
     if loaded.any() and float(np.nanmedian(np.abs(cop[loaded]))) > 5.0:
         raise InputError(
@@ -252,6 +264,53 @@ def read_forces(path: str | Path) -> ForcePlates:
             f"a median |p| of {float(np.nanmedian(np.abs(cop[loaded]))):.4g} (millimetres?)",
         )
     return ForcePlates(str(path), names, time, force, cop)
+
+
+def _check_magnitude(path: Path, names: tuple[str, ...], time: Array, force: Array) -> None:
+    """Refuse non-finite forces and forces beyond :data:`MAX_FORCE_N`, naming the plate."""
+    bad = np.argwhere(~np.isfinite(force) | (np.abs(force) > MAX_FORCE_N))
+    if bad.size:
+        i, k, axis = (int(v) for v in bad[0])
+        value = float(force[i, k, axis])
+        hint = " (millinewtons?)" if np.isfinite(value) and abs(value) < 1e9 else ""
+        raise InputError(
+            path,
+            f"{names[k]} force {'xyz'[axis]}",
+            f"finite forces in newtons, at most {MAX_FORCE_N:.0e} N",
+            f"{value:.4g} N at t = {float(time[i]):.3f} s{hint}",
+        )
+
+
+def check_forces(grf: GroundReaction, weight_kg: float, gravity: float = 9.81) -> None:
+    """Refuse a ground reaction that no person of this weight rising from a chair produces.
+
+    Parameters
+    ----------
+    grf : GroundReaction
+        The recording's ground reaction.
+    weight_kg : float
+        The participant's body mass (kg).
+    gravity : float, optional
+        m/s².
+
+    Raises
+    ------
+    InputError
+        Naming the force file: a vertical force that is not finite or beyond
+        :data:`MAX_BODY_WEIGHTS` body weights.
+    """
+    fz = np.asarray(grf.fz, dtype=float)
+    limit = MAX_BODY_WEIGHTS * weight_kg * gravity
+    bad = np.flatnonzero(~np.isfinite(fz) | (fz > limit))
+    if bad.size and math.isfinite(limit):
+        value = float(fz[bad[0]])
+        raise InputError(
+            grf.file,
+            "vertical force",
+            f"at most {MAX_BODY_WEIGHTS:g} x the body weight ({limit:.0f} N for {weight_kg:.1f} "
+            "kg) during a sit-to-stand, in newtons",
+            f"{value:.4g} N at sample {int(bad[0])} (peak {float(np.nanmax(fz)):.4g} N)",
+        )
 
 
 def _has_analogs(path: Path) -> bool:
@@ -280,7 +339,8 @@ def read_c3d_forces(path: str | Path) -> ForcePlates | None:
     Raises
     ------
     InputError
-        ezc3d cannot extract the platforms, or a platform's units are unknown.
+        ezc3d cannot extract the platforms, a platform's units are unknown, or a force is not
+        finite or beyond :data:`MAX_FORCE_N`.
     """
     import ezc3d
 
@@ -313,7 +373,9 @@ def read_c3d_forces(path: str | Path) -> ForcePlates | None:
     point_rate = float(np.asarray(c3d["header"]["points"]["frame_rate"], dtype=float))
     time = first / point_rate + np.arange(n) / rate
     names = tuple(f"platform_{k + 1}" for k in range(len(platforms)))
-    return ForcePlates(str(path), names, time, np.stack(forces, axis=1), np.stack(cops, axis=1))
+    force = np.stack(forces, axis=1)
+    _check_magnitude(path, names, time, force)
+    return ForcePlates(str(path), names, time, force, np.stack(cops, axis=1))
 
 
 def _on_grid(plates: ForcePlates, t: Array) -> tuple[Array, Array, str]:

@@ -41,6 +41,7 @@ from rewardlfd.mocap._c3d import C3DMarkers, read_c3d
 from rewardlfd.mocap._dataset import DemoSet, Excluded, Trial
 from rewardlfd.mocap._forces import (
     GroundReaction,
+    check_forces,
     ground_reaction,
     read_c3d_forces,
     read_forces,
@@ -249,6 +250,8 @@ def _rises(
     pid = person.id
     kin, grf = read.kin, read.grf
     weight_n = person.weight_kg * GRAVITY
+    if grf is not None:
+        check_forces(grf, person.weight_kg, GRAVITY)
     rises: list[_Rise] = []
     excluded: list[Excluded] = []
     toe_rel = kin.points[:, 0, 0] - kin.points[:, 1, 0]
