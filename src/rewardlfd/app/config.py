@@ -12,6 +12,7 @@ derived from it (:func:`stage_seeds`), so the stages' seed keys are not part of 
 
 from __future__ import annotations
 
+import os
 import re
 import tomllib
 from pathlib import Path
@@ -28,7 +29,7 @@ from rewardlfd.evaluation._front import FrontSettings
 from rewardlfd.fullbody import FullBodySettings
 from rewardlfd.hoap3 import SEATED_Q, STANDING_Q, IdentifySettings
 from rewardlfd.human import HumanSettings, RtpmSettings
-from rewardlfd.mocap import DemoSettings
+from rewardlfd.mocap import DemoSettings, marker_set_labels
 from rewardlfd.model import hoap3_table1
 from rewardlfd.optimise import EngineSettings
 from rewardlfd.optimise._fitness import check_gains
@@ -53,6 +54,11 @@ _SEEDED_STAGES = ("rtpm", "identify", "engine")
 # commanded joint states, torques, ZMP, reward: measured on a cached MotionResult); three times
 # that covers the fitness tables and numpy's temporaries while it is computed.
 _BYTES_PER_SAMPLE = 64 * 8
+
+
+MAX_STUDY_PAIRS = 1000
+"""Most posture pairs a posture study draws (``engine.study_pairs``)."""
+_WORKERS_PER_CORE = 4
 
 
 class DataConfig(BaseModel):
@@ -350,6 +356,49 @@ def check_config(config: RunConfig, path: str | Path | None = None) -> RunConfig
     for role, label in config.demos.labels.items():
         if not label.strip():
             raise InputError(path, f"demos.labels.{role}", "a non-empty marker label", repr(label))
+    for name, labels in config.demos.label_maps():
+        roles_of: dict[str, list[str]] = {}
+        for role, label in labels.items():
+            roles_of.setdefault(label.strip(), []).append(role)
+        preset = marker_set_labels(name)  # a preset may give two roles one marker on purpose
+        shared = {
+            label: roles
+            for label, roles in roles_of.items()
+            if len(roles) > 1 and any(labels[r] != preset.get(r) for r in roles)
+        }
+        if shared:
+            label, roles = next(iter(shared.items()))
+            raise InputError(
+                path,
+                "demos.labels",
+                f"a marker label of its own for a role the configuration maps (the {name} "
+                "marker set)",
+                f"{label!r} for {', '.join(roles)}",
+            )
+    if engine.n_steps is not None and engine.n_steps != config.rtpm.n_steps:
+        raise InputError(
+            path,
+            "engine.n_steps",
+            f"empty or the human RTPM's rtpm.n_steps ({config.rtpm.n_steps}): the robot's "
+            "reward profiles are compared step by step with the human's",
+            str(engine.n_steps),
+        )
+    if engine.study_pairs > MAX_STUDY_PAIRS:
+        raise InputError(
+            path,
+            "engine.study_pairs",
+            f"at most {MAX_STUDY_PAIRS} posture pairs (each is a full optimisation)",
+            str(engine.study_pairs),
+        )
+    cores = os.cpu_count() or 1
+    if not engine.study_scheduler and engine.study_workers > _WORKERS_PER_CORE * cores:
+        raise InputError(
+            path,
+            "engine.study_workers",
+            f"at most {_WORKERS_PER_CORE} local worker processes per core ({cores} cores here), "
+            "or 0 for one per core",
+            str(engine.study_workers),
+        )
     return config
 
 

@@ -54,7 +54,7 @@ from typing import Any, ClassVar, Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
 from rewardlfd.errors import InputError
 from rewardlfd.hoap3._derivatives import DEFAULT_POLYORDER, DEFAULT_WINDOW, savgol_derivatives
@@ -102,6 +102,12 @@ HOAP3_ZMP_LIMITS_M = (-0.040, 0.068)
 FloatArray = NDArray[np.float64]
 
 _Bounds = tuple[float, float]
+
+
+_LONGEST_LINK_M = 1.0
+_LONGEST_WINDOW = 501
+_SUPPORT_REACH_M = 0.5
+_NARROWEST_SUPPORT_M = 0.01
 
 
 class IdentifySettings(BaseModel):
@@ -167,6 +173,45 @@ class IdentifySettings(BaseModel):
     torque_limit_nm: tuple[float, float, float] | None = None
     zmp_limits_m: tuple[float, float] = HOAP3_ZMP_LIMITS_M
     profile_points: int = Field(default=15, ge=3, le=1000)
+
+    @field_validator("length_bounds_m")
+    @classmethod
+    def _lengths(cls, v: tuple[_Bounds, _Bounds, _Bounds]) -> tuple[_Bounds, _Bounds, _Bounds]:
+        for lo, hi in v:
+            if not (math.isfinite(hi) and 0 < lo < hi <= _LONGEST_LINK_M):
+                raise ValueError(
+                    f"every pair must satisfy 0 < lo < hi <= {_LONGEST_LINK_M:g} m (the HOAP-3 "
+                    f"is 0.6 m tall), got ({lo}, {hi})"
+                )
+        return v
+
+    @field_validator("savgol_window")
+    @classmethod
+    def _window(cls, v: int) -> int:
+        if v > _LONGEST_WINDOW:
+            raise ValueError(
+                f"must be at most {_LONGEST_WINDOW} samples ({_LONGEST_WINDOW * 2e-3:g} s of the "
+                f"2 ms log; a longer window smooths the stand-up away), got {v}"
+            )
+        return v
+
+    @field_validator("zmp_limits_m")
+    @classmethod
+    def _support(cls, v: tuple[float, float]) -> tuple[float, float]:
+        lo, hi = v
+        if (
+            not (
+                math.isfinite(lo)
+                and math.isfinite(hi)
+                and -_SUPPORT_REACH_M <= lo < hi <= _SUPPORT_REACH_M
+            )
+            or hi - lo < _NARROWEST_SUPPORT_M
+        ):
+            raise ValueError(
+                f"must be (lo, hi) within ±{_SUPPORT_REACH_M:g} m and at least "
+                f"{1000 * _NARROWEST_SUPPORT_M:g} mm apart (a foot's support), got {v}"
+            )
+        return v
 
     @model_validator(mode="after")
     def _check(self) -> IdentifySettings:

@@ -32,11 +32,13 @@ of the typicality over the RTPM's own trials (:func:`rewardlfd.markov.typicality
 
 from __future__ import annotations
 
+import math
+import re
 from typing import Literal
 
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
-__all__ = ["EngineSettings"]
+__all__ = ["EngineSettings", "check_scheduler_address"]
 
 _MOTION_S = 2.972  # the HOAP-3 stand-up log: 1487 samples 2 ms apart (rewardlfd.hoap3.MOTION_S)
 
@@ -66,6 +68,45 @@ def check_horizon(v: object) -> int | str:
     raise ValueError(
         f'horizon must be a positive integer (RTPM steps; 1 = one-step) or "open_loop", got {v!r}'
     )
+
+
+_SMALLEST_PRIOR = 1e-3
+"""Least typicality prior (counts and width in bins)."""
+_LARGEST_ANGLE_RAD = 2 * math.pi
+_LARGEST_LIFTOFF_RISE_M = 0.05
+_SCHEDULER_ADDRESS = re.compile(
+    r"^(?:(?P<scheme>tcp|tls|ucx|ws|wss)://)?(?P<host>\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9.-]+)"
+    r":(?P<port>[0-9]{1,5})/?$"
+)
+
+
+def check_scheduler_address(address: str) -> str:
+    """Return a dask scheduler address if it is one (``[scheme://]host:port``), empty allowed.
+
+    Parameters
+    ----------
+    address : str
+        E.g. ``tcp://127.0.0.1:8786``; ``""`` for none.
+
+    Returns
+    -------
+    str
+        ``address``, unchanged.
+
+    Raises
+    ------
+    ValueError
+        When it is not of that form or the port is outside 1..65535.
+    """
+    if not address:
+        return address
+    match = _SCHEDULER_ADDRESS.match(address)
+    if match is None or not 1 <= int(match["port"]) <= 65535:
+        raise ValueError(
+            "a dask scheduler address [scheme://]host:port with scheme tcp, tls, ucx, ws or wss "
+            f"(e.g. tcp://127.0.0.1:8786), got {address!r}"
+        )
+    return address
 
 
 class EngineSettings(BaseModel):
@@ -249,6 +290,43 @@ class EngineSettings(BaseModel):
     verify_hoap3_dir: str = ""
     study_scheduler: str = ""
     n_permutations: int = Field(default=1000, ge=1, le=1_000_000)
+
+    @field_validator("typicality_prior_counts", "typicality_prior_width_bins")
+    @classmethod
+    def _usable_prior(cls, v: float) -> float:
+        # a prior of (almost) nothing divides by (almost) zero in the typicality's density
+        if not v >= _SMALLEST_PRIOR:
+            raise ValueError(f"must be at least {_SMALLEST_PRIOR:g}, got {v:g}")
+        return v
+
+    @field_validator("via_bounds_rad")
+    @classmethod
+    def _finite_via_bounds(
+        cls, v: tuple[tuple[float, float], ...] | None
+    ) -> tuple[tuple[float, float], ...] | None:
+        if v is not None:
+            for pair in v:
+                if not all(math.isfinite(x) and abs(x) <= _LARGEST_ANGLE_RAD for x in pair):
+                    raise ValueError(
+                        f"every bound must be a finite angle within ±{_LARGEST_ANGLE_RAD:.4f} rad "
+                        f"(±2π), got {pair}"
+                    )
+        return v
+
+    @field_validator("liftoff_rise_m")
+    @classmethod
+    def _liftoff_rise(cls, v: float) -> float:
+        if not v <= _LARGEST_LIFTOFF_RISE_M:
+            raise ValueError(
+                f"must be at most {_LARGEST_LIFTOFF_RISE_M:g} m (a fallback of lift-off: a "
+                f"small part of the hip's rise in the stand-up), got {v:g}"
+            )
+        return v
+
+    @field_validator("study_scheduler")
+    @classmethod
+    def _scheduler(cls, v: str) -> str:
+        return check_scheduler_address(v)
 
     @field_validator("kp", "kd")
     @classmethod
