@@ -8,8 +8,17 @@ from pathlib import Path
 import pytest
 
 from rewardlfd.app.config import RunConfig
-from rewardlfd.app.sweep import SweepConfig, plan_sweep, reusable_cell
+from rewardlfd.app.sweep import (
+    SweepConfig,
+    load_sweep_config,
+    open_client,
+    plan_sweep,
+    reusable_cell,
+    sweep,
+)
+from rewardlfd.errors import InputError
 from rewardlfd.util import cache
+from rewardlfd.util.outdir import output_lock
 
 
 @pytest.fixture(scope="module")
@@ -100,3 +109,34 @@ def test_a_stored_cell_with_missing_fields_is_recomputed(tmp_path: Path) -> None
     assert reusable_cell(forged, ("imitation",)) is None
     forged.write_text(json.dumps({**good, "status": "failed"}), encoding="utf-8")
     assert reusable_cell(forged, ("imitation",)) is None
+
+
+def test_a_sweep_of_too_many_cells_is_refused(tmp_path: Path) -> None:
+    text = "seeds = [" + ", ".join(str(s) for s in range(1000)) + "]\npostures = 10000\n"
+    path = tmp_path / "s.toml"
+    path.write_text(text, encoding="utf-8")
+    with pytest.raises(InputError, match=r"s\.toml.*at most 100000 cells"):
+        load_sweep_config(path)
+
+
+def test_a_sweep_into_a_folder_another_sweep_writes_is_refused(tmp_path: Path) -> None:
+    out = tmp_path / "out"
+    out.mkdir()
+    with output_lock(out), pytest.raises(InputError, match=r"out: output folder.*in use"):
+        sweep(SweepConfig(), RunConfig(), out)
+
+
+@pytest.mark.parametrize("address", ["not a url", "tcp://host", "tcp://127.0.0.1:99999"])
+def test_a_scheduler_that_is_not_an_address_is_refused(tmp_path: Path, address: str) -> None:
+    with pytest.raises(InputError, match=r"--scheduler"):
+        sweep(SweepConfig(), RunConfig(), tmp_path / "out", scheduler=address)
+
+
+def test_an_unreachable_scheduler_is_an_error_after_the_timeout() -> None:
+    import time
+
+    start = time.perf_counter()
+    with pytest.raises(InputError, match=r"--scheduler.*no answer"):
+        with open_client("tcp://127.0.0.1:1", timeout_s=1.0):
+            pass
+    assert time.perf_counter() - start < 20.0

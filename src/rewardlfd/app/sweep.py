@@ -43,7 +43,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from rewardlfd import hoap3
 from rewardlfd import mocap as demos
@@ -54,10 +54,12 @@ from rewardlfd.app.verify import fullbody_verifier
 from rewardlfd.errors import InputError
 from rewardlfd.model import hoap3_limits, hoap3_table1
 from rewardlfd.optimise import EngineSettings, default_postures, make_problem, synthetic_template
+from rewardlfd.optimise._settings import check_scheduler_address
 from rewardlfd.optimise._study import draw_postures
 from rewardlfd.util import cache
 from rewardlfd.util.extras import require
 from rewardlfd.util.io import atomic_open, atomic_write_json, atomic_write_text, json_ready
+from rewardlfd.util.outdir import output_lock
 
 if TYPE_CHECKING:
     from rewardlfd.app.config import RunConfig
@@ -65,7 +67,9 @@ if TYPE_CHECKING:
     from rewardlfd.optimise import HumanTemplate, MotionResult
 
 __all__ = [
+    "MAX_CELLS",
     "METHODS",
+    "SCHEDULER_TIMEOUT_S",
     "Cell",
     "StudyTasks",
     "SweepConfig",
@@ -89,6 +93,11 @@ METHODS = ("imitation", "innovation", "combined")
 
 Method = Literal["imitation", "innovation", "combined"]
 GridValue = bool | int | float | str
+
+MAX_CELLS = 100_000
+"""Most cells a sweep may have (each is one or more optimisations)."""
+SCHEDULER_TIMEOUT_S = 10.0
+"""How long to wait for a scheduler given by its address before giving up (s)."""
 
 _GRID_SECTIONS = ("engine", "robot", "identify", "rtpm", "demos", "data")
 
@@ -156,6 +165,15 @@ class SweepConfig(BaseModel):
             if not values:
                 raise ValueError(f"grid key {key!r} has no values")
         return value
+
+    @model_validator(mode="after")
+    def _size(self) -> SweepConfig:
+        if self.n_cells > MAX_CELLS:
+            raise ValueError(
+                f"a sweep of at most {MAX_CELLS} cells (grid combinations x seeds x posture "
+                f"pairs), got {self.n_cells:.3g}"
+            )
+        return self
 
     @property
     def n_cells(self) -> int:
@@ -559,7 +577,11 @@ def posture_pair(
 
 
 @contextmanager
-def open_client(scheduler: str | None = None, workers: int | None = None) -> Iterator[Any]:
+def open_client(
+    scheduler: str | None = None,
+    workers: int | None = None,
+    timeout_s: float = SCHEDULER_TIMEOUT_S,
+) -> Iterator[Any]:
     """Open a ``dask.distributed`` client of a running scheduler, or of a new local cluster.
 
     Parameters
@@ -569,11 +591,19 @@ def open_client(scheduler: str | None = None, workers: int | None = None) -> Ite
         :class:`~distributed.LocalCluster` on 127.0.0.1 that is closed afterwards.
     workers : int, optional
         Workers of the local cluster (default: the machine's cores), one thread each.
+    timeout_s : float, optional
+        How long to try to reach ``scheduler``.
 
     Yields
     ------
     distributed.Client
         The client.
+
+    Raises
+    ------
+    InputError
+        ``scheduler`` is not an address ``[scheme://]host:port``, or no scheduler answers there
+        within ``timeout_s``.
     """
     import os
 
@@ -581,7 +611,18 @@ def open_client(scheduler: str | None = None, workers: int | None = None) -> Ite
     Client, LocalCluster = distributed.Client, distributed.LocalCluster
 
     if scheduler:
-        with Client(scheduler, timeout="30s") as client:
+        expected = "a reachable dask scheduler address [scheme://]host:port"
+        try:
+            check_scheduler_address(scheduler)
+        except ValueError as exc:
+            raise InputError(None, "--scheduler", expected, str(exc)) from None
+        try:
+            client = Client(scheduler, timeout=f"{timeout_s}s")
+        except (OSError, TimeoutError) as exc:
+            raise InputError(
+                None, "--scheduler", expected, f"no answer from {scheduler} within {timeout_s:g} s"
+            ) from exc
+        with client:
             yield client
         return
     n = workers or os.cpu_count() or 1
@@ -804,12 +845,38 @@ def sweep(
     -------
     SweepResult
         The table and the counts.
+
+    Raises
+    ------
+    InputError
+        Another sweep or run is writing into ``out_dir``, or ``scheduler`` cannot be reached.
     """
     pd = require("pandas", "sweep", "a sweep (its table)")
     require("pyarrow", "sweep", "a sweep (its parquet file)")
     require("distributed", "sweep", "a sweep (its dask.distributed tasks)")
+    if scheduler:
+        try:
+            check_scheduler_address(scheduler)
+        except ValueError as exc:
+            raise InputError(None, "--scheduler", "a dask scheduler address", str(exc)) from None
 
     out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    with output_lock(out):
+        return _sweep(pd, config, base, out, data_dir, scheduler, workers, progress)
+
+
+def _sweep(
+    pd: Any,
+    config: SweepConfig,
+    base: RunConfig,
+    out: Path,
+    data_dir: str | Path | None,
+    scheduler: str | None,
+    workers: int | None,
+    progress: Callable[[int, int], None] | None,
+) -> SweepResult:
+    """Run a sweep into ``out``, whose lock the caller holds (see :func:`sweep`)."""
     cells_dir = out / "cells"
     cells_dir.mkdir(parents=True, exist_ok=True)
     prep_start = time.perf_counter()
@@ -1085,6 +1152,10 @@ class StudyTasks:
             except (OSError, RuntimeError, TimeoutError) as exc:
                 self._error = exc
         error = self._error
+        if isinstance(error, InputError) and self.scheduler:
+            raise InputError(
+                None, "engine.study_scheduler", "a reachable dask scheduler", self.scheduler
+            ) from error
         if not isinstance(error, OSError | RuntimeError | TimeoutError):
             raise error if error is not None else RuntimeError("the study's dask client is closed")
         if self.scheduler:
