@@ -101,3 +101,43 @@ def test_implausible_forces_exclude_the_trial_naming_file_and_field(
     assert {t.participant for t in demos.trials} == {2}
     reasons = [x.reason for x in demos.excluded if x.participant == 4]
     assert reasons and all("P04_T01_grf.mot" in r and "force" in r for r in reasons), reasons
+
+
+def _within(seconds: float, work: Callable[[], object]) -> BaseException | None:
+    """Run ``work`` in a thread; the exception it raised (fails the test when it hangs)."""
+    import threading
+
+    caught: list[BaseException] = []
+
+    def target() -> None:
+        try:
+            work()
+        except BaseException as exc:  # handed to the test
+            caught.append(exc)
+
+    thread = threading.Thread(target=target, daemon=True)
+    thread.start()
+    thread.join(seconds)
+    assert not thread.is_alive(), "hangs"
+    return caught[0] if caught else None
+
+
+@pytest.mark.parametrize("kind", ["fifo", "dev-zero", "huge"])
+def test_a_participants_table_that_is_no_regular_small_file_is_refused(
+    tmp_path: Path, kind: str
+) -> None:
+    from rewardlfd.errors import InputError
+    from rewardlfd.mocap import read_participants
+
+    table = tmp_path / "participants.csv"
+    if kind == "fifo":
+        os.mkfifo(table)
+    elif kind == "dev-zero":
+        table.symlink_to("/dev/zero")
+    else:
+        with table.open("w", encoding="utf-8") as handle:
+            handle.write("id,weight_kg,height_m\n")
+            handle.truncate(200 * 1024 * 1024)
+    error = _within(10.0, lambda: read_participants(table))
+    assert isinstance(error, InputError) and "participants.csv" in str(error)
+    assert "regular file" in str(error) or "at most" in str(error)

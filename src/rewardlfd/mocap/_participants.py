@@ -28,6 +28,7 @@ import fnmatch
 import io
 import math
 import re
+import stat
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -200,6 +201,32 @@ def _decode(path: Path, raw: bytes) -> str:
         return raw.decode("latin-1")
 
 
+MAX_TABLE_BYTES = 10 * 1024 * 1024
+"""Largest participants table read (bytes): a table of people, not a data file."""
+
+
+def _read_table_bytes(path: Path) -> bytes:
+    """Return a regular file's bytes, at most :data:`MAX_TABLE_BYTES` (never a pipe or device)."""
+    expected = f"a readable CSV file (a regular file of at most {MAX_TABLE_BYTES // 2**20} MiB)"
+    try:
+        info = path.stat()  # follows a symbolic link to what it names
+    except OSError as exc:
+        raise InputError(path, "participants table", expected, str(exc.strerror)) from None
+    if not stat.S_ISREG(info.st_mode):
+        kind = "a folder" if stat.S_ISDIR(info.st_mode) else "a pipe, device or socket"
+        raise InputError(path, "participants table", expected, f"not a regular file ({kind})")
+    if info.st_size > MAX_TABLE_BYTES:
+        raise InputError(path, "participants table", expected, f"{info.st_size} bytes")
+    try:
+        with path.open("rb") as handle:
+            raw = handle.read(MAX_TABLE_BYTES + 1)
+    except OSError as exc:
+        raise InputError(path, "participants table", expected, str(exc.strerror)) from None
+    if len(raw) > MAX_TABLE_BYTES:
+        raise InputError(path, "participants table", expected, "a file that keeps growing")
+    return raw
+
+
 def read_participants(path: str | Path) -> dict[int, Participant]:
     """Read the participants table.
 
@@ -217,16 +244,14 @@ def read_participants(path: str | Path) -> dict[int, Participant]:
     Raises
     ------
     InputError
-        The file is missing or unreadable, not text, a column is missing, a row has more fields
+        The file is missing or unreadable, not a regular file (a pipe, a device), larger than
+        :data:`MAX_TABLE_BYTES`, not text, a column is missing, a row has more fields
         than the header, a value is not a plausible number (weight 20-300 kg, height 1.0-2.5 m;
         NaN is rejected; a blank cell, which asks for an estimate, only in a table with a
         ``file`` column or for a participant whose recordings give the value), or an id repeats.
     """
     path = Path(path)
-    try:
-        raw = path.read_bytes()
-    except OSError as exc:
-        raise InputError(path, "participants table", "a readable CSV file", str(exc)) from exc
+    raw = _read_table_bytes(path)
     text = _decode(path, raw)
     reader = csv.DictReader(io.StringIO(text), restkey=_EXTRA)
     header = [name.strip() for name in (reader.fieldnames or [])]
