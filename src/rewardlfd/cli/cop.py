@@ -13,7 +13,8 @@ from typing import Any
 from rewardlfd.app.config import load_config
 from rewardlfd.errors import InputError
 from rewardlfd.human import cop_summary, recording_cop
-from rewardlfd.mocap import DemoSettings, force_file_beside
+from rewardlfd.mocap import DemoSettings, force_file_beside, read_recording
+from rewardlfd.mocap._participants import _HEIGHT_RANGE_M, _WEIGHT_RANGE_KG
 
 __all__ = ["register"]
 
@@ -48,8 +49,21 @@ def register(sub: Any) -> None:
     cop.set_defaults(handler=_cop)
 
 
+def _check_person(weight_kg: float, height_m: float) -> None:
+    """Refuse a mass or height no participant has, naming the option (before any file is read)."""
+    for option, value, (lo, hi), unit in (
+        ("--weight", weight_kg, _WEIGHT_RANGE_KG, "kg"),
+        ("--height", height_m, _HEIGHT_RANGE_M, "m"),
+    ):
+        if not lo <= value <= hi:  # NaN fails too
+            raise InputError(
+                None, option, f"a person's {option[2:]} within {lo:g}-{hi:g} {unit}", str(value)
+            )
+
+
 def _cop(args: argparse.Namespace) -> int:
 
+    _check_person(args.weight, args.height)
     config = load_config(args.config)
     forces = args.forces
     if forces is None and args.file.suffix.lower() == ".trc":
@@ -70,7 +84,9 @@ def _cop(args: argparse.Namespace) -> int:
     payload: dict[str, Any] = {
         "file": result.file,
         "forces": result.forces,
-        "generated": result.generated,
+        # generated or not as the recording itself says, as the run reads it (a marker file
+        # beside it does not relabel recorded data)
+        "generated": read_recording(args.file).generated,
         "segment_table": config.human.segment_table,
         "seat_off": [{"rise": r, "t_s": t, "source": s} for r, t, s in result.seat_off],
         "excluded": list(result.excluded),
