@@ -536,3 +536,13 @@ def test_c3d_platform_forces_that_are_not_finite_or_absurd_exclude_the_trial(
     assert not demos.trials
     (reason,) = [x.reason for x in demos.excluded]
     assert "P01_T01.c3d" in reason and "platform_2 force" in reason and "newtons" in reason
+
+
+def test_a_marker_label_on_two_columns_excludes_the_trial_naming_it(tmp_path, five_rise_folder):
+    folder, _, markers = five_rise_folder
+    twice = np.concatenate([markers, markers[:, [REQUIRED_ROLES.index("R_KNE")]] + 0.05], axis=1)
+    write_trc(folder / "P01_T02.trc", (*REQUIRED_ROLES, "R_KNE"), twice)
+    demos = scan_demonstrations(folder)
+    assert {Path(t.file).name for t in demos.trials} == {"P01_T01.trc"}
+    (reason,) = [x.reason for x in demos.excluded]
+    assert "P01_T02.trc" in reason and "R_KNE" in reason and "2 columns" in reason

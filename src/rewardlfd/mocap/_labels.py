@@ -168,18 +168,26 @@ def resolve_labels(
     Raises
     ------
     InputError
-        A required role is missing; the message lists the missing roles, their expected labels
-        and the labels the file has.
+        A required role is missing (the message lists the missing roles, their expected labels
+        and the labels the file has), or a role's label names more than one column.
     """
     normalised = [label.strip().upper() for label in labels]
     bare = [label.rsplit(":", 1)[-1] for label in normalised]
     found: dict[str, int] = {}
     for role in ALL_ROLES:
         wanted = label_map.get(role, role).strip().upper()
-        if wanted in normalised:
-            found[role] = normalised.index(wanted)
-        elif wanted in bare:
-            found[role] = bare.index(wanted)
+        names = normalised if wanted in normalised else bare
+        columns = [i for i, name in enumerate(names) if name == wanted]
+        if len(columns) > 1:
+            raise InputError(
+                file,
+                f"marker {label_map.get(role, role)}",
+                f"one column per marker label (for the role {role})",
+                f"{len(columns)} columns labelled {labels[columns[0]].strip()!r} (columns "
+                f"{', '.join(str(i + 1) for i in columns)})",
+            )
+        if columns:
+            found[role] = columns[0]
     missing = [role for role in required if role not in found]
     if missing:
         expected = ", ".join(
