@@ -546,3 +546,13 @@ def test_a_marker_label_on_two_columns_excludes_the_trial_naming_it(tmp_path, fi
     assert {Path(t.file).name for t in demos.trials} == {"P01_T01.trc"}
     (reason,) = [x.reason for x in demos.excluded]
     assert "P01_T02.trc" in reason and "R_KNE" in reason and "2 columns" in reason
+
+
+def test_coordinates_beyond_any_lab_are_a_units_error_not_invisible_markers(
+    tmp_path, five_rise_folder
+):
+    folder, _, markers = five_rise_folder
+    write_trc(folder / "P01_T02.trc", REQUIRED_ROLES, markers * 1e300)
+    reasons = {Path(x.file).name: x.reason for x in scan_demonstrations(folder).excluded}
+    assert "never visible" not in reasons["P01_T02.trc"]
+    assert "Units" in reasons["P01_T02.trc"] and "coordinates up to" in reasons["P01_T02.trc"]

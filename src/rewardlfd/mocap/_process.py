@@ -413,7 +413,8 @@ def sagittal_kinematics(markers: C3DMarkers, settings: DemoSettings) -> Kinemati
     n_req = len(roles)
     _check_marker_values(raw[:, :n_req], labels, roles, file)
     index = {role: i for i, role in enumerate(every)}
-    shank = np.linalg.norm(raw[:, index["R_KNE"]] - raw[:, index["R_ANK"]], axis=1)
+    with np.errstate(over="ignore", invalid="ignore"):  # coordinates beyond any lab: below
+        shank = np.linalg.norm(raw[:, index["R_KNE"]] - raw[:, index["R_ANK"]], axis=1)
     shank_median = float(np.nanmedian(shank)) if np.isfinite(shank).any() else np.nan
     lo, hi = settings.shank_range_m
     if not lo <= shank_median <= hi:
@@ -422,11 +423,16 @@ def sagittal_kinematics(markers: C3DMarkers, settings: DemoSettings) -> Kinemati
             hint = " (the coordinates look like millimetres)"
         elif np.isfinite(shank_median) and lo <= shank_median * 1e3 <= hi:
             hint = " (the coordinates look like metres)"
-        found = (
-            "R_ANK and R_KNE never visible in the same frame"
-            if not np.isfinite(shank_median)
-            else f"units {markers.units!r} giving {shank_median:.4g} m{hint}"
-        )
+        both = np.isfinite(raw[:, index["R_KNE"]]).all(axis=1) & np.isfinite(
+            raw[:, index["R_ANK"]]
+        ).all(axis=1)
+        if np.isfinite(shank_median):
+            found = f"units {markers.units!r} giving {shank_median:.4g} m{hint}"
+        elif both.any():  # both seen, yet their distance overflows: coordinates beyond any lab
+            largest = float(np.max(np.abs(raw[both][:, [index["R_KNE"], index["R_ANK"]]])))
+            found = f"units {markers.units!r} giving coordinates up to {largest:.4g}"
+        else:
+            found = "R_ANK and R_KNE never visible in the same frame"
         raise InputError(
             file,
             "POINT:UNITS" if Path(file).suffix.lower() == ".c3d" else "Units",
