@@ -141,3 +141,25 @@ def test_a_participants_table_that_is_no_regular_small_file_is_refused(
     error = _within(10.0, lambda: read_participants(table))
     assert isinstance(error, InputError) and "participants.csv" in str(error)
     assert "regular file" in str(error) or "at most" in str(error)
+
+
+def _ending_at(tmp_path: Path, end_s: float) -> Path:
+    lines = SUBJECT2.read_text(encoding="utf-8").splitlines()
+    head, body = lines[:6], [line for line in lines[6:] if line.strip()]
+    keep = [line for line in body if float(line.split("\t")[1]) <= end_s + 1e-9]
+    counts = head[2].split("\t")
+    counts[2] = str(len(keep))
+    head[2] = "\t".join(counts)
+    out = tmp_path / f"P02_T01_to_{end_s:g}s.trc"
+    out.write_text("\n".join(head + keep) + "\n", encoding="utf-8")
+    return out
+
+
+@pytest.mark.skipif(not SUBJECT2.is_file(), reason="OpenCap recordings not present")
+def test_a_recording_ending_mid_rise_says_so_not_no_movement(tmp_path: Path) -> None:
+    from rewardlfd.errors import InputError
+
+    kin = sagittal_kinematics(read_trc(_ending_at(tmp_path, 0.5)), DemoSettings())
+    with pytest.raises(InputError, match="ends during the rise") as info:
+        segment_rises(kin, DemoSettings())
+    assert "no movement" not in str(info.value)

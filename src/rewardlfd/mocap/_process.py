@@ -577,12 +577,24 @@ def segment_rises(kin: Kinematics, settings: DemoSettings) -> tuple[Rise, ...]:
     """
     knee_range = float(np.ptp(kin.q[:, 1]))
     if knee_range < settings.min_knee_range_rad:
+        pelvis = kin.points[:, 3, 1]
+        tail = max(2, round(_QUIET_RUN_S * kin.rate_hz))
+        rising = float(np.median(np.gradient(pelvis, 1.0 / kin.rate_hz)[-tail:]))
+        risen = float(pelvis[-1] - np.min(pelvis))
+        if risen > settings.seat_off_rise_m and rising > settings.seat_off_speed_m_s:
+            found = (
+                f"the recording ends during the rise: the pelvis is {100 * risen:.1f} cm up and "
+                f"still rising ({rising:.2f} m/s) at the last frame, the knee angle spans only "
+                f"{np.degrees(knee_range):.1f}°"
+            )
+        else:
+            found = f"no movement: the knee angle spans {np.degrees(knee_range):.1f}°"
         raise InputError(
             kin.file,
             "movement",
             f"a sit-to-stand with a knee range of at least "
             f"{np.degrees(settings.min_knee_range_rad):.0f}°",
-            f"no movement: the knee angle spans {np.degrees(knee_range):.1f}°",
+            found,
         )
     z = kin.points[:, 3, 1]
     z_sit, z_stand = (float(v) for v in np.percentile(z, [5, 95]))
