@@ -423,13 +423,13 @@ def sagittal_kinematics(markers: C3DMarkers, settings: DemoSettings) -> Kinemati
             hint = " (the coordinates look like millimetres)"
         elif np.isfinite(shank_median) and lo <= shank_median * 1e3 <= hi:
             hint = " (the coordinates look like metres)"
-        both = np.isfinite(raw[:, index["R_KNE"]]).all(axis=1) & np.isfinite(
+        seen = np.isfinite(raw[:, index["R_KNE"]]).all(axis=1) & np.isfinite(
             raw[:, index["R_ANK"]]
         ).all(axis=1)
         if np.isfinite(shank_median):
             found = f"units {markers.units!r} giving {shank_median:.4g} m{hint}"
-        elif both.any():  # both seen, yet their distance overflows: coordinates beyond any lab
-            largest = float(np.max(np.abs(raw[both][:, [index["R_KNE"], index["R_ANK"]]])))
+        elif seen.any():  # both seen, yet their distance overflows: coordinates beyond any lab
+            largest = float(np.max(np.abs(raw[seen][:, [index["R_KNE"], index["R_ANK"]]])))
             found = f"units {markers.units!r} giving coordinates up to {largest:.4g}"
         else:
             found = "R_ANK and R_KNE never visible in the same frame"
@@ -579,12 +579,12 @@ def segment_rises(kin: Kinematics, settings: DemoSettings) -> tuple[Rise, ...]:
     if knee_range < settings.min_knee_range_rad:
         pelvis = kin.points[:, 3, 1]
         tail = max(2, round(_QUIET_RUN_S * kin.rate_hz))
-        rising = float(np.median(np.gradient(pelvis, 1.0 / kin.rate_hz)[-tail:]))
-        risen = float(pelvis[-1] - np.min(pelvis))
-        if risen > settings.seat_off_rise_m and rising > settings.seat_off_speed_m_s:
+        end_speed = float(np.median(np.gradient(pelvis, 1.0 / kin.rate_hz)[-tail:]))
+        end_up = float(pelvis[-1] - np.min(pelvis))
+        if end_up > settings.seat_off_rise_m and end_speed > settings.seat_off_speed_m_s:
             found = (
-                f"the recording ends during the rise: the pelvis is {100 * risen:.1f} cm up and "
-                f"still rising ({rising:.2f} m/s) at the last frame, the knee angle spans only "
+                f"the recording ends during the rise: the pelvis is {100 * end_up:.1f} cm up and "
+                f"still rising ({end_speed:.2f} m/s) at the last frame, the knee angle spans only "
                 f"{np.degrees(knee_range):.1f}°"
             )
         else:
