@@ -70,12 +70,10 @@ def _lab_with_forces(tmp_path: Path, change: Callable[[int, str, float], float])
     out = lines[: start + 1]
     for row, line in enumerate(lines[start + 1 :]):
         values = line.split("\t")
-        out.append(
-            "\t".join(
-                repr(change(row, labels[j], float(v))) if v.strip() else v
-                for j, v in enumerate(values)
-            )
-        )
+        changed = [
+            change(row, labels[j], float(v)) if v.strip() else v for j, v in enumerate(values)
+        ]
+        out.append("\t".join("" if v != v else str(v) for v in changed))  # NaN: an empty field
     (folder / "P04_T01_grf.mot").write_text("\n".join(out) + "\n", encoding="utf-8")
     return folder
 
@@ -163,3 +161,13 @@ def test_a_recording_ending_mid_rise_says_so_not_no_movement(tmp_path: Path) -> 
     with pytest.raises(InputError, match="ends during the rise") as info:
         segment_rises(kin, DemoSettings())
     assert "no movement" not in str(info.value)
+
+
+@pytest.mark.skipif(not FORCES4.is_file(), reason="OpenCap recordings not present")
+def test_a_loaded_plate_without_any_centre_of_pressure_says_so(tmp_path: Path) -> None:
+    def no_cop(row: int, label: str, v: float) -> float:
+        return float("nan") if label.startswith("ground_force_1_p") else v
+
+    demos = scan_demonstrations(_lab_with_forces(tmp_path, no_cop))
+    (reason,) = [x.reason for x in demos.excluded if x.participant == 4]
+    assert "ground_force_1 centre of pressure" in reason and "nan cm" not in reason

@@ -441,8 +441,8 @@ def ground_reaction(
     Raises
     ------
     InputError
-        The forces do not cover the recording, no plate is loaded, or the loaded plates cannot
-        be matched to the two feet.
+        The forces do not cover the recording, no plate is loaded, a loaded plate has no centre
+        of pressure, or the loaded plates cannot be matched to the two feet.
     """
     force, cop, note = _on_grid(plates, t)
     fz_plate = force @ up  # (n, k)
@@ -473,7 +473,15 @@ def ground_reaction(
     assignment: dict[str, list[int]] = {"right": [], "left": [], "both": []}
     distances: list[str] = []
     for k in active:
-        centre = horizontal(np.nanmean(cop[loaded[:, k], k], axis=0))
+        where = cop[loaded[:, k], k]
+        if not np.isfinite(where).all(axis=1).any():
+            raise InputError(
+                plates.file,
+                f"{plates.names[k]} centre of pressure",
+                "a centre of pressure where the plate carries load (to tell which foot is on it)",
+                f"none on its {int(loaded[:, k].sum())} loaded samples (every one empty or NaN)",
+            )
+        centre = horizontal(np.nanmean(where[np.isfinite(where).all(axis=1)], axis=0))
         d = np.linalg.norm(feet - centre, axis=1)
         d_mid = float(np.linalg.norm(middle - centre))
         distances.append(
