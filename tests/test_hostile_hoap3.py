@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 from pathlib import Path
 
 import pytest
@@ -32,3 +33,41 @@ def test_a_mass_file_gets_one_verdict_in_identify_and_execute(
     for read in (read_mass_properties, robot_mass_kg, manual_mass_ratios):
         with pytest.raises(InputError, match=rf"mass_properties\.json: {field}: expected"):
             read(f)
+
+
+@pytest.mark.parametrize("column", [10, 20, 23])  # right arm, left arm, waist (1-based)
+def test_an_encoder_value_beyond_a_turn_is_refused_on_every_joint(
+    tmp_path: Path, column: int
+) -> None:
+    from rewardlfd.hoap3 import read_log
+
+    source = hoap3_file("levantate.csv")
+    if source is None:
+        pytest.skip("HOAP-3 recording not present")
+    lines = source.read_text(encoding="utf-8").splitlines()
+    fields = lines[100].split(",")
+    fields[column - 1] = str(2**31 - 1)
+    lines[100] = ",".join(fields)
+    log = tmp_path / "levantate.csv"
+    log.write_text("\n".join(lines) + "\n", encoding="utf-8")
+    with pytest.raises(InputError, match=rf"levantate\.csv: row 101, column {column}: expected"):
+        read_log(log)
+
+
+@pytest.mark.parametrize(
+    ("where", "value", "field"),
+    [("length", 1e9, "link_lengths_m.LEG_LINK2"), ("mass", 1e-12, "links.left_arm[0].mass")],
+)
+def test_link_lengths_and_masses_no_humanoid_has_are_refused(
+    tmp_path: Path, where: str, value: float, field: str
+) -> None:
+    data = json.loads(hoap3_file("mass_properties.json").read_text(encoding="utf-8"))
+    if where == "length":
+        data["link_lengths_m"]["LEG_LINK2"] = value
+    else:
+        data["links"]["left_arm"][0]["mass"] = value
+        data.pop("total_mass_kg", None)
+    f = tmp_path / "mass_properties.json"
+    f.write_text(json.dumps(data), encoding="utf-8")
+    with pytest.raises(InputError, match=re.escape(f"mass_properties.json: {field}: expected")):
+        read_mass_properties(f)

@@ -105,6 +105,9 @@ _DEFAULT_STATUS = ("R", "R", "R", "R")
 # Largest magnitude of a log field: the encoders' counts are 32-bit registers (±180° is only
 # ±37 620 counts), so anything beyond is a corrupt file, not a reading.
 _MAX_FIELD = 2**31 - 1
+# Columns 3-25 (1-based) are joints: none turns beyond half a revolution.
+_FIRST_JOINT = 2
+_MAX_JOINT_COUNTS = 180 * COUNTS_PER_DEGREE
 # Largest magnitude of a foot ZMP (mm): the HOAP-3 sole is about 0.1 m long, so a ZMP a metre
 # from the ankle cannot come from its force sensors.
 _MAX_ZMP_MM = 1000.0
@@ -225,7 +228,8 @@ def read_log(path: str | Path) -> HoapLog:
     ------
     InputError
         If the file is missing, not text or a folder, a row has the wrong number of fields, a
-        field is not an integer (within a 32-bit register) or a letter, the period is not
+        field is not an integer (within a 32-bit register) or a letter, a joint's count is
+        beyond ±180°, the period is not
         positive and the same on every row, or there are fewer than two rows. The message names
         the row (1-based line number) and the column.
     """
@@ -246,7 +250,16 @@ def read_log(path: str | Path) -> HoapLog:
                 f"{N_STATUS_FIELDS} status letters)",
                 f"{len(tokens)} fields",
             )
-        rows.append([_parse_int(path, line_no, k + 1, tok) for k, tok in enumerate(tokens[:25])])
+        row = [_parse_int(path, line_no, k + 1, tok) for k, tok in enumerate(tokens[:25])]
+        for k in range(_FIRST_JOINT, N_INT_FIELDS):
+            if abs(row[k]) > _MAX_JOINT_COUNTS:
+                raise InputError(
+                    path,
+                    f"row {line_no}, column {k + 1}",
+                    f"a joint angle within ±180° (±{_MAX_JOINT_COUNTS} encoder counts)",
+                    f"{row[k]} counts ({row[k] / COUNTS_PER_DEGREE:.4g}°)",
+                )
+        rows.append(row)
         letters = tuple(tok.strip() for tok in tokens[N_INT_FIELDS:])
         for k, letter in enumerate(letters, start=N_INT_FIELDS + 1):
             if len(letter) != 1 or not letter.isalpha():

@@ -58,6 +58,9 @@ REQUIRED_LENGTHS = (
 
 # A manual's total and the sum of its links agree to the rounding of the printed masses.
 _TOTAL_MASS_TOLERANCE_KG = 0.01
+# A link of a humanoid of about 9 kg: a gram to 20 kg; no link longer than a metre.
+_LINK_MASS_KG = (1e-3, 20.0)
+_LONGEST_LINK_M = 1.0
 
 
 @dataclass(frozen=True)
@@ -124,8 +127,13 @@ def _link(path: Path, key: str, entry: Any) -> LinkInertial:
         if field not in entry:
             raise InputError(path, f"{key}.{field}", "present", "missing")
     mass = _number(path, f"{key}.mass", entry["mass"])
-    if mass <= 0:
-        raise InputError(path, f"{key}.mass", "a positive mass (kg)", str(mass))
+    if not _LINK_MASS_KG[0] <= mass <= _LINK_MASS_KG[1]:
+        raise InputError(
+            path,
+            f"{key}.mass",
+            f"a link's mass within {_LINK_MASS_KG[0]:g}-{_LINK_MASS_KG[1]:g} kg",
+            str(mass),
+        )
     com = _vector(path, f"{key}.com", entry["com"], (3,)) * 1e-3
     inertia = _vector(path, f"{key}.inertia", entry["inertia"], (3, 3)) * 1e-6
     # The manual prints symmetric tensors to 6 digits; anything else is a different quantity.
@@ -180,8 +188,13 @@ def read_mass_properties(path: str | Path) -> MassProperties:
         if name not in raw_lengths:
             raise InputError(path, f"link_lengths_m.{name}", "a length (m)", "missing")
         value = _number(path, f"link_lengths_m.{name}", raw_lengths[name])
-        if value <= 0:
-            raise InputError(path, f"link_lengths_m.{name}", "a positive length (m)", str(value))
+        if not 0 < value <= _LONGEST_LINK_M:
+            raise InputError(
+                path,
+                f"link_lengths_m.{name}",
+                f"a positive length of at most {_LONGEST_LINK_M:g} m (a 0.6 m tall robot)",
+                str(value),
+            )
         lengths[name] = value
     raw_links = data.get("links")
     if not isinstance(raw_links, dict):
