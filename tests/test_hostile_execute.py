@@ -110,3 +110,16 @@ def test_a_zmp_that_never_enters_the_support_is_refused(tmp_path: Path) -> None:
     ):
         with pytest.raises(InputError, match=r"ZMP_left_leg.*: ZMP: expected .*support"):
             attempt()
+
+
+@needs_recording
+@pytest.mark.parametrize("present", ["ZMP_left_leg", "ZMP_right_leg"])
+def test_one_foot_zmp_file_beside_a_log_is_an_error_not_a_plan(
+    tmp_path: Path, present: str
+) -> None:
+    assert LOG is not None
+    shutil.copy(LOG, tmp_path / "levantate.csv")
+    shutil.copy(LOG.parent / present, tmp_path / present)
+    other = "ZMP_right_leg" if present == "ZMP_left_leg" else "ZMP_left_leg"
+    with pytest.raises(InputError, match=rf"{other}: file: expected both foot ZMP files"):
+        execution_record(tmp_path / "levantate.csv")

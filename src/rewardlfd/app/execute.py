@@ -80,6 +80,17 @@ def execution_record(
     record: dict[str, Any]
     replay_zmp = None
     model_settings = None
+    for given, found, other in ((zmp_left, left, right), (zmp_right, right, left)):
+        # half a pair of foot sensors is neither a recording nor a plan: say which is missing
+        if (given is not None and not found.is_file()) or (found.is_file() and not other.is_file()):
+            missing = found if not found.is_file() else other
+            raise InputError(
+                missing,
+                "file",
+                f"both foot ZMP files of {path.name} (ZMP_left_leg and ZMP_right_leg) to replay "
+                "it, or neither to execute it as a plan",
+                "no such file",
+            )
     if left.is_file() and right.is_file():
         samples = len(read_log(path).t)
         measured = read_zmp(left, right)
