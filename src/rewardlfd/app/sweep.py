@@ -23,8 +23,10 @@ Results go to one table, ``sweep.parquet`` and ``sweep.csv``, one row per cell w
 and headline number (status ``ok`` or ``failed`` with the error: a failing cell never stops the
 others). Each finished cell is also stored as ``cells/<id>.json`` under the output folder, so a
 re-run computes only the cells that are missing or failed before (resumable). The cell id is a
-hash of everything that decides its result (base configuration, data fingerprint, grid values,
-seed, posture, methods).
+hash of everything that decides its result (base configuration, the content of the
+demonstrations and of the HOAP-3 recordings, the code version, grid values, seed, posture,
+methods): the same data under another path reuses the cells, changed data or code does not. A
+stored cell is reused only when it holds every field of its methods with the right types.
 """
 
 from __future__ import annotations
@@ -41,7 +43,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from rewardlfd import hoap3
 from rewardlfd import mocap as demos
@@ -52,9 +54,12 @@ from rewardlfd.app.verify import fullbody_verifier
 from rewardlfd.errors import InputError
 from rewardlfd.model import hoap3_limits, hoap3_table1
 from rewardlfd.optimise import EngineSettings, default_postures, make_problem, synthetic_template
+from rewardlfd.optimise._settings import check_scheduler_address
 from rewardlfd.optimise._study import draw_postures
+from rewardlfd.util import cache
 from rewardlfd.util.extras import require
 from rewardlfd.util.io import atomic_open, atomic_write_json, atomic_write_text, json_ready
+from rewardlfd.util.outdir import output_lock
 
 if TYPE_CHECKING:
     from rewardlfd.app.config import RunConfig
@@ -62,7 +67,9 @@ if TYPE_CHECKING:
     from rewardlfd.optimise import HumanTemplate, MotionResult
 
 __all__ = [
+    "MAX_CELLS",
     "METHODS",
+    "SCHEDULER_TIMEOUT_S",
     "Cell",
     "StudyTasks",
     "SweepConfig",
@@ -71,7 +78,9 @@ __all__ = [
     "map_tasks",
     "open_client",
     "plan_cells",
+    "plan_sweep",
     "posture_pair",
+    "reusable_cell",
     "run_cell",
     "scaling",
     "study_tasks",
@@ -84,6 +93,11 @@ METHODS = ("imitation", "innovation", "combined")
 
 Method = Literal["imitation", "innovation", "combined"]
 GridValue = bool | int | float | str
+
+MAX_CELLS = 100_000
+"""Most cells a sweep may have (each is one or more optimisations)."""
+SCHEDULER_TIMEOUT_S = 10.0
+"""How long to wait for a scheduler given by its address before giving up (s)."""
 
 _GRID_SECTIONS = ("engine", "robot", "identify", "rtpm", "demos", "data")
 
@@ -151,6 +165,15 @@ class SweepConfig(BaseModel):
             if not values:
                 raise ValueError(f"grid key {key!r} has no values")
         return value
+
+    @model_validator(mode="after")
+    def _size(self) -> SweepConfig:
+        if self.n_cells > MAX_CELLS:
+            raise ValueError(
+                f"a sweep of at most {MAX_CELLS} cells (grid combinations x seeds x posture "
+                f"pairs), got {self.n_cells:.3g}"
+            )
+        return self
 
     @property
     def n_cells(self) -> int:
@@ -252,7 +275,12 @@ class Cell:
     maxiter: int | None
 
 
-def plan_cells(config: SweepConfig, base: RunConfig, salt: str = "") -> list[Cell]:
+def plan_cells(
+    config: SweepConfig,
+    base: RunConfig,
+    salt: str = "",
+    data: Callable[[RunConfig], str] | None = None,
+) -> list[Cell]:
     """Every cell of a sweep, in a fixed order (grid, then seed, then posture).
 
     Parameters
@@ -262,12 +290,15 @@ def plan_cells(config: SweepConfig, base: RunConfig, salt: str = "") -> list[Cel
     base : RunConfig
         Its base run configuration.
     salt : str, optional
-        Anything else that decides the results (e.g. the data fingerprint), hashed into the ids.
+        Anything else that decides every cell's results, hashed into the ids.
+    data : callable, optional
+        ``data(cell_config)``: the content fingerprint of the inputs a cell's configuration
+        reads (:func:`plan_sweep` passes the demonstrations' and the recordings').
 
     Returns
     -------
     list of Cell
-        The cells.
+        The cells; their ids also hash the code version (:data:`rewardlfd.util.cache.CODE_VERSION`).
     """
     keys = list(config.grid)
     base_json = json.dumps(base.model_dump(mode="json"), sort_keys=True)
@@ -275,15 +306,148 @@ def plan_cells(config: SweepConfig, base: RunConfig, salt: str = "") -> list[Cel
     postures = range(config.postures) if config.postures else (-1,)
     for values in itertools.product(*(config.grid[k] for k in keys)):
         overrides = dict(zip(keys, values, strict=True))
+        inputs = "" if data is None else data(_with_overrides(base, overrides))
         for seed in config.seeds:
             for posture in postures:
                 ident = json.dumps(
-                    [base_json, salt, overrides, seed, posture, config.methods, config.maxiter],
+                    [
+                        cache.CODE_VERSION,
+                        base_json,
+                        salt,
+                        inputs,
+                        overrides,
+                        seed,
+                        posture,
+                        config.methods,
+                        config.maxiter,
+                    ],
                     sort_keys=True,
                 )
                 digest = hashlib.sha256(ident.encode()).hexdigest()[:16]
                 cells.append(Cell(digest, overrides, seed, posture, config.methods, config.maxiter))
     return cells
+
+
+def _data_folder(config: RunConfig, data_dir: str | Path | None) -> Path:
+    """Return the demonstrations folder of a configuration (``data_dir``, else the configured)."""
+    folder = data_dir or config.data.folder or None
+    if folder is None:
+        return demos.default_dataset(config.data.cache_dir or None, seed=config.data.generator_seed)
+    return Path(folder)
+
+
+def plan_sweep(
+    config: SweepConfig, base: RunConfig, data_dir: str | Path | None = None
+) -> list[Cell]:
+    """Every cell of a sweep, identified by the content of the inputs it reads.
+
+    Parameters
+    ----------
+    config : SweepConfig
+        The sweep.
+    base : RunConfig
+        Its base run configuration.
+    data_dir : str or Path, optional
+        Demonstrations folder (overrides ``data.folder``).
+
+    Returns
+    -------
+    list of Cell
+        As :func:`plan_cells`, with the content fingerprint of each cell's demonstrations (and of
+        the HOAP-3 recordings when its chain is identified) in its id.
+    """
+    seen: dict[str, str] = {}
+
+    def fingerprint(cell_config: RunConfig) -> str:
+        folder = _data_folder(cell_config, data_dir)
+        settings = cell_config.demos
+        mark = json.dumps(
+            [str(folder.resolve()), settings.participants_file, cell_config.robot.hoap3_dir,
+             cell_config.robot.chain], sort_keys=True
+        )  # fmt: skip
+        if mark not in seen:
+            files = demos.input_files(folder, settings)
+            parts: list[Any] = [cache.file_fingerprint(folder, files)]
+            if cell_config.robot.chain == "identified":
+                hoap3_folder, rec = hoap3.find_recordings(cell_config.robot.hoap3_dir)
+                if rec is not None and hoap3_folder is not None:
+                    parts.append(cache.file_fingerprint(hoap3_folder, rec.files()))
+            seen[mark] = cache.cache_key(parts)
+        return seen[mark]
+
+    return plan_cells(config, base, data=fingerprint)
+
+
+_MOTION_FIELDS: dict[str, tuple[type, ...]] = {
+    "fitness": (float, type(None)),
+    "mean_reward": (float, type(None)),
+    "feasible": (bool,),
+    "zmp_margin_m": (float, type(None)),
+    "torque_margin_Nm": (float, type(None)),
+    "joint_margin_rad": (float, type(None)),
+    "liftoff_s": (float, type(None)),
+    "evaluations": (int,),
+    "seconds": (float, type(None)),
+}
+_CELL_FIELDS: dict[str, tuple[type, ...]] = {
+    "cell": (str,),
+    "seed": (int,),
+    "posture": (int,),
+    "methods": (str,),
+    "chain": (str,),
+    "demonstrations": (str,),
+    "status": (str,),
+    "error": (str,),
+    "q0_rad": (list,),
+    "q_end_rad": (list,),
+    "cell_seconds": (float, type(None)),
+}
+
+
+def _of_type(value: Any, types: tuple[type, ...]) -> bool:
+    if isinstance(value, bool):
+        return bool in types
+    if isinstance(value, int) and float in types:
+        return True
+    return isinstance(value, types)
+
+
+def reusable_cell(
+    path: Path, methods: Sequence[str], cell_id: str | None = None
+) -> dict[str, Any] | None:
+    """Return a stored cell that a sweep may reuse, or None (missing, failed, forged, old).
+
+    Parameters
+    ----------
+    path : Path
+        The cell's ``cells/<id>.json``.
+    methods : sequence of str
+        The cell's methods: their headline numbers must all be there.
+    cell_id : str, optional
+        The cell's id, which the stored row must name.
+
+    Returns
+    -------
+    dict or None
+        The stored row, when it is a finished cell with every field of the expected type.
+    """
+    stored = _read_cell(path)
+    if stored is None or stored.get("status") != "ok":
+        return None
+    if cell_id is not None and stored.get("cell") != cell_id:
+        return None
+    wanted = dict(_CELL_FIELDS)
+    computed = {"imitation"} if {"imitation", "innovation"} & set(methods) else set()
+    computed |= set(methods) & {"innovation", "combined"}
+    for method in computed:
+        wanted.update({f"{method}_{k}": t for k, t in _MOTION_FIELDS.items()})
+    for key, types in wanted.items():
+        if key not in stored or not _of_type(stored[key], types):
+            return None
+    for key in ("q0_rad", "q_end_rad"):
+        if not all(_of_type(v, (float,)) for v in stored[key]):
+            return None
+    return stored
 
 
 @dataclass(frozen=True)
@@ -413,7 +577,11 @@ def posture_pair(
 
 
 @contextmanager
-def open_client(scheduler: str | None = None, workers: int | None = None) -> Iterator[Any]:
+def open_client(
+    scheduler: str | None = None,
+    workers: int | None = None,
+    timeout_s: float = SCHEDULER_TIMEOUT_S,
+) -> Iterator[Any]:
     """Open a ``dask.distributed`` client of a running scheduler, or of a new local cluster.
 
     Parameters
@@ -423,11 +591,19 @@ def open_client(scheduler: str | None = None, workers: int | None = None) -> Ite
         :class:`~distributed.LocalCluster` on 127.0.0.1 that is closed afterwards.
     workers : int, optional
         Workers of the local cluster (default: the machine's cores), one thread each.
+    timeout_s : float, optional
+        How long to try to reach ``scheduler``.
 
     Yields
     ------
     distributed.Client
         The client.
+
+    Raises
+    ------
+    InputError
+        ``scheduler`` is not an address ``[scheme://]host:port``, or no scheduler answers there
+        within ``timeout_s``.
     """
     import os
 
@@ -435,7 +611,18 @@ def open_client(scheduler: str | None = None, workers: int | None = None) -> Ite
     Client, LocalCluster = distributed.Client, distributed.LocalCluster
 
     if scheduler:
-        with Client(scheduler, timeout="30s") as client:
+        expected = "a reachable dask scheduler address [scheme://]host:port"
+        try:
+            check_scheduler_address(scheduler)
+        except ValueError as exc:
+            raise InputError(None, "--scheduler", expected, str(exc)) from None
+        try:
+            client = Client(scheduler, timeout=f"{timeout_s}s")
+        except (OSError, TimeoutError) as exc:
+            raise InputError(
+                None, "--scheduler", expected, f"no answer from {scheduler} within {timeout_s:g} s"
+            ) from exc
+        with client:
             yield client
         return
     n = workers or os.cpu_count() or 1
@@ -583,12 +770,7 @@ def _contexts(
             sort_keys=True,
         )
         if human_part not in templates:
-            folder = data_dir or config.data.folder or None
-            if folder is None:
-                folder = demos.default_dataset(
-                    config.data.cache_dir or None, seed=config.data.generator_seed
-                )
-            human = human_template(folder, config.rtpm)
+            human = human_template(_data_folder(config, data_dir), config.rtpm, config.demos)
             templates[human_part] = (human.template, human.generated)
         if robot_part not in robots:
             robots[robot_part] = _robot_chain(config)
@@ -663,22 +845,47 @@ def sweep(
     -------
     SweepResult
         The table and the counts.
+
+    Raises
+    ------
+    InputError
+        Another sweep or run is writing into ``out_dir``, or ``scheduler`` cannot be reached.
     """
     pd = require("pandas", "sweep", "a sweep (its table)")
     require("pyarrow", "sweep", "a sweep (its parquet file)")
     require("distributed", "sweep", "a sweep (its dask.distributed tasks)")
+    if scheduler:
+        try:
+            check_scheduler_address(scheduler)
+        except ValueError as exc:
+            raise InputError(None, "--scheduler", "a dask scheduler address", str(exc)) from None
 
     out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    with output_lock(out):
+        return _sweep(pd, config, base, out, data_dir, scheduler, workers, progress)
+
+
+def _sweep(
+    pd: Any,
+    config: SweepConfig,
+    base: RunConfig,
+    out: Path,
+    data_dir: str | Path | None,
+    scheduler: str | None,
+    workers: int | None,
+    progress: Callable[[int, int], None] | None,
+) -> SweepResult:
+    """Run a sweep into ``out``, whose lock the caller holds (see :func:`sweep`)."""
     cells_dir = out / "cells"
     cells_dir.mkdir(parents=True, exist_ok=True)
     prep_start = time.perf_counter()
-    salt = str(data_dir) if data_dir is not None else ""
-    cells = plan_cells(config, base, salt)
+    cells = plan_sweep(config, base, data_dir)
     rows: dict[str, dict[str, Any]] = {}
     todo: list[Cell] = []
     for cell in cells:
-        stored = _read_cell(cells_dir / f"{cell.id}.json")
-        if stored is not None and stored.get("status") == "ok":
+        stored = reusable_cell(cells_dir / f"{cell.id}.json", cell.methods, cell.id)
+        if stored is not None:
             stored["computed_now"] = False
             rows[cell.id] = stored
         else:
@@ -945,6 +1152,10 @@ class StudyTasks:
             except (OSError, RuntimeError, TimeoutError) as exc:
                 self._error = exc
         error = self._error
+        if isinstance(error, InputError) and self.scheduler:
+            raise InputError(
+                None, "engine.study_scheduler", "a reachable dask scheduler", self.scheduler
+            ) from error
         if not isinstance(error, OSError | RuntimeError | TimeoutError):
             raise error if error is not None else RuntimeError("the study's dask client is closed")
         if self.scheduler:

@@ -45,23 +45,23 @@ and the whole motion is fitted and reported alongside.
 
 from __future__ import annotations
 
-import json
 import math
 import time
 import warnings
 from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any, ClassVar, Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
 from rewardlfd.errors import InputError
 from rewardlfd.hoap3._derivatives import DEFAULT_POLYORDER, DEFAULT_WINDOW, savgol_derivatives
 from rewardlfd.hoap3._determinacy import ParameterDeterminacy, determinacy, identifiability_notes
 from rewardlfd.hoap3._dynamics import FitProblem, mass_scale_deviation, masses_from_search
 from rewardlfd.hoap3._log import read_log, read_zmp
+from rewardlfd.hoap3._mass import read_mass_properties
 from rewardlfd.model import GRAVITY, Chain, hoap3_table1
 from rewardlfd.util.paths import HOAP3_ENV, hoap3_file
 
@@ -102,6 +102,12 @@ HOAP3_ZMP_LIMITS_M = (-0.040, 0.068)
 FloatArray = NDArray[np.float64]
 
 _Bounds = tuple[float, float]
+
+
+_LONGEST_LINK_M = 1.0
+_LONGEST_WINDOW = 501
+_SUPPORT_REACH_M = 0.5
+_NARROWEST_SUPPORT_M = 0.01
 
 
 class IdentifySettings(BaseModel):
@@ -167,6 +173,45 @@ class IdentifySettings(BaseModel):
     torque_limit_nm: tuple[float, float, float] | None = None
     zmp_limits_m: tuple[float, float] = HOAP3_ZMP_LIMITS_M
     profile_points: int = Field(default=15, ge=3, le=1000)
+
+    @field_validator("length_bounds_m")
+    @classmethod
+    def _lengths(cls, v: tuple[_Bounds, _Bounds, _Bounds]) -> tuple[_Bounds, _Bounds, _Bounds]:
+        for lo, hi in v:
+            if not (math.isfinite(hi) and 0 < lo < hi <= _LONGEST_LINK_M):
+                raise ValueError(
+                    f"every pair must satisfy 0 < lo < hi <= {_LONGEST_LINK_M:g} m (the HOAP-3 "
+                    f"is 0.6 m tall), got ({lo}, {hi})"
+                )
+        return v
+
+    @field_validator("savgol_window")
+    @classmethod
+    def _window(cls, v: int) -> int:
+        if v > _LONGEST_WINDOW:
+            raise ValueError(
+                f"must be at most {_LONGEST_WINDOW} samples ({_LONGEST_WINDOW * 2e-3:g} s of the "
+                f"2 ms log; a longer window smooths the stand-up away), got {v}"
+            )
+        return v
+
+    @field_validator("zmp_limits_m")
+    @classmethod
+    def _support(cls, v: tuple[float, float]) -> tuple[float, float]:
+        lo, hi = v
+        if (
+            not (
+                math.isfinite(lo)
+                and math.isfinite(hi)
+                and -_SUPPORT_REACH_M <= lo < hi <= _SUPPORT_REACH_M
+            )
+            or hi - lo < _NARROWEST_SUPPORT_M
+        ):
+            raise ValueError(
+                f"must be (lo, hi) within ±{_SUPPORT_REACH_M:g} m and at least "
+                f"{1000 * _NARROWEST_SUPPORT_M:g} mm apart (a foot's support), got {v}"
+            )
+        return v
 
     @model_validator(mode="after")
     def _check(self) -> IdentifySettings:
@@ -248,6 +293,25 @@ class Identification:
     torque_limit_basis : str
         How ``torque_limit_nm`` was obtained, in words (motors, per-motor limit, masses).
     """
+
+    CACHE_FINITE: ClassVar[frozenset[str]] = frozenset(
+        {
+            "t",
+            "lengths_m",
+            "table1_zmp_rmse_m",
+            "torque_peak_nm",
+            "zmp_rmse_m",
+            "total_mass_kg",
+            "table1_torque_peak_nm",
+            "masses_kg",
+            "zmp_limits_m",
+            "zmp_identified",
+            "zmp_measured",
+            "torque_limit_nm",
+            "zmp_table1",
+        }
+    )
+    """Fields that never hold NaN or inf (a cache entry with them there is discarded)."""
 
     masses_kg: tuple[float, float, float]
     lengths_m: tuple[float, float, float]
@@ -362,33 +426,16 @@ def robot_mass_kg(path: str | Path | None = None) -> float:
     Returns
     -------
     float
-        Total mass (kg): the file's ``total_mass_kg``, else the sum of its link masses.
+        The sum of its link masses (kg), which its ``total_mass_kg`` must agree with.
+
+    Raises
+    ------
+    InputError
+        A file that :func:`read_mass_properties` refuses (the full-body model refuses it too).
     """
     if path is None or not Path(path).is_file():
         return ROBOT_MASS_KG
-    try:
-        data = json.loads(Path(path).read_text(encoding="utf-8"))
-    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
-        raise InputError(path, "file", "valid JSON", str(exc)) from None
-    if not isinstance(data, dict):
-        raise InputError(path, "file", "a JSON object", type(data).__name__)
-    if "total_mass_kg" in data:
-        try:
-            total = float(data["total_mass_kg"])
-        except (TypeError, ValueError):
-            raise InputError(
-                path, "total_mass_kg", "a mass in kg", repr(data["total_mass_kg"])[:40]
-            ) from None
-    else:
-        try:
-            total = sum(float(link["mass"]) for limb in data["links"].values() for link in limb)
-        except (KeyError, TypeError, ValueError):
-            raise InputError(
-                path, "total_mass_kg", "a total mass or links with masses (kg)"
-            ) from None
-    if not (math.isfinite(total) and total > 0):
-        raise InputError(path, "total_mass_kg", "a positive mass (kg)", str(total))
-    return total
+    return read_mass_properties(path).total_mass
 
 
 def manual_mass_ratios(path: str | Path | None = None) -> tuple[float, float]:
@@ -407,20 +454,19 @@ def manual_mass_ratios(path: str | Path | None = None) -> tuple[float, float]:
     -------
     (float, float)
         ``m1/m3`` and ``m2/m3``.
+
+    Raises
+    ------
+    InputError
+        A file that :func:`read_mass_properties` refuses.
     """
     if path is None or not Path(path).is_file():
         return MANUAL_MASS_RATIOS
-    try:
-        links = json.loads(Path(path).read_text(encoding="utf-8"))["links"]
-        legs = [[float(link["mass"]) for link in links[side]] for side in ("left_leg", "right_leg")]
-        total = sum(float(link["mass"]) for limb in links.values() for link in limb)
-        m1 = sum(leg[3] for leg in legs)
-        m2 = sum(leg[2] for leg in legs)
-        m3 = total - m1 - m2 - sum(leg[4] + leg[5] for leg in legs)
-    except (json.JSONDecodeError, KeyError, IndexError, TypeError, ValueError):
-        raise InputError(
-            path, "links", "left_leg and right_leg with 6 link masses each (kg)"
-        ) from None
+    props = read_mass_properties(path)
+    legs = [[link.mass for link in props.links[side]] for side in ("left_leg", "right_leg")]
+    m1 = sum(leg[3] for leg in legs)
+    m2 = sum(leg[2] for leg in legs)
+    m3 = props.total_mass - m1 - m2 - sum(leg[4] + leg[5] for leg in legs)
     return (m1 / m3, m2 / m3)
 
 
@@ -470,6 +516,52 @@ def liftoff_index(zmp: ArrayLike, limits: tuple[float, float] = HOAP3_ZMP_LIMITS
     z = np.asarray(zmp, dtype=float)
     outside = np.flatnonzero((z < limits[0]) | (z > limits[1]))
     return 0 if outside.size == 0 else int(outside[-1]) + 1
+
+
+_MIN_AFTER_LIFTOFF = 50
+"""Samples the measured ZMP must stay inside the support zone at the end of a stand-up."""
+
+
+def check_support(
+    zmp: ArrayLike,
+    zmp_left: str | Path,
+    zmp_right: str | Path,
+    limits: tuple[float, float] = HOAP3_ZMP_LIMITS_M,
+) -> int:
+    """Return the lift-off of a recorded ZMP; refuse one that never settles in the support zone.
+
+    Parameters
+    ----------
+    zmp : array-like, shape (n,)
+        The mean sagittal ZMP of the two foot files (m).
+    zmp_left, zmp_right : str or Path
+        The files it was read from (named in the error).
+    limits : (lo, hi)
+        Support zone (m).
+
+    Returns
+    -------
+    int
+        :func:`liftoff_index`.
+
+    Raises
+    ------
+    InputError
+        When fewer than 50 samples at the end lie inside the support zone.
+    """
+    z = np.asarray(zmp, dtype=float)
+    lift = liftoff_index(z, limits)
+    if z.size - lift < _MIN_AFTER_LIFTOFF:
+        inside = int(np.count_nonzero((z >= limits[0]) & (z <= limits[1])))
+        raise InputError(
+            f"{zmp_left}, {zmp_right}",
+            "ZMP",
+            f"a stand-up whose ZMP ends inside the support zone {limits[0]:g}..{limits[1]:g} m "
+            f"for at least {_MIN_AFTER_LIFTOFF} samples",
+            f"{z.size - lift} samples after the last one outside ({inside} of {z.size} inside "
+            f"at all, range {float(np.min(z)):.3g}..{float(np.max(z)):.3g} m)",
+        )
+    return lift
 
 
 def _de_fit(
@@ -720,7 +812,8 @@ def identify_hoap3(
     Raises
     ------
     InputError
-        If a file is missing or malformed, or the log and ZMP lengths differ.
+        If a file is missing or malformed, the log and ZMP lengths differ, or the ZMP never
+        settles inside the support zone (:func:`check_support`).
     """
 
     def pick(given: str | Path | None, name: str) -> Path:
@@ -744,6 +837,9 @@ def identify_hoap3(
     zmp = read_zmp(left, right)
     if len(zmp) != len(record.t):
         raise InputError(right, "rows", f"{len(record.t)} samples as in {log_path}", str(len(zmp)))
+    settings = settings or IdentifySettings()
+    if settings.segment == "after_liftoff":
+        check_support(zmp, left, right, settings.zmp_limits_m)
     props = mass_properties if mass_properties is not None else hoap3_file("mass_properties.json")
     result = identify(
         record.t, record.q, zmp, settings, robot_mass_kg(props), manual_mass_ratios(props)

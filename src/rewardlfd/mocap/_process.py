@@ -34,6 +34,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import ClassVar
 
 import numpy as np
 from numpy.typing import NDArray
@@ -97,6 +98,11 @@ class Kinematics:
     marker_set : str
         The marker set whose labels were used (``"paper"`` or ``"opencap"``).
     """
+
+    CACHE_FINITE: ClassVar[frozenset[str]] = frozenset(
+        {"t", "origin", "lengths_m", "rate_hz", "points", "qdd", "forward", "q", "up", "qd"}
+    )
+    """Fields that never hold NaN or inf (a cache entry with them there is discarded)."""
 
     file: str
     rate_hz: float
@@ -407,7 +413,8 @@ def sagittal_kinematics(markers: C3DMarkers, settings: DemoSettings) -> Kinemati
     n_req = len(roles)
     _check_marker_values(raw[:, :n_req], labels, roles, file)
     index = {role: i for i, role in enumerate(every)}
-    shank = np.linalg.norm(raw[:, index["R_KNE"]] - raw[:, index["R_ANK"]], axis=1)
+    with np.errstate(over="ignore", invalid="ignore"):  # coordinates beyond any lab: below
+        shank = np.linalg.norm(raw[:, index["R_KNE"]] - raw[:, index["R_ANK"]], axis=1)
     shank_median = float(np.nanmedian(shank)) if np.isfinite(shank).any() else np.nan
     lo, hi = settings.shank_range_m
     if not lo <= shank_median <= hi:
@@ -416,11 +423,16 @@ def sagittal_kinematics(markers: C3DMarkers, settings: DemoSettings) -> Kinemati
             hint = " (the coordinates look like millimetres)"
         elif np.isfinite(shank_median) and lo <= shank_median * 1e3 <= hi:
             hint = " (the coordinates look like metres)"
-        found = (
-            "R_ANK and R_KNE never visible in the same frame"
-            if not np.isfinite(shank_median)
-            else f"units {markers.units!r} giving {shank_median:.4g} m{hint}"
-        )
+        seen = np.isfinite(raw[:, index["R_KNE"]]).all(axis=1) & np.isfinite(
+            raw[:, index["R_ANK"]]
+        ).all(axis=1)
+        if np.isfinite(shank_median):
+            found = f"units {markers.units!r} giving {shank_median:.4g} m{hint}"
+        elif seen.any():  # both seen, yet their distance overflows: coordinates beyond any lab
+            largest = float(np.max(np.abs(raw[seen][:, [index["R_KNE"], index["R_ANK"]]])))
+            found = f"units {markers.units!r} giving coordinates up to {largest:.4g}"
+        else:
+            found = "R_ANK and R_KNE never visible in the same frame"
         raise InputError(
             file,
             "POINT:UNITS" if Path(file).suffix.lower() == ".c3d" else "Units",
@@ -493,6 +505,9 @@ def sagittal_kinematics(markers: C3DMarkers, settings: DemoSettings) -> Kinemati
     )
 
 
+_UNDER_WAY = "the rise already under way at the start of the recording"
+
+
 def _quiet_end(quiet: NDArray[np.bool_], min_run: int) -> int | None:
     """Index after the last run of at least ``min_run`` quiet samples (None without one)."""
     edges = np.diff(np.concatenate([[0], quiet.astype(np.int8), [0]]))
@@ -530,7 +545,9 @@ def segment_rises(kin: Kinematics, settings: DemoSettings) -> tuple[Rise, ...]:
       pelvis was still within ``seat_off_rise_m`` of its seated height, for at least 0.05 s
       (the joints can pause for a few frames between trunk flexion and extension); else after
       the quiet frames the seated period starts with (a recording that starts just before the
-      rise); a seated period that is never quiet (a fast test) starts at its slowest frame;
+      rise); a seated period that is never quiet (a fast test) starts at its slowest frame; the
+      first rise of a recording whose pelvis leaves the seat within 0.05 s of the first frame (no
+      quiet seated period before it) is already under way at the start, and not used;
     - end (standing, before the next sit-down starts): the first frame after the upper level at
       which the speed is back at ``onset_fraction · peak``, or the pelvis's highest frame before
       the next sit-down, whichever comes first — a fast clinical test stands for about 0.1 s,
@@ -560,12 +577,24 @@ def segment_rises(kin: Kinematics, settings: DemoSettings) -> tuple[Rise, ...]:
     """
     knee_range = float(np.ptp(kin.q[:, 1]))
     if knee_range < settings.min_knee_range_rad:
+        pelvis = kin.points[:, 3, 1]
+        tail = max(2, round(_QUIET_RUN_S * kin.rate_hz))
+        end_speed = float(np.median(np.gradient(pelvis, 1.0 / kin.rate_hz)[-tail:]))
+        end_up = float(pelvis[-1] - np.min(pelvis))
+        if end_up > settings.seat_off_rise_m and end_speed > settings.seat_off_speed_m_s:
+            found = (
+                f"the recording ends during the rise: the pelvis is {100 * end_up:.1f} cm up and "
+                f"still rising ({end_speed:.2f} m/s) at the last frame, the knee angle spans only "
+                f"{np.degrees(knee_range):.1f}°"
+            )
+        else:
+            found = f"no movement: the knee angle spans {np.degrees(knee_range):.1f}°"
         raise InputError(
             kin.file,
             "movement",
             f"a sit-to-stand with a knee range of at least "
             f"{np.degrees(settings.min_knee_range_rad):.0f}°",
-            f"no movement: the knee angle spans {np.degrees(knee_range):.1f}°",
+            found,
         )
     z = kin.points[:, 3, 1]
     z_sit, z_stand = (float(v) for v in np.percentile(z, [5, 95]))
@@ -617,7 +646,7 @@ def segment_rises(kin: Kinematics, settings: DemoSettings) -> tuple[Rise, ...]:
         if rest is None and calm[0]:
             rest = _quiet_end(calm, 1) if calm.all() else int(np.argmin(calm))
         if rest is None and seat_start == 0:
-            rises.append(Rise(number, None, "the rise already under way at the first frame"))
+            rises.append(Rise(number, None, _UNDER_WAY + " (no quiet frame before it)"))
             continue
         onset = seat_start + (
             rest if rest is not None else int(np.argmin(speed[seat_start : a + 1]))
@@ -640,6 +669,17 @@ def segment_rises(kin: Kinematics, settings: DemoSettings) -> tuple[Rise, ...]:
         lift = onset + (int(risen[0]) if risen.size else 0)
         resting = np.flatnonzero(vz[onset : lift + 1] <= settings.seat_off_speed_m_s)
         seat_off = onset + (int(resting[-1]) + 1 if resting.size else 0)
+        if seat_start == 0 and seat_off < min_run:
+            rises.append(
+                Rise(
+                    number,
+                    None,
+                    f"{_UNDER_WAY} (the pelvis leaves the seat {seat_off / kin.rate_hz:.2f} s "
+                    f"after the first frame: no quiet seated period of {_QUIET_RUN_S:g} s "
+                    "before it)",
+                )
+            )
+            continue
         rises.append(Rise(number, MotionEvents(onset, end, min(seat_off, end))))
     if ends_rising:
         rises.append(
