@@ -36,6 +36,8 @@ from rewardlfd.optimise import (
 )
 from rewardlfd.optimise._spline import spline_reference
 
+pytestmark = pytest.mark.slow  # differential evolution of the front and the baselines
+
 # A frictionless seat: with the Table 1 chain and this small budget a one-via spline drags
 # the hips across a loaded seat (infeasible at the feet); the front and the baselines are
 # tested here, the seated phase in test_seated_phase.py.

@@ -255,6 +255,7 @@ def test_settings_are_frozen_and_validated() -> None:
         RtpmSettings(n_bins=3)  # type: ignore[call-arg]
 
 
+@pytest.mark.slow
 def test_figures_and_cli(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
 ) -> None:

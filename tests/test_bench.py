@@ -10,6 +10,8 @@ import pytest
 
 from rewardlfd.optimise import EngineSettings, _bench
 
+pytestmark = pytest.mark.slow  # timed benchmark rounds
+
 
 def test_rounds_alternate_the_kernels_and_the_thread_counts(monkeypatch) -> None:
     import numba

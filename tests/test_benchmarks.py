@@ -15,6 +15,8 @@ from rewardlfd.model import hoap3_limits, hoap3_table1
 from rewardlfd.optimise import EngineSettings, default_postures, make_problem, synthetic_template
 from rewardlfd.optimise._fast import OUT_COLUMNS
 
+pytestmark = pytest.mark.slow  # the benchmarks' kernels compiled and timed
+
 BENCHMARKS = Path(__file__).resolve().parents[1] / "benchmarks"
 FEASIBLE_VIA = (0.4855, -1.2706, 1.1797)
 INFEASIBLE_VIA = (0.30, -1.75, 1.40)

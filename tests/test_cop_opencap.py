@@ -10,6 +10,8 @@ import pytest
 from rewardlfd.human import HumanSettings, cop_summary, recording_cop
 from rewardlfd.mocap import DemoSettings
 
+pytestmark = pytest.mark.slow  # every rise of the real recordings
+
 # ../shared/data/opencap beside the repository (read-only; never committed).
 OPENCAP = Path(__file__).resolve().parents[2] / "shared" / "data" / "opencap"
 RECORDING = "subject4_STSweakLegs1"

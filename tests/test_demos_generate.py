@@ -35,6 +35,8 @@ from rewardlfd.mocap._generate import (
 from rewardlfd.mocap._rise import rise_statistics
 from rewardlfd.model import GRAVITY
 
+pytestmark = pytest.mark.slow  # the whole generated dataset
+
 OPENCAP = Path(__file__).resolve().parents[2] / "shared" / "data" / "opencap"
 
 

@@ -27,6 +27,8 @@ from rewardlfd.mocap import (
 )
 from rewardlfd.model import GRAVITY
 
+pytestmark = pytest.mark.slow  # every rise of the real recordings
+
 OPENCAP_ENV = "REWARDLFD_OPENCAP_DIR"
 SUBJECT2 = "subject2_STS1.trc"
 SUBJECT4 = "subject4_STSweakLegs1.trc"

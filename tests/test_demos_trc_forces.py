@@ -548,6 +548,7 @@ def test_a_marker_label_on_two_columns_excludes_the_trial_naming_it(tmp_path, fi
     assert "P01_T02.trc" in reason and "R_KNE" in reason and "2 columns" in reason
 
 
+@pytest.mark.slow
 def test_coordinates_beyond_any_lab_are_a_units_error_not_invisible_markers(
     tmp_path, five_rise_folder
 ):

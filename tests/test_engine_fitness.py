@@ -45,6 +45,7 @@ def _problem(mode, template, setup, settings=None, **kw):
     return make_problem(mode, template, settings or EngineSettings(), chain, limits, q0, q1, **kw)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("form", ["paper", "paper+typicality"])
 @pytest.mark.parametrize("horizon", [1, 5, 17, "open_loop"])
 def test_fast_equals_reference_imitation(template, setup, horizon, form) -> None:
@@ -80,6 +81,7 @@ def test_fast_equals_reference_imitation(template, setup, horizon, form) -> None
         np.testing.assert_allclose(row[OUT_COLUMNS.index("violation")], ref.violation, rtol=RTOL)
 
 
+@pytest.mark.slow
 def test_fast_equals_reference_innovation_and_combined(template, setup) -> None:
     base = _problem("imitation", template, setup)
     r_ref = evaluate_reference(base, FEASIBLE_VIA).resampled
@@ -248,6 +250,7 @@ def test_every_candidate_is_evaluated_once_whatever_the_blocks(template, setup, 
     np.testing.assert_array_equal(out[:: max(1, n_cand // 4)], single)
 
 
+@pytest.mark.slow
 def test_batched_reference_equals_one_by_one(template, setup) -> None:
     # the same numpy operations on a stack: every trajectory and number is bit-identical
     from rewardlfd.optimise import evaluate_reference_batch
@@ -352,6 +355,7 @@ def test_chain_constants_are_the_chains_own(setup) -> None:
     assert cc["mass_m"] is not chain.mass_moments  # a copy: the kernel's inputs are its own
 
 
+@pytest.mark.slow
 def test_batched_reference_scores_each_with_its_own_settings(template, setup) -> None:
     """Problems that differ only in how they score (ρ of (14)) are simulated together."""
     from rewardlfd.optimise import evaluate_reference_batch

@@ -21,6 +21,8 @@ from rewardlfd.optimise import (
     write_motion,
 )
 
+pytestmark = pytest.mark.slow  # differential evolution runs
+
 # A frictionless seat: with the Table 1 chain and this small budget a one-via spline drags
 # the hips across a loaded seat (infeasible at the feet); the optimiser is tested here, the
 # seated phase in test_seated_phase.py (and the default run finds feasible plans with it).

@@ -72,6 +72,7 @@ def test_segment_switch_sample_is_the_time_loops_comparison(dt) -> None:
         assert _fast._first_late_sample.py_func(t_via, dt, n) == expected, t_via
 
 
+@pytest.mark.slow
 def test_via_time_on_a_sample_and_between_samples_agree_with_the_reference() -> None:
     # the segment switch at, just before and just after a sample reproduces the reference spline
     from rewardlfd.optimise import evaluate_reference
@@ -136,6 +137,7 @@ print(os.environ["OMP_WAIT_POLICY"], numba.threading_layer())
 """
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(("given", "expected"), [(None, "PASSIVE"), ("ACTIVE", "ACTIVE")])
 def test_threads_wait_asleep_unless_the_environment_says_otherwise(given, expected) -> None:
     import os

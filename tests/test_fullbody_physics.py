@@ -28,6 +28,8 @@ pytest.importorskip("mujoco", reason="MuJoCo is a dependency: pip install -e .")
 
 from rewardlfd.fullbody import PhysicsRun
 
+pytestmark = pytest.mark.slow  # full-body physics in MuJoCo
+
 SOLE = (-0.040, 0.068)
 WEIGHT = 86.3
 

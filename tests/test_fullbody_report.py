@@ -5,11 +5,14 @@ from __future__ import annotations
 from types import SimpleNamespace
 
 import numpy as np
+import pytest
 
 from rewardlfd.app.outputs import _fullbody_summary, fullbody_cop
 from rewardlfd.fullbody import FullBodyResult
 from rewardlfd.fullbody._execute import Outcome
 from rewardlfd.report.fig_fullbody import TABLE_COLUMNS, fullbody_report_parts
+
+pytestmark = pytest.mark.slow  # full-body physics in MuJoCo
 
 
 def _outcome(name: str, stood: bool) -> Outcome:

@@ -6,6 +6,7 @@ from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 from rewardlfd.app.cached_types import ALLOWED
 from rewardlfd.hoap3 import Identification, IdentifySettings, identify, savgol_derivatives
@@ -33,6 +34,7 @@ def test_an_ingest_entry_with_nan_angles_is_discarded_with_a_note(tmp_path: Path
     assert len(notes) == 1 and "Trial.q" in notes[0] and "recomputed" in notes[0]
 
 
+@pytest.mark.slow
 def test_an_identify_entry_with_nan_masses_is_discarded_with_a_note(tmp_path: Path) -> None:
     n, dt = 200, 0.004
     t = np.arange(n) * dt

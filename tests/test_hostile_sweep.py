@@ -20,6 +20,8 @@ from rewardlfd.errors import InputError
 from rewardlfd.util import cache
 from rewardlfd.util.outdir import output_lock
 
+pytestmark = pytest.mark.slow  # sweeps
+
 
 @pytest.fixture(scope="module")
 def three_trials(tmp_path_factory: pytest.TempPathFactory) -> Path:

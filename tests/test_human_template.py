@@ -23,6 +23,8 @@ from rewardlfd.mocap import (
 )
 from rewardlfd.optimise import HumanTemplate, imitate
 
+pytestmark = pytest.mark.slow  # imitations from recordings
+
 # Settings that the old copy of the recipe ignored: peak torques from seat-off on, and a lab
 # whose marker names are not the default ones.
 CONFIG = """

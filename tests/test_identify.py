@@ -34,6 +34,8 @@ from rewardlfd.hoap3._mass import read_mass_properties
 from rewardlfd.model import Chain, hoap3_table1
 from rewardlfd.util.paths import hoap3_file
 
+pytestmark = pytest.mark.slow  # differential evolution on the HOAP-3 recordings
+
 # Small DE for tests: enough to reach the valley of the cost, not to polish the last 0.1 mm.
 QUICK = {"popsize": 8, "maxiter": 60, "profile_points": 3, "compare_segments": False}
 

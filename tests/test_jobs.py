@@ -50,6 +50,7 @@ def _parallel_sum(n: int) -> float:
     return total
 
 
+@pytest.mark.slow
 def test_workers_run_parallel_code_after_this_process_ran_it() -> None:
     # forking a process whose GNU OpenMP threads run would kill the workers
     assert _parallel_sum(100) == 4950.0

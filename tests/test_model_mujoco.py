@@ -7,6 +7,8 @@ import pytest
 
 from rewardlfd.model import Chain, hoap3_table1, human_chain
 
+pytestmark = pytest.mark.slow  # MuJoCo models
+
 mujoco = pytest.importorskip("mujoco", reason="MuJoCo is a test dependency: pip install '.[test]'")
 
 # MuJoCo rejects bodies without rotational inertia; a point mass gets this much (kg·m²), which

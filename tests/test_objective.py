@@ -14,6 +14,8 @@ from rewardlfd.cli import main
 from rewardlfd.evaluation import _objective as ob
 from rewardlfd.model import human_chain
 
+pytestmark = pytest.mark.slow  # leave-one-participant-out validations
+
 Q0 = np.array([0.3, -1.8, 1.6])
 Q1 = np.array([0.04, -0.03, 0.05])
 OPENCAP = Path(__file__).resolve().parents[2] / "shared" / "data" / "opencap"

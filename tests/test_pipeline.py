@@ -19,6 +19,8 @@ from rewardlfd.app.run import _TABLE, STAGES, run
 from rewardlfd.cli import main
 from rewardlfd.mocap import generate_dataset
 
+pytestmark = pytest.mark.slow  # whole runs of the pipeline
+
 # Small enough for CI (a few seconds of optimisation), large enough that every stage does its
 # real work: 8 participants x 3 trials, short DE runs, 3 posture pairs.
 REDUCED = """

@@ -121,6 +121,7 @@ def test_the_replay_reports_the_calibration_beside_the_raw_numbers(hoap3_data: P
     assert block["sensor_calibration"] is replay.calibration
 
 
+@pytest.mark.slow
 def test_execute_command_prints_the_calibration(hoap3_data: Path, capsys) -> None:
     from rewardlfd.cli import main
 

@@ -24,6 +24,8 @@ from rewardlfd.fullbody import (
 from rewardlfd.hoap3 import read_log
 from rewardlfd.util.paths import hoap3_dir
 
+pytestmark = pytest.mark.slow  # full-body physics in MuJoCo
+
 pytest.importorskip("mujoco", reason="MuJoCo is a dependency: pip install -e .")
 
 SOLE = (-0.040, 0.068)

@@ -18,6 +18,8 @@ from rewardlfd.optimise._study import (
     seat_share_at_rest,
 )
 
+pytestmark = pytest.mark.slow  # posture studies
+
 CHAIN, LIMITS = hoap3_table1(), hoap3_limits()
 
 

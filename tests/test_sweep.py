@@ -14,6 +14,8 @@ from rewardlfd.app.config import RunConfig
 from rewardlfd.app.sweep import SweepConfig, load_sweep_config, plan_cells, sweep
 from rewardlfd.errors import InputError
 
+pytestmark = pytest.mark.slow  # sweeps on dask clusters
+
 pytest.importorskip("distributed")
 pd = pytest.importorskip("pandas")
 

@@ -10,6 +10,8 @@ from rewardlfd import optimise as engine
 from rewardlfd.app.verify import fullbody_verifier
 from rewardlfd.errors import InputError
 
+pytestmark = pytest.mark.slow  # full-body physics in MuJoCo
+
 
 def test_verified_imitation_stands_in_full_body_physics(
     hoap3_data: Path, monkeypatch: pytest.MonkeyPatch

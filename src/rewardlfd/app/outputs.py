@@ -70,7 +70,7 @@ __all__ = [
     "write_all",
 ]
 
-_TIMING_KEYS = ("seconds", "elapsed_s", "seconds_per_execution")
+_TIMING_KEYS = ("seconds", "elapsed_s", "seconds_per_execution", "seconds_per_run")
 
 
 def _strip_timings(obj: Any) -> Any:

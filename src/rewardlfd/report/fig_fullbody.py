@@ -400,6 +400,14 @@ def fullbody_report_parts(
             "(model built, simulated, classified; the plans are simulated together on the "
             "machine's cores)."
         )
+    variants = block.get("variants")
+    if variants and variants.get("seconds_per_run") is not None:
+        paragraphs.append(
+            f"Under uncertainty: each of the {variants['plans']} plans ran in {variants['n']} "
+            f"seeded variants of the robot, at {variants['seconds_per_run']:.3f} s of wall-clock "
+            "time per plan and variant; the table gives the share that stood and the worst "
+            "margins over them."
+        )
     rows = []
     for row in result.table():
         feasible = row["feasible_chain"]
