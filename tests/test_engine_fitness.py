@@ -102,6 +102,7 @@ SEATED_FEASIBLE_VIA = (0.6888, -1.6602, 1.2636)
 FRICTIONLESS_SEAT = EngineSettings(mu_seat=0.0)
 
 
+@pytest.mark.slow
 def test_known_feasible_and_infeasible(template, setup) -> None:
     problem = _problem("imitation", template, setup, FRICTIONLESS_SEAT)
     good = evaluate_reference(problem, SEATED_FEASIBLE_VIA)

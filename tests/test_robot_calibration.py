@@ -70,6 +70,7 @@ def test_too_few_samples_skip_the_diagnostic_with_a_reason() -> None:
         sensor_calibration(np.zeros(40), np.zeros(41))
 
 
+@pytest.mark.slow
 def test_the_replay_reports_the_calibration_beside_the_raw_numbers(hoap3_data: Path) -> None:
     from rewardlfd.fullbody import replay_recording
 
