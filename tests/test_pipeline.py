@@ -368,12 +368,12 @@ def test_bad_output_locations_fail_before_any_work_in_one_line(
 def test_an_os_error_of_any_command_is_one_line_naming_the_path(
     capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    import rewardlfd.app.run
+    import rewardlfd.cli.run
 
     def disk_full(*args: object, **kwargs: object) -> None:
         raise OSError(28, "No space left on device", "/results/figures/fig05.png")
 
-    monkeypatch.setattr(rewardlfd.app.run, "run", disk_full)
+    monkeypatch.setattr(rewardlfd.cli.run, "run", disk_full)
     assert main(["run", "--quiet"]) == 1
     err = capsys.readouterr().err
     assert err == "rewardlfd: error: /results/figures/fig05.png: No space left on device\n"
