@@ -204,6 +204,11 @@ class _Run:
         return engine.HumanTemplate.from_rtpm(self.done["rtpm"].rtpm)
 
     @cached_property
+    def verify(self) -> engine.Verifier | None:
+        """The full-body check ``[engine] verify`` asks for, built once for every search."""
+        return fullbody_verifier(self.config.engine, self.config.fullbody)
+
+    @cached_property
     def robot(self) -> hoap3.RobotChain:
         """The robot chain of the run, chosen once the identification is done."""
         config = self.config
@@ -464,13 +469,13 @@ def _imitation(run: _Run, status: Status) -> engine.MotionResult:
         "  preparing the compiled kernel (numba: about a minute the first time, then cached)"
     )
     run.log.info(f"  {engine.prepare_kernel(settings).line()}")
-    verify = fullbody_verifier(settings, run.config.fullbody)
+    verify = run.verify
     return engine.imitate(run.template, settings, robot.chain, robot.limits, verify=verify)
 
 
 def _innovation(run: _Run, status: Status) -> engine.MotionResult:
     settings = run.config.engine
-    verify = fullbody_verifier(settings, run.config.fullbody)
+    verify = run.verify
     return engine.innovate(run.done["imitation"], run.template, settings, verify=verify)
 
 
@@ -495,7 +500,7 @@ def _study(run: _Run, status: Status) -> engine.StudyResult:
         robot.limits,
         progress=lambda done, total: status(f"imitation {done} of {total}"),
         map_tasks=run.map_study(),
-        verify=fullbody_verifier(settings, run.config.fullbody),
+        verify=run.verify,
         via=imitation.q_via,
         t_via=imitation.t_via,
     )
@@ -547,7 +552,7 @@ def _objective(
         run.done["innovation"],
         config.front,
         config.baselines,
-        verify=fullbody_verifier(config.engine, config.fullbody),
+        verify=run.verify,
     )
     for text in comparison.notes:
         run.note(text)
