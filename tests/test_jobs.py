@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 import operator
+import time
+from concurrent.futures import TimeoutError as FutureTimeout
 
 import pytest
 from numba import njit, prange
 
 from rewardlfd.errors import InputError
-from rewardlfd.util.jobs import Jobs, Later
+from rewardlfd.util.jobs import Jobs, Joined, Later
 
 
 def _bad(item: int, field: str) -> int:
@@ -40,6 +42,31 @@ def test_one_worker_runs_each_job_here_when_its_result_is_asked_for() -> None:
         assert calls == []
         job.result()
     assert calls == [1]
+
+
+def _slow(value: int) -> int:
+    time.sleep(0.5)
+    return value
+
+
+@pytest.mark.parametrize("workers", [1, 2])
+def test_joined_parts_give_their_results_in_order_and_raise_what_a_part_raised(
+    workers: int,
+) -> None:
+    with Jobs(workers) as jobs:
+        parts = Joined([jobs.submit(operator.mul, 2, 3), jobs.submit(operator.add, 2, 3)])
+        assert parts.result() == [6, 5]
+        failing = Joined([jobs.submit(operator.mul, 2, 3), jobs.submit(_bad, 2, "column z")])
+        with pytest.raises(InputError, match="column z"):
+            failing.result()
+
+
+def test_joined_parts_in_workers_time_out_while_one_still_runs() -> None:
+    with Jobs(2) as jobs:
+        parts = Joined([jobs.submit(operator.mul, 2, 3), jobs.submit(_slow, 4)])
+        with pytest.raises(FutureTimeout):
+            parts.result(timeout=0.01)
+        assert parts.result(timeout=30.0) == [6, 4]
 
 
 @njit(parallel=True, cache=False)

@@ -17,7 +17,7 @@ import pytest
 from rewardlfd.app import sweep
 from rewardlfd.app.cached_types import ALLOWED
 from rewardlfd.app.config import load_config
-from rewardlfd.app.run import _TABLE, STAGES, run
+from rewardlfd.app.run import _TABLE, STAGES, _shares, run
 from rewardlfd.cli import main
 from rewardlfd.mocap import generate_dataset
 from rewardlfd.util import cache
@@ -464,3 +464,17 @@ def test_the_stages_are_declared_in_the_order_they_finish_each_after_what_it_nee
     for i, stage in enumerate(_TABLE):
         assert set(stage.needs) <= set(names[:i]), stage.name
     assert [stage.name for stage in _TABLE if stage.background] == ["identify", "fullbody"]
+
+
+@pytest.mark.parametrize(
+    ("n_plans", "workers", "runs"), [(37, 2, 4), (37, 3, 21), (2, 2, 4), (5, 1, 2)]
+)
+def test_the_robot_plans_are_shared_out_in_parts_of_about_equal_simulations(
+    n_plans: int, workers: int, runs: int
+) -> None:
+    shares = _shares(n_plans, workers, runs)
+    assert sorted(i for share in shares for i in share) == list(range(n_plans))  # each once
+    assert {0, 1} <= set(shares[0])  # imitation and innovation share their scene
+    cost = [runs * len(share) + 2 * (0 in share) for share in shares]
+    assert len(shares) == min(workers, n_plans - 1)
+    assert max(cost) - min(cost) <= runs + 2

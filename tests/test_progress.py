@@ -69,10 +69,30 @@ def test_work_in_another_process_reports_through_the_relay():
     assert lines[-1] == "    background work: 4 of 4"
 
 
+def _report_part(callback, total: int) -> int:
+    for done in range(1, total + 1):
+        callback(done, total)
+    return total
+
+
+def test_parts_side_by_side_report_their_sums_on_one_counter():
+    display, text = _display()
+    with Relay(display, active=True) as relay:
+        relay.show("job", "background work")
+        first, second = relay.callbacks("job", [3, 5])
+        with ProcessPoolExecutor(2, mp_context=mp.get_context("fork")) as pool:
+            jobs = [pool.submit(_report_part, first, 3), pool.submit(_report_part, second, 5)]
+            assert [job.result() for job in jobs] == [3, 5]
+    lines = text.getvalue().splitlines()
+    assert lines[-1] == "    background work: 8 of 8"
+    assert all(line.endswith("of 8") for line in lines if "background work" in line)
+
+
 def test_a_relay_without_workers_starts_nothing():
     display, _ = _display()
     with Relay(display, active=False) as relay:
         assert relay.callback("job") is None
+        assert relay.callbacks("job", [3, 5]) == [None, None]
 
 
 def test_timed_call_returns_the_result_and_a_time():

@@ -5,13 +5,15 @@ from __future__ import annotations
 import json
 from dataclasses import replace
 from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
 
 from rewardlfd import fullbody
-from rewardlfd.app.config import load_config
+from rewardlfd.app.config import OutputConfig, load_config
 from rewardlfd.app.robot import hoap3_reduction, human_travel, run_robot, seating_limits
+from rewardlfd.app.run import _robot_fullbody_join, _robot_fullbody_part, _shares
 from rewardlfd.app.transfer import format_transfer, read_transfer_row
 from rewardlfd.cli import main
 from rewardlfd.errors import InputError
@@ -118,6 +120,37 @@ def test_the_op3_plans_are_written_per_actuator_not_as_hoap3_logs(op3_run: dict[
     assert model.chain_angles(qpos) == pytest.approx(plan[::step, 1:4], abs=1e-9)
     sidecar = json.loads((traj / "imitation.json").read_text())
     assert sidecar["robot_log"] == "imitation_op3.csv" and sidecar["hoap3_log"] is None
+
+
+def test_the_plans_shared_out_over_workers_give_what_one_worker_gives(
+    op3_run: dict[str, Path],
+) -> None:
+    traj = op3_run["out"] / "trajectories"
+    names = ["imitation", "innovation", "study/posture_01", "study/posture_02"]
+    motions = []
+    for name in names:
+        plan = np.loadtxt(traj / f"{name}.csv", delimiter=",", skiprows=1)
+        motion = SimpleNamespace(t=plan[:, 0], q=plan[:, 1:4], zmp=plan[:, 13], feasible=True)
+        motions.append((name.removeprefix("study/"), motion))
+    robot_map = robots.robot_map("op3", op3_run["folder"])
+    settings = fullbody.FullBodySettings(variants=1)
+    whole = _robot_fullbody_part(robot_map, motions, settings)
+    shares = _shares(len(motions), 2, settings.variants + 1)
+    assert len(shares) == 2
+    parts = [_robot_fullbody_part(robot_map, [motions[i] for i in s], settings) for s in shares]
+    out = op3_run["root"] / "shared-out"
+    out.mkdir()
+    joined, _ = _robot_fullbody_join(motions, shares, 1, out, OutputConfig(), parts)
+    assert [r.name for r in joined.robustness] == [name for name, _ in motions]
+
+    def same(a: fullbody.Outcome, b: fullbody.Outcome) -> bool:  # all but the time (NaN = NaN)
+        return repr(replace(a, seconds=0.0)) == repr(replace(b, seconds=0.0))
+
+    for one, shared in zip(whole.checked, joined.robustness, strict=True):
+        assert same(one.nominal, shared.nominal)
+        assert len(shared.outcomes) == len(one.outcomes) == 1
+        assert all(same(a, b) for a, b in zip(one.outcomes, shared.outcomes, strict=True))
+    assert set(joined.executions) == {"imitation", "innovation"}
 
 
 def test_the_transfer_table_reads_a_run_and_its_trajectories(op3_run: dict[str, Path]) -> None:

@@ -9,23 +9,26 @@ nothing they depend on has changed):
 1. ``demonstrations`` — the user's C3D folder, or the generated default dataset (cached);
 2. ``ingest`` — :func:`rewardlfd.mocap.load_demonstrations` (trials used and excluded);
 3. ``rtpm`` — :func:`rewardlfd.human.human_behaviour` (rewards, RTPM, Appendix A);
-4. ``identify`` — :func:`rewardlfd.hoap3.identify_hoap3` on the HOAP-3 recordings; the robot
-   chain is chosen by :func:`rewardlfd.hoap3.robot_chain` (Table 1 when they are not found, said
-   in the output);
-5. ``imitation``, ``innovation`` — :func:`rewardlfd.optimise.imitate` and
+4. ``identify`` — :func:`rewardlfd.hoap3.identify_hoap3` on the HOAP-3 recordings;
+5. ``robot`` — the compiled kernel made ready (:func:`rewardlfd.optimise.prepare_kernel`), then
+   the robot (:func:`rewardlfd.app.robot.run_robot`): the HOAP-3's chain chosen by
+   :func:`rewardlfd.hoap3.robot_chain` (Table 1 when its recordings are not found, said in the
+   output), or another robot's reduced from its MJCF, with its seated posture and chair;
+6. ``imitation``, ``innovation`` — :func:`rewardlfd.optimise.imitate` and
    :func:`~rewardlfd.optimise.innovate`;
-6. ``study`` — the 35-posture generality study (Sec. 6.4), its imitations as tasks on the run's
+7. ``study`` — the 35-posture generality study (Sec. 6.4), its imitations as tasks on the run's
    executor (:meth:`rewardlfd.util.jobs.Jobs.map_tasks`), or on the ``dask.distributed``
    scheduler at ``engine.study_scheduler`` (:func:`rewardlfd.app.sweep.study_tasks`);
-7. ``objective`` — does the imitation fitness prefer held-out human motion over non-human
+8. ``objective`` — does the imitation fitness prefer held-out human motion over non-human
    motion (:func:`rewardlfd.evaluation.validate_objective`, skipped with one participant); the
    baselines and the imitation-innovation front
    (:func:`rewardlfd.evaluation._baselines.compare_methods`);
-8. ``fullbody`` — the recording replayed and every plan (imitation, innovation, the study's
+9. ``fullbody`` — the recording replayed and every plan (imitation, innovation, the study's
    postures) executed on a full-body HOAP-3 in MuJoCo (:func:`rewardlfd.fullbody.execute_run`);
-   needs ``mass_properties.json`` (skipped, and said, without it); not cached (it keeps whole
-   simulations for the report's frames);
-9. ``outputs`` — trajectories, figures, animation, ``summary.json``, ``report.html``.
+   needs ``mass_properties.json`` (skipped, and said, without it); for another robot, every
+   plan on its own MJCF (:func:`rewardlfd.robots.verify`), the plans shared out over the
+   workers side by side; not cached (it keeps whole simulations for the report's frames);
+10. ``outputs`` — trajectories, figures, animation, ``summary.json``, ``report.html``.
 
 Work that does not wait for the stage before it runs beside it, on the machine's other cores, in
 the worker processes of the run's one executor (:class:`rewardlfd.util.jobs.Jobs`, forked at the
@@ -34,7 +37,8 @@ recordings), the study's searches are its tasks, the full-body execution runs be
 objective stage, and each figure is drawn as soon as the results it shows exist. The results are
 the same as one after the other. A stage's time is its work's wall-clock and CPU time: the time
 the run spent in it, or for the identification and the full-body stage the time their job took
-in its worker (beside the wait for their result). Long work shows its progress on stderr
+in its worker (beside the wait for their result; for parts side by side, the longest part and
+then their join). Long work shows its progress on stderr
 (:mod:`rewardlfd.util.progress`): DE generations, posture pairs, values of ``ρ``; the
 background identification reports its generations through the progress relay.
 
@@ -60,7 +64,7 @@ from concurrent.futures import Future
 from concurrent.futures import TimeoutError as FutureTimeout
 from contextlib import contextmanager
 from dataclasses import dataclass, field
-from functools import cached_property
+from functools import cached_property, partial
 from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 from typing import Any
@@ -86,7 +90,7 @@ from rewardlfd.util import cache
 from rewardlfd.util.cache import cache_key
 from rewardlfd.util.extras import MissingExtra
 from rewardlfd.util.io import json_ready
-from rewardlfd.util.jobs import Jobs, Pending
+from rewardlfd.util.jobs import Jobs, Joined, Pending
 from rewardlfd.util.outdir import (
     JOURNAL,
     check_output_dir,
@@ -149,9 +153,10 @@ class _Log:
         if background and handle.job is not None:
             self.waited[name] = took.wall_s
             took = handle.job
+            side = f", {handle.parts} jobs side by side" if handle.parts > 1 else ""
             self.info(
-                f"{label} — {took.wall_s:.1f} s in the background (CPU {took.cpu_s:.1f} s); "
-                f"waited {self.waited[name]:.1f} s for it"
+                f"{label} — {took.wall_s:.1f} s in the background{side} (CPU "
+                f"{took.cpu_s:.1f} s); waited {self.waited[name]:.1f} s for it"
             )
         else:
             took = StageTime(took.wall_s, took.cpu_s + handle.worker_cpu_s)
@@ -169,6 +174,7 @@ class _StageLog:
     status: Status
     job: StageTime | None = None
     worker_cpu_s: float = 0.0
+    parts: int = 1
 
 
 class _TimedTask:
@@ -312,7 +318,8 @@ class Stage:
         What it does, in words (``{pairs}``: the study's posture pairs).
     compute : callable
         ``compute(run, status)``: the stage's result; for a background stage, the job to start
-        as ``(fn, args)``, or None for no job (its result is None).
+        as ``(fn, args)``, its parts to run side by side (:class:`_Parts`), or None for no job
+        (its result is None).
     key : callable, optional
         ``key(run)``: the cache key of the stage from the results so far (None: not cached).
     expected : type, optional
@@ -337,6 +344,22 @@ class Stage:
     then: Callable[[_Run, Any], Any] | None = None
 
 
+@dataclass(frozen=True)
+class _Parts:
+    """A background stage's work as jobs side by side on the executor, joined in this process.
+
+    Attributes
+    ----------
+    calls : tuple of (callable, tuple)
+        Each part as ``(fn, args)``.
+    join : callable
+        ``join(results)``: the stage's result from the parts' results, in order.
+    """
+
+    calls: tuple[tuple[Callable[..., Any], tuple[Any, ...]], ...]
+    join: Callable[[list[Any]], Any]
+
+
 @dataclass
 class _Started:
     """A background stage whose result is being computed (or was found in the cache)."""
@@ -346,6 +369,7 @@ class _Started:
     result: Any = None
     hit: bool = False
     started: float = 0.0
+    join: Callable[[list[Any]], Any] | None = None
 
 
 def _execute(run: _Run, table: tuple[Stage, ...]) -> None:
@@ -418,6 +442,9 @@ def _start(run: _Run, stage: Stage) -> _Started:
     call = stage.compute(run, lambda detail: None)
     if call is None:
         return _Started(key, None)
+    if isinstance(call, _Parts):
+        parts = Joined([run.jobs.submit(timed_call, fn, *args) for fn, args in call.calls])
+        return _Started(key, parts, started=time.monotonic(), join=call.join)
     return _Started(key, run.jobs.submit(timed_call, call[0], *call[1]), started=time.monotonic())
 
 
@@ -425,7 +452,7 @@ def _wait(run: _Run, started: _Started, status: Status) -> Any:
     """Wait for a job, saying how long it has run: on the live line, or every half minute."""
     job = started.job
     said = time.monotonic()
-    while isinstance(job, Future):
+    while isinstance(job, Future | Joined):
         try:
             return job.result(timeout=1.0)
         except FutureTimeout:
@@ -441,13 +468,24 @@ def _wait(run: _Run, started: _Started, status: Status) -> Any:
 def _finish(run: _Run, stage: Stage, started: _Started, handle: _StageLog) -> Any:
     """Wait for a background stage's job; store what it returned in the cache."""
     result = started.result
-    if started.job is not None:
+    if started.join is not None:
+        done = _wait(run, started, handle.status)
+        run.relay.done(stage.name)
+        with stage_time() as spent:
+            result = started.join([part for part, _ in done])
+        # the parts ran side by side: the longest of them, then their join here
+        handle.parts = len(done)
+        handle.job = StageTime(
+            max(took.wall_s for _, took in done) + spent().wall_s,
+            sum(took.cpu_s for _, took in done) + spent().cpu_s,
+        )
+    elif started.job is not None:
         result, handle.job = _wait(run, started, handle.status)
         run.relay.done(stage.name)
-        if started.key is not None:
-            cache.store(
-                run.cache_dir, stage.name, started.key, result, allowed=ALLOWED, note=run.log.note
-            )
+    if started.job is not None and started.key is not None:
+        cache.store(
+            run.cache_dir, stage.name, started.key, result, allowed=ALLOWED, note=run.log.note
+        )
     if stage.expected is not None:
         run.log.cache_hits[stage.name] = started.hit
     return result
@@ -558,15 +596,34 @@ def _said_identify(
     run: _Run, identification: hoap3.Identification | None
 ) -> hoap3.Identification | None:
     run.figures.identification(identification)
-    robot = run.robot
-    if robot.note is not None:
-        run.note(robot.note)
     if identification is not None:
         run.log.info(
             f"  identification: ZMP RMSE {1000 * identification.zmp_rmse_m:.1f} mm "
             f"(Table 1: {1000 * identification.table1_zmp_rmse_m:.1f} mm), DE seed "
             f"{identification.seed}"
         )
+    return identification
+
+
+# -- 5. the robot ---------------------------------------------------------------------------------
+
+
+def _robot(run: _Run, status: Status) -> RunRobot:
+    """Make the kernel ready, then return the robot: its chain, limits and seated posture.
+
+    A robot other than the HOAP-3 tries its seated postures with the planner, so the kernel is
+    made ready first (its compilation is this stage's time on a first run).
+    """
+    run.log.info(
+        "  preparing the compiled kernel (numba: about a minute the first time, then cached)"
+    )
+    run.log.info(f"  {engine.prepare_kernel(run.config.engine).line()}")
+    return run.robot
+
+
+def _said_robot(run: _Run, robot: RunRobot) -> RunRobot:
+    if robot.note is not None:
+        run.note(robot.note)
     torque = robot.limits.torque_nm[0]
     run.log.info(f"  robot chain: {robot.origin}; torque limits {torque:.2f} N·m per joint")
     if robot.reduced is not None:
@@ -593,7 +650,7 @@ def _said_identify(
                     + ("one)" if tried == 2 else "ones)")
                 )
             )
-    return identification
+    return robot
 
 
 def _fmt(values: Any, digits: int) -> str:
@@ -601,7 +658,7 @@ def _fmt(values: Any, digits: int) -> str:
     return " / ".join(f"{float(v):.{digits}f}" for v in values)
 
 
-# -- 5. imitation and innovation ------------------------------------------------------------------
+# -- 6. imitation and innovation -----------------------------------------------------------------
 
 
 def _robot_key(run: _Run) -> str:
@@ -616,10 +673,6 @@ def _robot_key(run: _Run) -> str:
 def _imitation(run: _Run, status: Status) -> engine.MotionResult:
     robot = run.robot
     settings = robot.settings
-    run.log.info(
-        "  preparing the compiled kernel (numba: about a minute the first time, then cached)"
-    )
-    run.log.info(f"  {engine.prepare_kernel(settings).line()}")
     verify = run.verify
     with run.log.display.counter("imitation: DE generation") as progress:
         return engine.imitate(
@@ -652,7 +705,7 @@ def _said_motions(run: _Run, innovation: engine.MotionResult) -> engine.MotionRe
     return innovation
 
 
-# -- 6. generality study --------------------------------------------------------------------------
+# -- 7. generality study -------------------------------------------------------------------------
 
 
 def _study(run: _Run, status: Status) -> engine.StudyResult:
@@ -697,7 +750,7 @@ def _said_study(run: _Run, study: engine.StudyResult) -> engine.StudyResult:
     return study
 
 
-# -- 7. the objective, baselines and the front (not cached: they keep whole simulations) ---------
+# -- 8. the objective, baselines and the front (not cached: they keep whole simulations) --------
 
 
 def _objective(
@@ -739,10 +792,12 @@ def _objective(
     return validation, comparison
 
 
-# -- 8. full-body physics (a background stage beside the objective) -------------------------------
+# -- 9. full-body physics (a background stage beside the objective) ------------------------------
 
 
-def _fullbody_job(run: _Run, status: Status) -> tuple[Callable[..., Any], tuple[Any, ...]] | None:
+def _fullbody_job(
+    run: _Run, status: Status
+) -> tuple[Callable[..., Any], tuple[Any, ...]] | _Parts | None:
     if not run.config.robot.is_hoap3:
         return _robot_fullbody_job(run)
     rec = run.recordings
@@ -767,61 +822,119 @@ def _fullbody_job(run: _Run, status: Status) -> tuple[Callable[..., Any], tuple[
     )
 
 
-def _robot_fullbody_job(run: _Run) -> tuple[Callable[..., Any], tuple[Any, ...]] | None:
-    """Start the full-body stage of a robot other than the HOAP-3: its own MJCF and servos."""
+def _robot_fullbody_job(run: _Run) -> _Parts | None:
+    """Start the full-body stage of a robot other than the HOAP-3: its own MJCF and servos.
+
+    The plans are shared out over the run's workers, side by side (:func:`_shares`); each plan
+    meets the same variants wherever it runs, so the results are those of one worker.
+    """
     try:
         physics.import_mujoco()  # its offscreen OpenGL backend chosen before the first import
     except MissingExtra as exc:
         run.skipped["fullbody"] = str(exc)
         return None
     done, config = run.done, run.config
+    motions = [("imitation", done["imitation"]), ("innovation", done["innovation"])]
+    motions += [(f"posture_{i + 1:02d}", m) for i, m in enumerate(done["study"].results)]
+    shares = _shares(len(motions), run.jobs.workers, config.fullbody.variants + 1)
     run.relay.show("fullbody", "full-body physics (in the background): plans executed")
-    return _robot_fullbody, (
-        run.robot.model.map,
-        done["imitation"],
-        done["innovation"],
-        done["study"],
-        run.staged,
-        config.output,
-        config.fullbody,
-        run.relay.callback("fullbody"),
+    callbacks = run.relay.callbacks("fullbody", [len(share) for share in shares])
+    robot_map = run.robot.model.map
+    calls = tuple(
+        (_robot_fullbody_part, (robot_map, [motions[i] for i in share], config.fullbody, callback))
+        for share, callback in zip(shares, callbacks, strict=True)
+    )
+    return _Parts(
+        calls,
+        partial(
+            _robot_fullbody_join,
+            motions,
+            shares,
+            config.fullbody.variants,
+            run.staged,
+            config.output,
+        ),
     )
 
 
-def _robot_fullbody(
+def _shares(n_plans: int, workers: int, runs: int) -> list[list[int]]:
+    """Plans ``0 … n_plans - 1`` shared out over ``workers`` parts of about equal simulations.
+
+    Plans 0 and 1 (imitation and innovation) stay together (they share a scene) and cost one
+    simulation more each (their frames); every plan costs ``runs`` (nominal and variants). Each
+    of the others goes to the part with the fewest simulations so far.
+    """
+    parts = max(1, min(workers, n_plans - 1))
+    shares: list[list[int]] = [[] for _ in range(parts)]
+    cost = [0] * parts
+    first = list(range(min(2, n_plans)))
+    shares[0] += first
+    cost[0] += len(first) * (runs + 1)
+    for plan in range(len(first), n_plans):
+        part = cost.index(min(cost))
+        shares[part].append(plan)
+        cost[part] += runs
+    return [share for share in shares if share]
+
+
+@dataclass(frozen=True)
+class _RobotPart:
+    """What one part of a robot's full-body stage returns (:func:`_robot_fullbody_part`)."""
+
+    checked: list[physics.Robustness]
+    executions: dict[str, physics.Execution]
+    seconds: float
+
+
+def _robot_fullbody_part(
     robot_map: robots.RobotMap,
-    imitation: engine.MotionResult,
-    innovation: engine.MotionResult,
-    study: engine.StudyResult,
-    out: Path,
-    output: OutputConfig,
+    motions: list[tuple[str, engine.MotionResult]],
     fullbody: physics.FullBodySettings,
     progress: Callback | None = None,
-) -> tuple[physics.FullBodyResult, list[Path]]:
-    """Execute every plan on an MJCF robot, nominally and in the variants (a job)."""
+) -> _RobotPart:
+    """Execute some plans on an MJCF robot, nominally and in the variants (a job)."""
     start = time.perf_counter()
     robot = robots.load_robot(robot_map)
-    motions = [("imitation", imitation), ("innovation", innovation)]
-    motions += [(f"posture_{i + 1:02d}", m) for i, m in enumerate(study.results)]
     plans = [physics.Plan(name, m.t, m.q, m.zmp) for name, m in motions]
     checked = robots.verify(
         robot, plans, fullbody.variants, fullbody.seed, spread=fullbody.spread(), progress=progress
     )
     executions = {}
-    for (name, motion), done in zip(motions[:2], checked[:2], strict=True):
-        if done.nominal.outcome.startswith("not executed"):
+    for (name, motion), done in zip(motions, checked, strict=True):
+        if name not in ("imitation", "innovation") or done.nominal.outcome.startswith(
+            "not executed"
+        ):
             continue
         # the two plans' frames for the report: their nominal runs again, recorded
         scene = robots.build_scene(robot, motion.q[0])
         sim = robots.simulate(scene, motion.t, motion.q)
         executions[name] = physics.Execution(done.nominal, sim, _SceneModel(scene.model), None)  # type: ignore[arg-type]
+    return _RobotPart(checked, executions, time.perf_counter() - start)
+
+
+def _robot_fullbody_join(
+    motions: list[tuple[str, engine.MotionResult]],
+    shares: list[list[int]],
+    variants: int,
+    out: Path,
+    output: OutputConfig,
+    parts: list[_RobotPart],
+) -> tuple[physics.FullBodyResult, list[Path]]:
+    """Return the stage's result from its parts, in the plans' order, and its figures."""
+    start = time.perf_counter()
+    by_plan: dict[int, physics.Robustness] = {}
+    executions: dict[str, physics.Execution] = {}
+    for share, part in zip(shares, parts, strict=True):
+        by_plan.update(zip(share, part.checked, strict=True))
+        executions.update(part.executions)
+    checked = [by_plan[i] for i in range(len(motions))]
     result = physics.FullBodyResult(
         replay=None,
         outcomes=tuple(r.nominal for r in checked),
         chain_feasible={name: bool(m.feasible) for name, m in motions},
-        seconds=time.perf_counter() - start,
-        executions=executions,
-        robustness=tuple(checked) if fullbody.variants else (),
+        seconds=max(part.seconds for part in parts) + time.perf_counter() - start,
+        executions={name: executions[name] for name, _ in motions[:2] if name in executions},
+        robustness=tuple(checked) if variants else (),
     )
     return result, outputs.fullbody_figures(result, out, output)
 
@@ -893,7 +1006,7 @@ def _said_fullbody(
     return result
 
 
-# -- 9. outputs -----------------------------------------------------------------------------------
+# -- 10. outputs ----------------------------------------------------------------------------------
 
 
 def _results(run: _Run) -> RunResults:
@@ -956,8 +1069,12 @@ _TABLE: tuple[Stage, ...] = (
         key=_identify_key, expected=hoap3.Identification, background=True, then=_said_identify,
     ),
     Stage(
+        "robot", "the robot: chain, limits, seated posture", _robot,
+        needs=("rtpm", "identify"), then=_said_robot,
+    ),
+    Stage(
         "imitation", "imitation (differential evolution)", _imitation,
-        key=_robot_key, expected=engine.MotionResult, needs=("rtpm", "identify"),
+        key=_robot_key, expected=engine.MotionResult, needs=("rtpm", "identify", "robot"),
     ),
     Stage(
         "innovation", "innovation (differential evolution)", _innovation,

@@ -20,10 +20,11 @@ import multiprocessing as mp
 import os
 import sys
 from collections.abc import Callable, Sequence
-from concurrent.futures import Future, ProcessPoolExecutor, as_completed
+from concurrent.futures import Future, ProcessPoolExecutor, as_completed, wait
+from concurrent.futures import TimeoutError as FutureTimeout
 from typing import Any, Protocol
 
-__all__ = ["Jobs", "Later", "Pending"]
+__all__ = ["Jobs", "Joined", "Later", "Pending"]
 
 
 class Pending(Protocol):
@@ -56,6 +57,45 @@ class Later:
             ``fn(*args)``.
         """
         return self.fn(*self.args)
+
+
+class Joined:
+    """Jobs side by side waited for as one: the parts of one piece of work.
+
+    Parameters
+    ----------
+    parts : sequence of Pending
+        The jobs, from :meth:`Jobs.submit`.
+    """
+
+    def __init__(self, parts: Sequence[Pending]) -> None:
+        self.parts = list(parts)
+
+    def result(self, timeout: float | None = None) -> list[Any]:
+        """Wait for every part and return what each returned, in order.
+
+        Parameters
+        ----------
+        timeout : float, optional
+            Seconds to wait for the parts running in workers (parts that run in this process,
+            :class:`Later`, run when all the others are done).
+
+        Returns
+        -------
+        list
+            Each part's result; the first part that raised raises here.
+
+        Raises
+        ------
+        concurrent.futures.TimeoutError
+            A part in a worker was not done within ``timeout``.
+        """
+        running = [part for part in self.parts if isinstance(part, Future)]
+        if timeout is not None and running:
+            _, pending = wait(running, timeout)
+            if pending:
+                raise FutureTimeout
+        return [part.result() for part in self.parts]
 
 
 def _cores() -> int:

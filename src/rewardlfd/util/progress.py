@@ -13,7 +13,7 @@ from __future__ import annotations
 import multiprocessing as mp
 import threading
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 from typing import Any
@@ -178,19 +178,21 @@ class Display:
 class _Forward:
     """A picklable :data:`Callback` that puts its calls on a relay's queue."""
 
-    def __init__(self, channel: Any, key: str) -> None:
-        self.channel, self.key = channel, key
+    def __init__(self, channel: Any, key: str, part: int = 0) -> None:
+        self.channel, self.key, self.part = channel, key, part
 
     def __call__(self, done: int, total: int) -> None:
-        self.channel.put((self.key, done, total))
+        self.channel.put((self.key, self.part, done, total))
 
 
 class Relay:
     """Progress of work in worker processes, shown by this process's :class:`Display`.
 
     :meth:`callback` returns a picklable :data:`Callback` to send with a job; a thread of this
-    process hands what it reports to the counter :meth:`show` names. Without a display to show
-    it on (quiet, or no worker processes) it starts nothing and its callbacks do nothing.
+    process hands what it reports to the counter :meth:`show` names. Work split into jobs side
+    by side reports on one counter through :meth:`callbacks`, one per part: the counter shows
+    their sums. Without a display to show it on (quiet, or no worker processes) it starts
+    nothing and its callbacks do nothing.
 
     Parameters
     ----------
@@ -203,6 +205,7 @@ class Relay:
     def __init__(self, display: Display, active: bool) -> None:
         self.display = display
         self._counters: dict[str, Counter] = {}
+        self._parts: dict[str, dict[int, tuple[int, int]]] = {}
         self._manager: Any = None
         self._channel: Any = None
         self._thread: threading.Thread | None = None
@@ -222,9 +225,20 @@ class Relay:
             return None
         return _Forward(self._channel, key)
 
+    def callbacks(self, key: str, totals: Sequence[int]) -> list[Callback | None]:
+        """Return one callback per part of ``key``'s work, part ``i`` of ``totals[i]`` steps.
+
+        The counter shows the sum of the parts' steps done of the sum of ``totals``.
+        """
+        if self._channel is None:
+            return [None] * len(totals)
+        self._parts[key] = {part: (0, int(total)) for part, total in enumerate(totals)}
+        return [_Forward(self._channel, key, part) for part in range(len(totals))]
+
     def done(self, key: str) -> None:
         """Stop showing ``key``."""
         counter = self._counters.pop(key, None)
+        self._parts.pop(key, None)
         if counter is not None:
             counter.close()
 
@@ -236,10 +250,12 @@ class Relay:
                 return
             if item is None:
                 return
-            key, done, total = item
+            key, part, done, total = item
+            parts = self._parts.setdefault(key, {})
+            parts[part] = (done, total)
             counter = self._counters.get(key)
             if counter is not None:
-                counter(done, total)
+                counter(sum(d for d, _ in parts.values()), sum(n for _, n in parts.values()))
 
     def close(self) -> None:
         """Stop the thread and the channel's process."""
