@@ -615,7 +615,7 @@ def _robot(run: _Run, status: Status) -> RunRobot:
     made ready first (its compilation is this stage's time on a first run).
     """
     run.log.info(
-        "  preparing the compiled kernel (numba: about a minute the first time, then cached)"
+        "  preparing the compiled kernel (numba compiles it on a first run, then loads it)"
     )
     run.log.info(f"  {engine.prepare_kernel(run.config.engine).line()}")
     return run.robot

@@ -1,10 +1,10 @@
 """The compiled kernel made ready before the searches: compiled once, then loaded from its cache.
 
 The first evaluation of a population compiles :func:`rewardlfd.optimise._fast.evaluate_population`
-(about a minute on a 2-core machine); numba stores the machine code beside the module, so later
-runs load it in well under a second. :func:`prepare_kernel` does that first evaluation on a
-one-candidate problem and says which of the two happened and how long it took, so a run can
-announce it instead of sitting silent in its first search.
+(27-30 s on a 2-core Zen 3 at load 1.5, minutes on a loaded machine); numba stores the machine
+code beside the module, so later runs load it in well under a second. :func:`prepare_kernel`
+does that first evaluation on a one-candidate problem and says which of the two happened and how
+long it took, so a run can announce it instead of sitting silent in its first search.
 """
 
 from __future__ import annotations

@@ -623,11 +623,11 @@ def verify(
 ) -> list[Robustness]:
     """Execute plans nominally and in ``variants`` variants of the robot and its chair.
 
-    Every plan's scene is built for its first posture (once per posture); every plan meets the
-    same variants (one draw of ``(variants, seed)`` by :func:`~rewardlfd.fullbody.draw_variants`
-    within :func:`robot_spread`). A plan whose scene cannot be built (its seated posture overlaps
-    the chair or itself) is reported as not executed, nominally and in every variant, and the
-    others go on.
+    Every plan's scene is built for its first posture (once for plans seated alike one after
+    the other); every plan meets the same variants (one draw of ``(variants, seed)`` by
+    :func:`~rewardlfd.fullbody.draw_variants` within :func:`robot_spread`). A plan whose scene
+    cannot be built (its seated posture overlaps the chair or itself) is reported as not
+    executed, nominally and in every variant, and the others go on.
 
     Parameters
     ----------
@@ -659,9 +659,11 @@ def verify(
     scenes: dict[tuple[float, ...], tuple[Scene, Any] | InputError] = {}
     for plan in plans:
         start = time.perf_counter()
-        # Plans seated alike (imitation and innovation) share one scene.
+        # Plans seated alike one after the other (imitation and innovation) share one scene;
+        # only the latest is kept (a model with meshes takes tens of MB, twice with its copy).
         key = tuple(float(v) for v in np.asarray(plan.q[0], dtype=float))
         if key not in scenes:
+            scenes.clear()
             try:
                 built = build_scene(legs, plan.q[0], settings)
                 scenes[key] = (built, copy_model(built.model))
