@@ -463,7 +463,11 @@ def test_the_stages_are_declared_in_the_order_they_finish_each_after_what_it_nee
     assert tuple(names) == STAGES
     for i, stage in enumerate(_TABLE):
         assert set(stage.needs) <= set(names[:i]), stage.name
-    assert [stage.name for stage in _TABLE if stage.background] == ["identify", "fullbody"]
+    assert [stage.name for stage in _TABLE if stage.background] == [
+        "identify",
+        "kernel",
+        "fullbody",
+    ]
 
 
 @pytest.mark.parametrize(

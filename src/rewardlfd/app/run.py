@@ -10,35 +10,37 @@ nothing they depend on has changed):
 2. ``ingest`` — :func:`rewardlfd.mocap.load_demonstrations` (trials used and excluded);
 3. ``rtpm`` — :func:`rewardlfd.human.human_behaviour` (rewards, RTPM, Appendix A);
 4. ``identify`` — :func:`rewardlfd.hoap3.identify_hoap3` on the HOAP-3 recordings;
-5. ``robot`` — the compiled kernel made ready (:func:`rewardlfd.optimise.prepare_kernel`), then
-   the robot (:func:`rewardlfd.app.robot.run_robot`): the HOAP-3's chain chosen by
+5. ``kernel`` — the compiled kernel made ready in a process of its own from the start of the
+   run (:func:`rewardlfd.optimise.prepare_kernel_elsewhere`): numba compiles it on a first run
+   into its cache, which this process and the workers then load;
+6. ``robot`` — the robot (:func:`rewardlfd.app.robot.run_robot`): the HOAP-3's chain chosen by
    :func:`rewardlfd.hoap3.robot_chain` (Table 1 when its recordings are not found, said in the
    output), or another robot's reduced from its MJCF, with its seated posture and chair;
-6. ``imitation``, ``innovation`` — :func:`rewardlfd.optimise.imitate` and
+7. ``imitation``, ``innovation`` — :func:`rewardlfd.optimise.imitate` and
    :func:`~rewardlfd.optimise.innovate`;
-7. ``study`` — the 35-posture generality study (Sec. 6.4), its imitations as tasks on the run's
+8. ``study`` — the 35-posture generality study (Sec. 6.4), its imitations as tasks on the run's
    executor (:meth:`rewardlfd.util.jobs.Jobs.map_tasks`), or on the ``dask.distributed``
    scheduler at ``engine.study_scheduler`` (:func:`rewardlfd.app.sweep.study_tasks`);
-8. ``objective`` — does the imitation fitness prefer held-out human motion over non-human
+9. ``objective`` — does the imitation fitness prefer held-out human motion over non-human
    motion (:func:`rewardlfd.evaluation.validate_objective`, skipped with one participant); the
    baselines and the imitation-innovation front
    (:func:`rewardlfd.evaluation._baselines.compare_methods`);
-9. ``fullbody`` — the recording replayed and every plan (imitation, innovation, the study's
+10. ``fullbody`` — the recording replayed and every plan (imitation, innovation, the study's
    postures) executed on a full-body HOAP-3 in MuJoCo (:func:`rewardlfd.fullbody.execute_run`);
    needs ``mass_properties.json`` (skipped, and said, without it); for another robot, every
    plan on its own MJCF (:func:`rewardlfd.robots.verify`), the plans shared out over the
    workers side by side; not cached (it keeps whole simulations for the report's frames);
-10. ``outputs`` — trajectories, figures, animation, ``summary.json``, ``report.html``.
+11. ``outputs`` — trajectories, figures, animation, ``summary.json``, ``report.html``.
 
 Work that does not wait for the stage before it runs beside it, on the machine's other cores, in
 the worker processes of the run's one executor (:class:`rewardlfd.util.jobs.Jobs`, forked at the
-start of the run): the identification starts with the run (it needs only the HOAP-3
-recordings), the study's searches are its tasks, the full-body execution runs beside the
-objective stage, and each figure is drawn as soon as the results it shows exist. The results are
-the same as one after the other. A stage's time is its work's wall-clock and CPU time: the time
-the run spent in it, or for the identification and the full-body stage the time their job took
-in its worker (beside the wait for their result; for parts side by side, the longest part and
-then their join). Long work shows its progress on stderr
+start of the run): the identification and the kernel's compilation start with the run (they
+need only the HOAP-3 recordings and the settings), the study's searches are its tasks, the
+full-body execution runs beside the objective stage, and each figure is drawn as soon as the
+results it shows exist. The results are the same as one after the other. A stage's time is its
+work's wall-clock and CPU time: the time the run spent in it, or for a background stage the time
+its job took in its worker (beside the wait for its result; for parts side by side, the longest
+part and then their join). Long work shows its progress on stderr
 (:mod:`rewardlfd.util.progress`): DE generations, posture pairs, values of ``ρ``; the
 background identification reports its generations through the progress relay.
 
@@ -318,8 +320,8 @@ class Stage:
         What it does, in words (``{pairs}``: the study's posture pairs).
     compute : callable
         ``compute(run, status)``: the stage's result; for a background stage, the job to start
-        as ``(fn, args)``, its parts to run side by side (:class:`_Parts`), or None for no job
-        (its result is None).
+        as ``(fn, args)``, its parts to run side by side (:class:`_Parts`), a job on a thread
+        of this process (:class:`_Thread`), or None for no job (its result is None).
     key : callable, optional
         ``key(run)``: the cache key of the stage from the results so far (None: not cached).
     expected : type, optional
@@ -358,6 +360,17 @@ class _Parts:
 
     calls: tuple[tuple[Callable[..., Any], tuple[Any, ...]], ...]
     join: Callable[[list[Any]], Any]
+
+
+@dataclass(frozen=True)
+class _Thread:
+    """A background stage's job on a thread of this process (it waits on another process).
+
+    ``fn(*args)`` returns the result and its :class:`~rewardlfd.util.progress.StageTime`.
+    """
+
+    fn: Callable[..., tuple[Any, StageTime]]
+    args: tuple[Any, ...]
 
 
 @dataclass
@@ -442,6 +455,9 @@ def _start(run: _Run, stage: Stage) -> _Started:
     call = stage.compute(run, lambda detail: None)
     if call is None:
         return _Started(key, None)
+    if isinstance(call, _Thread):
+        job = run.jobs.submit_thread(call.fn, *call.args)
+        return _Started(key, job, started=time.monotonic())
     if isinstance(call, _Parts):
         parts = Joined([run.jobs.submit(timed_call, fn, *args) for fn, args in call.calls])
         return _Started(key, parts, started=time.monotonic(), join=call.join)
@@ -605,18 +621,47 @@ def _said_identify(
     return identification
 
 
-# -- 5. the robot ---------------------------------------------------------------------------------
+# -- 5. the compiled kernel (a background stage from the start of the run) ---------------------
+
+
+def _kernel_job(run: _Run, status: Status) -> _Thread:
+    """Make the kernel ready in a process of its own while this one reads the demonstrations.
+
+    numba keeps what it compiled in its cache on disk, so this process and the workers then
+    load it: a first run computes what a warm run does. If that fails (a cache that cannot be
+    written), the robot stage compiles it here.
+    """
+    return _Thread(_kernel_elsewhere, (run.config.engine,))
+
+
+def _kernel_elsewhere(
+    settings: engine.EngineSettings,
+) -> tuple[engine.KernelStatus | str, StageTime]:
+    start = time.perf_counter()
+    try:
+        status, cpu = engine.prepare_kernel_elsewhere(settings)
+    except RuntimeError as exc:
+        return str(exc), StageTime(time.perf_counter() - start, 0.0)
+    return status, StageTime(time.perf_counter() - start, cpu)
+
+
+def _said_kernel(run: _Run, status: engine.KernelStatus | str) -> engine.KernelStatus | str:
+    if isinstance(status, str):
+        run.note(f"{status}; the run compiles it itself")
+    else:
+        run.log.info(f"  {status.line()}, in a process of its own")
+    return status
+
+
+# -- 6. the robot ---------------------------------------------------------------------------------
 
 
 def _robot(run: _Run, status: Status) -> RunRobot:
-    """Make the kernel ready, then return the robot: its chain, limits and seated posture.
+    """Load the kernel, then return the robot: its chain, limits and seated posture.
 
-    A robot other than the HOAP-3 tries its seated postures with the planner, so the kernel is
-    made ready first (its compilation is this stage's time on a first run).
+    A robot other than the HOAP-3 tries its seated postures with the planner, which needs the
+    kernel; the kernel stage has compiled it (or found it in numba's cache) by now.
     """
-    run.log.info(
-        "  preparing the compiled kernel (numba compiles it on a first run, then loads it)"
-    )
     run.log.info(f"  {engine.prepare_kernel(run.config.engine).line()}")
     return run.robot
 
@@ -658,7 +703,7 @@ def _fmt(values: Any, digits: int) -> str:
     return " / ".join(f"{float(v):.{digits}f}" for v in values)
 
 
-# -- 6. imitation and innovation -----------------------------------------------------------------
+# -- 7. imitation and innovation -----------------------------------------------------------------
 
 
 def _robot_key(run: _Run) -> str:
@@ -705,7 +750,7 @@ def _said_motions(run: _Run, innovation: engine.MotionResult) -> engine.MotionRe
     return innovation
 
 
-# -- 7. generality study -------------------------------------------------------------------------
+# -- 8. generality study -------------------------------------------------------------------------
 
 
 def _study(run: _Run, status: Status) -> engine.StudyResult:
@@ -750,7 +795,7 @@ def _said_study(run: _Run, study: engine.StudyResult) -> engine.StudyResult:
     return study
 
 
-# -- 8. the objective, baselines and the front (not cached: they keep whole simulations) --------
+# -- 9. the objective, baselines and the front (not cached: they keep whole simulations) --------
 
 
 def _objective(
@@ -792,7 +837,7 @@ def _objective(
     return validation, comparison
 
 
-# -- 9. full-body physics (a background stage beside the objective) ------------------------------
+# -- 10. full-body physics (a background stage beside the objective) -----------------------------
 
 
 def _fullbody_job(
@@ -1006,7 +1051,7 @@ def _said_fullbody(
     return result
 
 
-# -- 10. outputs ----------------------------------------------------------------------------------
+# -- 11. outputs ----------------------------------------------------------------------------------
 
 
 def _results(run: _Run) -> RunResults:
@@ -1069,8 +1114,12 @@ _TABLE: tuple[Stage, ...] = (
         key=_identify_key, expected=hoap3.Identification, background=True, then=_said_identify,
     ),
     Stage(
+        "kernel", "the compiled kernel (numba: compiled once, then loaded)", _kernel_job,
+        background=True, then=_said_kernel,
+    ),
+    Stage(
         "robot", "the robot: chain, limits, seated posture", _robot,
-        needs=("rtpm", "identify"), then=_said_robot,
+        needs=("rtpm", "identify", "kernel"), then=_said_robot,
     ),
     Stage(
         "imitation", "imitation (differential evolution)", _imitation,

@@ -77,7 +77,7 @@ from rewardlfd.optimise._study import (
     posture_study,
     seat_share_at_rest,
 )
-from rewardlfd.optimise._warm import KernelStatus, prepare_kernel
+from rewardlfd.optimise._warm import KernelStatus, prepare_kernel, prepare_kernel_elsewhere
 
 __all__ = [
     "CSV_COLUMNS",
@@ -122,6 +122,7 @@ __all__ = [
     "penalised_fitness",
     "posture_study",
     "prepare_kernel",
+    "prepare_kernel_elsewhere",
     "seat_share_at_rest",
     "simulate_reference",
     "spline_coefficients",

@@ -9,6 +9,9 @@ long it took, so a run can announce it instead of sitting silent in its first se
 
 from __future__ import annotations
 
+import json
+import subprocess
+import sys
 import time
 from dataclasses import dataclass
 
@@ -21,7 +24,7 @@ from rewardlfd.optimise._fitness import make_problem
 from rewardlfd.optimise._optimise import default_postures
 from rewardlfd.optimise._settings import EngineSettings
 
-__all__ = ["KernelStatus", "prepare_kernel"]
+__all__ = ["KernelStatus", "prepare_kernel", "prepare_kernel_elsewhere"]
 
 
 @dataclass(frozen=True)
@@ -72,3 +75,58 @@ def prepare_kernel(settings: EngineSettings | None = None) -> KernelStatus:
     seconds = time.perf_counter() - start
     compiled = sum(evaluate_population.stats.cache_misses.values()) > misses
     return KernelStatus(seconds, compiled, str(evaluate_population.stats.cache_path))
+
+
+def prepare_kernel_elsewhere(
+    settings: EngineSettings | None = None, timeout_s: float = 1800.0
+) -> tuple[KernelStatus, float]:
+    """Make the kernel ready in a new Python process, so that numba's cache holds it.
+
+    The process compiles the kernel into numba's cache (or finds it there) and exits; every
+    process that then calls the kernel loads the same machine code from that cache, so a
+    first run computes exactly what a warm run does (a kernel compiled in the process that
+    runs it can differ from the cached one in the last bit). Nothing of the machine code
+    compiled here stays in this process.
+
+    Parameters
+    ----------
+    settings : EngineSettings, optional
+        The run's (they only size the test problem).
+    timeout_s : float, optional
+        How long to wait for the process.
+
+    Returns
+    -------
+    tuple
+        The process's :class:`KernelStatus` and its CPU time (s).
+
+    Raises
+    ------
+    RuntimeError
+        The process failed (its last line of output said why) or did not end in time.
+    """
+    s = EngineSettings() if settings is None else settings
+    code = (
+        "import json, sys, time\n"
+        "from rewardlfd.optimise import EngineSettings, prepare_kernel\n"
+        "status = prepare_kernel(EngineSettings.model_validate_json(sys.argv[1]))\n"
+        "print(json.dumps([status.seconds, status.compiled, status.cache, time.process_time()]))\n"
+    )
+    try:
+        done = subprocess.run(
+            [sys.executable, "-c", code, s.model_dump_json()],
+            capture_output=True,
+            text=True,
+            timeout=timeout_s,
+            check=False,
+        )
+    except subprocess.TimeoutExpired as exc:
+        raise RuntimeError(
+            f"the kernel's compilation did not end within {timeout_s:.0f} s"
+        ) from exc
+    lines = done.stdout.strip().splitlines()
+    if done.returncode != 0 or not lines:
+        said = (done.stderr.strip().splitlines() or ["no output"])[-1]
+        raise RuntimeError(f"the kernel's compilation failed (exit {done.returncode}): {said}")
+    seconds, compiled, cache, cpu = json.loads(lines[-1])
+    return KernelStatus(float(seconds), bool(compiled), str(cache)), float(cpu)

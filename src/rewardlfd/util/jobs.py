@@ -20,7 +20,7 @@ import multiprocessing as mp
 import os
 import sys
 from collections.abc import Callable, Sequence
-from concurrent.futures import Future, ProcessPoolExecutor, as_completed, wait
+from concurrent.futures import Future, ProcessPoolExecutor, ThreadPoolExecutor, as_completed, wait
 from concurrent.futures import TimeoutError as FutureTimeout
 from typing import Any, Protocol
 
@@ -134,6 +134,7 @@ class Jobs:
         wanted = min(_cores(), 4) if workers is None else workers
         self.workers = wanted if "fork" in mp.get_all_start_methods() else 1
         self._pool: ProcessPoolExecutor | None = None
+        self._threads: ThreadPoolExecutor | None = None
         if self.workers >= 2:
             method = "forkserver" if _threads_started() else "fork"
             self._pool = ProcessPoolExecutor(self.workers, mp_context=mp.get_context(method))
@@ -157,6 +158,28 @@ class Jobs:
         if self._pool is None:
             return Later(fn, args)
         return self._pool.submit(fn, *args)
+
+    def submit_thread(self, fn: Callable[..., Any], *args: Any) -> Future[Any]:
+        """Start ``fn(*args)`` on a thread of this process.
+
+        For a job that waits on another process (a subprocess), which would only hold a worker
+        idle.
+
+        Parameters
+        ----------
+        fn : callable
+            The job.
+        *args
+            Its arguments.
+
+        Returns
+        -------
+        concurrent.futures.Future
+            Its result.
+        """
+        if self._threads is None:
+            self._threads = ThreadPoolExecutor(1, thread_name_prefix="rewardlfd-job")
+        return self._threads.submit(fn, *args)
 
     def map_tasks(
         self,
@@ -210,6 +233,9 @@ class Jobs:
         if self._pool is not None:
             self._pool.shutdown(wait=True, cancel_futures=True)
             self._pool = None
+        if self._threads is not None:
+            self._threads.shutdown(wait=True, cancel_futures=True)
+            self._threads = None
 
     def __enter__(self) -> Jobs:
         return self
