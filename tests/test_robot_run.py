@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 from dataclasses import replace
 from pathlib import Path
 from types import SimpleNamespace
@@ -98,6 +99,13 @@ def test_the_op3_run_plans_for_the_op3_and_says_so(op3_run: dict[str, Path]) -> 
     )
     report = (op3_run["out"] / "report.html").read_text()
     assert "op3" in report and "reduced from the model op3.xml" in report
+    # the plans were shared out over the run's workers (one per core up to four), side by side
+    parts = min(len(os.sched_getaffinity(0)), 4, len(names) - 1)
+    if parts > 1:
+        assert summary["timings_s"]["fullbody"]["jobs"] == parts
+        assert f"in the background as {parts} jobs side by side" in report
+    else:
+        assert "jobs" not in summary["timings_s"]["fullbody"]
 
 
 def test_the_op3_plans_are_written_per_actuator_not_as_hoap3_logs(op3_run: dict[str, Path]) -> None:

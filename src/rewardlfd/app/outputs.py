@@ -1013,16 +1013,21 @@ def _stage_table(
             rows.append([name, "cached", "cached", f"from the cache, loaded in {t['wall']:.1f} s"])
             continue
         if "waited" in t:
-            how = f"in a worker beside the stages before it; the run waited {t['waited']:.1f} s"
+            side = f" as {int(t['jobs'])} jobs side by side" if t.get("jobs", 1) > 1 else ""
+            how = (
+                f"in the background{side}, beside the stages before it; the run waited "
+                f"{t['waited']:.1f} s"
+            )
         else:
             how = "in the run's process"
         rows.append([name, f"{t['wall']:.1f}", f"{t['cpu']:.1f}", how])
     heading = (
         "Seconds per stage (before the outputs were written)\n\nWall: the wall-clock time of "
-        "the stage's own work, also when it ran in a worker beside the stages before it (then "
-        "the run's wait for it is said beside). CPU: the processor time of that work, all "
-        "threads of the process that did it and the worker tasks the stage ran (the study's "
-        "searches), so it exceeds the wall time when several cores worked and falls below it "
+        "the stage's own work, also when it ran in the background beside the stages before it "
+        "(in a worker, in several side by side, or in a process of its own; then the run's wait "
+        "for it is said beside). CPU: the processor time of that work, all threads of the "
+        "processes that did it and the worker tasks the stage ran (the study's searches), so it "
+        "exceeds the wall time when several cores worked and falls below it "
         "when the machine was busy with other work."
     )
     return heading, ["stage", "wall (s)", "CPU (s)", "where it ran"], rows

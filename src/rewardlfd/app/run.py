@@ -126,6 +126,7 @@ class _Log:
     verbose: bool = False
     timings: dict[str, StageTime] = field(default_factory=dict)
     waited: dict[str, float] = field(default_factory=dict)
+    jobs: dict[str, int] = field(default_factory=dict)
     cache_hits: dict[str, bool] = field(default_factory=dict)
     display: Display = field(init=False)
 
@@ -155,7 +156,10 @@ class _Log:
         if background and handle.job is not None:
             self.waited[name] = took.wall_s
             took = handle.job
-            side = f", {handle.parts} jobs side by side" if handle.parts > 1 else ""
+            side = ""
+            if handle.parts > 1:
+                self.jobs[name] = handle.parts
+                side = f", {handle.parts} jobs side by side"
             self.info(
                 f"{label} — {took.wall_s:.1f} s in the background{side} (CPU "
                 f"{took.cpu_s:.1f} s); waited {self.waited[name]:.1f} s for it"
@@ -1074,12 +1078,16 @@ def _results(run: _Run) -> RunResults:
 
 
 def _timings(log: _Log) -> dict[str, dict[str, float]]:
-    """Each stage's wall-clock and CPU time, and the wait for each background stage (s)."""
+    """Each stage's wall-clock and CPU time and the wait for each background stage (s).
+
+    ``jobs``: how many jobs side by side ran a stage split into parts.
+    """
     return {
         name: {
             "wall": took.wall_s,
             "cpu": took.cpu_s,
             **({"waited": log.waited[name]} if name in log.waited else {}),
+            **({"jobs": log.jobs[name]} if name in log.jobs else {}),
         }
         for name, took in log.timings.items()
     }
