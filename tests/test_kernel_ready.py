@@ -40,3 +40,11 @@ def test_a_process_that_fails_is_one_error_saying_so(monkeypatch: pytest.MonkeyP
     monkeypatch.setattr(sys, "executable", shutil.which("false") or "/bin/false")
     with pytest.raises(RuntimeError, match=r"the kernel's compilation failed \(exit 1\)"):
         prepare_kernel_elsewhere(EngineSettings(duration_s=0.5))
+
+
+def test_a_process_that_cannot_start_is_one_error_saying_so(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.setattr(sys, "executable", str(tmp_path / "no-python"))
+    with pytest.raises(RuntimeError, match="could not start"):
+        prepare_kernel_elsewhere(EngineSettings(duration_s=0.5))

@@ -103,7 +103,8 @@ def prepare_kernel_elsewhere(
     Raises
     ------
     RuntimeError
-        The process failed (its last line of output said why) or did not end in time.
+        The process could not start, failed (its last line of output said why) or did not
+        end in time.
     """
     s = EngineSettings() if settings is None else settings
     code = (
@@ -123,6 +124,10 @@ def prepare_kernel_elsewhere(
     except subprocess.TimeoutExpired as exc:
         raise RuntimeError(
             f"the kernel's compilation did not end within {timeout_s:.0f} s"
+        ) from exc
+    except OSError as exc:  # no Python to start (an embedded interpreter, say)
+        raise RuntimeError(
+            f"the kernel's compilation could not start {sys.executable!r}: {exc}"
         ) from exc
     lines = done.stdout.strip().splitlines()
     if done.returncode != 0 or not lines:
