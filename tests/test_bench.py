@@ -8,6 +8,7 @@ import json
 import numpy as np
 import pytest
 
+from rewardlfd.cli.engine import _fullbody_rate
 from rewardlfd.optimise import EngineSettings, _bench
 
 pytestmark = pytest.mark.slow  # timed benchmark rounds
@@ -79,3 +80,17 @@ def test_cli_bench_reports_its_rounds(capsys) -> None:
     assert data["comparators"]["today"]["max_difference"] <= 1e-12
     assert data["machine"]["isa"] in text and data["machine"]["target"] in text
     assert "load" in text and "flops per candidate-step" in text and "full-body:" in text
+
+
+def test_without_the_hoap3_recordings_the_full_body_line_says_where_it_looked(
+    tmp_path, monkeypatch
+) -> None:
+    monkeypatch.delenv("REWARDLFD_HOAP3_DIR", raising=False)
+    monkeypatch.chdir(tmp_path)
+    rate, what = _fullbody_rate(0.1)
+    assert np.isnan(rate)
+    assert str(tmp_path.parent / "shared" / "data" / "hoap3") in what
+    assert "REWARDLFD_HOAP3_DIR is not set" in what
+    monkeypatch.setenv("REWARDLFD_HOAP3_DIR", str(tmp_path / "empty"))
+    _, what = _fullbody_rate(0.1)
+    assert str(tmp_path / "empty") in what and "is not set" not in what

@@ -31,6 +31,7 @@ from rewardlfd.optimise import (
 from rewardlfd.report.fig_robot import save_robot_figures, save_study_figure
 from rewardlfd.util.jobs import Jobs
 from rewardlfd.util.outdir import check_output_dir
+from rewardlfd.util.paths import hoap3_searched
 from rewardlfd.util.progress import Display
 
 if TYPE_CHECKING:
@@ -213,7 +214,8 @@ def _fullbody_rate(seconds: float) -> tuple[float, str]:
     """Full-body executions per CPU second of one plan (the bench problem's middle candidate)."""
     folder, rec = find_recordings(None)
     if rec is None or rec.mass_properties is None:
-        return float("nan"), f"no HOAP-3 recordings with mass_properties.json ({folder})"
+        where = hoap3_searched() if folder is None else str(folder)
+        return float("nan"), f"no HOAP-3 recordings with mass_properties.json ({where})"
     problem, _ = bench_problem()
     x = np.asarray([0.5 * (lo + hi) for lo, hi in problem.bounds])
     sim = evaluate_reference(problem, x).simulation

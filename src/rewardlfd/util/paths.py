@@ -17,7 +17,7 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-__all__ = ["HOAP3_ENV", "HOAP3_FILES", "hoap3_dir", "hoap3_file"]
+__all__ = ["HOAP3_ENV", "HOAP3_FILES", "hoap3_dir", "hoap3_file", "hoap3_searched"]
 
 HOAP3_ENV = "REWARDLFD_HOAP3_DIR"
 HOAP3_FILES = ("levantate.csv", "ZMP_left_leg", "ZMP_right_leg", "mass_properties.json")
@@ -30,6 +30,19 @@ def _candidates() -> list[Path]:
         found.append(Path(env))
     found.append(Path.cwd().parent / "shared" / "data" / "hoap3")
     return found
+
+
+def hoap3_searched() -> str:
+    """Return where the HOAP-3 recordings are looked for, in words (for a message).
+
+    Returns
+    -------
+    str
+        The candidate folders in order, and the environment variable that adds one.
+    """
+    env = os.environ.get(HOAP3_ENV)
+    folders = ", ".join(str(folder) for folder in _candidates())
+    return f"looked in {folders}" + ("" if env else f"; {HOAP3_ENV} is not set")
 
 
 def hoap3_dir() -> Path | None:
