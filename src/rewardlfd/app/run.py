@@ -488,20 +488,20 @@ def _wait(run: _Run, started: _Started, status: Status) -> Any:
 def _finish(run: _Run, stage: Stage, started: _Started, handle: _StageLog) -> Any:
     """Wait for a background stage's job; store what it returned in the cache."""
     result = started.result
-    if started.join is not None:
+    if started.job is not None:
         done = _wait(run, started, handle.status)
         run.relay.done(stage.name)
-        with stage_time() as spent:
-            result = started.join([part for part, _ in done])
-        # the parts ran side by side: the longest of them, then their join here
-        handle.parts = len(done)
-        handle.job = StageTime(
-            max(took.wall_s for _, took in done) + spent().wall_s,
-            sum(took.cpu_s for _, took in done) + spent().cpu_s,
-        )
-    elif started.job is not None:
-        result, handle.job = _wait(run, started, handle.status)
-        run.relay.done(stage.name)
+        if started.join is None:
+            result, handle.job = done
+        else:
+            with stage_time() as spent:
+                result = started.join([part for part, _ in done])
+            # the parts ran side by side: the longest of them, then their join here
+            handle.parts = len(done)
+            handle.job = StageTime(
+                max(took.wall_s for _, took in done) + spent().wall_s,
+                sum(took.cpu_s for _, took in done) + spent().cpu_s,
+            )
     if started.job is not None and started.key is not None:
         cache.store(
             run.cache_dir, stage.name, started.key, result, allowed=ALLOWED, note=run.log.note

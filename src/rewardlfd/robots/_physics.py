@@ -656,20 +656,20 @@ def verify(
     legs = legs_of(robot)
     plans = list(plans)
     out = []
-    scenes: dict[tuple[float, ...], tuple[Scene, Any] | InputError] = {}
+    # Plans seated alike one after the other (imitation and innovation) share one scene; only
+    # the latest is kept (a model with meshes takes tens of MB, twice with its copy).
+    latest: tuple[tuple[float, ...], tuple[Scene, Any] | InputError] | None = None
     for plan in plans:
         start = time.perf_counter()
-        # Plans seated alike one after the other (imitation and innovation) share one scene;
-        # only the latest is kept (a model with meshes takes tens of MB, twice with its copy).
         key = tuple(float(v) for v in np.asarray(plan.q[0], dtype=float))
-        if key not in scenes:
-            scenes.clear()
+        if latest is None or latest[0] != key:
+            latest = None  # the previous scene freed before the next is built
             try:
                 built = build_scene(legs, plan.q[0], settings)
-                scenes[key] = (built, copy_model(built.model))
+                latest = (key, (built, copy_model(built.model)))
             except InputError as exc:
-                scenes[key] = exc
-        found = scenes[key]
+                latest = (key, exc)
+        found = latest[1]
         if isinstance(found, InputError):
             missed = not_run(plan.name, f"not executed ({found})")
             out.append(Robustness(plan.name, missed, (missed,) * variants, (), 0.0))
